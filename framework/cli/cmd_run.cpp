@@ -1,0 +1,125 @@
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <unistd.h>
+
+#include "commands.hpp"
+#include "semesh/log.hpp"
+#include "semesh/pipeline.hpp"
+
+namespace semesh::cli {
+
+namespace {
+
+struct RunArgs {
+  std::string pipeline;
+  std::vector<std::string> overrides;
+  std::string out_dir = "semesh_out";
+  bool quiet = false;
+  bool progress = true;
+};
+
+bool parseRunArgs(const Args& args, bool allow_out, RunArgs& out, const char* usage) {
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&](const char* flag) -> const std::string* {
+      if (i + 1 >= args.size()) {
+        std::fprintf(stderr, "semesh: %s needs a value\n%s", flag, usage);
+        return nullptr;
+      }
+      return &args[++i];
+    };
+    if (a == "--set") {
+      const std::string* v = value("--set");
+      if (!v) return false;
+      out.overrides.push_back(*v);
+    } else if (a.rfind("--set=", 0) == 0) {
+      out.overrides.push_back(a.substr(6));
+    } else if (allow_out && a == "--out") {
+      const std::string* v = value("--out");
+      if (!v) return false;
+      out.out_dir = *v;
+    } else if (allow_out && a == "--quiet") {
+      out.quiet = true;
+    } else if (allow_out && a == "--no-progress") {
+      out.progress = false;
+    } else if (!a.empty() && a[0] == '-') {
+      std::fprintf(stderr, "semesh: unknown option '%s'\n%s", a.c_str(), usage);
+      return false;
+    } else if (out.pipeline.empty()) {
+      out.pipeline = a;
+    } else {
+      std::fprintf(stderr, "semesh: unexpected argument '%s'\n%s", a.c_str(), usage);
+      return false;
+    }
+  }
+  if (out.pipeline.empty()) {
+    std::fprintf(stderr, "semesh: no pipeline file given\n%s", usage);
+    return false;
+  }
+  return true;
+}
+
+std::atomic<bool> g_interrupt{false};
+
+extern "C" void onSigint(int) {
+  if (g_interrupt.exchange(true)) {
+    // Second Ctrl-C: the user really wants out now.
+    std::signal(SIGINT, SIG_DFL);
+    std::raise(SIGINT);
+    return;
+  }
+  const char msg[] = "\nsemesh: interrupt received: finishing the current scan, then exporting (Ctrl-C again to abort)\n";
+  [[maybe_unused]] auto n = write(STDERR_FILENO, msg, sizeof(msg) - 1);
+}
+
+const char* kRunUsage = "usage: semesh run PIPELINE.yaml [--set stage.key=value]... [--out DIR] [--quiet] [--no-progress]\n";
+const char* kValidateUsage = "usage: semesh validate PIPELINE.yaml [--set stage.key=value]...\n";
+
+}  // namespace
+
+int cmdValidate(const Args& args) {
+  RunArgs ra;
+  if (!parseRunArgs(args, false, ra, kValidateUsage)) return kUsage;
+  const PipelineConfig cfg = loadPipelineConfig(ra.pipeline, ra.overrides);
+  PluginRegistry registry;
+  Pipeline p = buildPipeline(cfg, registry, "");
+  std::cout << ra.pipeline << ": ok (" << p.description.size() << " stages";
+  for (auto it = p.description.begin(); it != p.description.end(); ++it)
+    std::cout << (it == p.description.begin() ? ": " : ", ") << it.key() << "=" << it.value()["plugin"].get<std::string>();
+  std::cout << ")\n";
+  return kOk;
+}
+
+int cmdRun(const Args& args) {
+  RunArgs ra;
+  if (!parseRunArgs(args, true, ra, kRunUsage)) return kUsage;
+  if (ra.quiet) setLogLevel(LogLevel::Warn);
+  const PipelineConfig cfg = loadPipelineConfig(ra.pipeline, ra.overrides);
+  PluginRegistry registry;
+  Pipeline p = buildPipeline(cfg, registry, ra.out_dir);
+
+  g_interrupt = false;
+  std::signal(SIGINT, onSigint);
+  RunOptions opt;
+  opt.out_dir = ra.out_dir;
+  opt.progress_on_terminal = ra.progress && !ra.quiet;
+  opt.interrupt = &g_interrupt;
+  RunResult result;
+  logInfo("running '" + cfg.name + "' -> " + ra.out_dir);
+  try {
+    runPipeline(p, opt, result);
+  } catch (...) {
+    std::signal(SIGINT, SIG_DFL);
+    if (!ra.quiet) std::cerr << formatSummary(result);
+    throw;
+  }
+  std::signal(SIGINT, SIG_DFL);
+  if (!ra.quiet) std::cout << formatSummary(result);
+  std::cout << "wrote " << ra.out_dir << "/report.json\n";
+  return result.interrupted ? kInterrupted : kOk;
+}
+
+}  // namespace semesh::cli

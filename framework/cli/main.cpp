@@ -1,0 +1,55 @@
+// The semesh command: run, validate, plugins.
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <string>
+
+#include "commands.hpp"
+#include "semesh/errors.hpp"
+
+namespace {
+
+const char* kUsageText =
+    "usage: semesh <command> [options]\n"
+    "\n"
+    "commands:\n"
+    "  run PIPELINE.yaml [--set stage.key=value]... [--out DIR] [--quiet]\n"
+    "                        run a pipeline on its recording; writes DIR/report.json\n"
+    "  validate PIPELINE.yaml [--set stage.key=value]...\n"
+    "                        check a pipeline as 'run' would, without running it\n"
+    "  plugins [NAME]        list plugins by stage, or one plugin's parameters\n"
+    "\n"
+    "exit codes: 0 ok, 1 run failed (bad data, I/O), 2 bad command line or config, 130 interrupted\n";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace semesh::cli;
+  if (argc < 2) {
+    std::fputs(kUsageText, stderr);
+    return kUsage;
+  }
+  const std::string cmd = argv[1];
+  Args args(argv + 2, argv + argc);
+  try {
+    if (cmd == "run") return cmdRun(args);
+    if (cmd == "validate") return cmdValidate(args);
+    if (cmd == "plugins") return cmdPlugins(args);
+    if (cmd == "--help" || cmd == "-h" || cmd == "help") {
+      std::fputs(kUsageText, stdout);
+      return kOk;
+    }
+    if (cmd == "--version") {
+      std::puts("semesh " SEMESH_VERSION_STRING);
+      return kOk;
+    }
+    std::fprintf(stderr, "semesh: unknown command '%s'\n\n%s", cmd.c_str(), kUsageText);
+    return kUsage;
+  } catch (const semesh::ConfigError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return kUsage;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "semesh: %s\n", e.what());
+    return kFailed;
+  }
+}

@@ -1,0 +1,66 @@
+#pragma once
+// The pipeline file: which plugin runs each stage, with which parameters.
+//
+//   name: demo
+//   calibration: {camchain: camchain.yaml, lidar_imu: lidar_imu.yaml}
+//   run: {queue_depth: 64, camera_window: 0.1}
+//   source:     {plugin: rosbag, path: recording.bag}
+//   odometry:   {plugin: lio}
+//   filters:    [{plugin: mask_erosion, kernel: 3}, {plugin: boundary_distance}]
+//   integrator: {plugin: semantic_tsdf, voxel_size: 0.1}
+//   exporters:  [{plugin: ply}]
+//
+// `--set integrator.voxel_size=0.05` overrides a key; list stages are addressed by plugin
+// name or position (`filters.mask_erosion.kernel=5`, `filters.0.kernel=5`); every stage
+// takes `enabled: false` to switch it off, and `stage.plugin=name` swaps the plugin.
+#include <map>
+#include <string>
+#include <vector>
+
+#include "semesh/errors.hpp"
+#include "semesh/export.hpp"
+#include "semesh/params.hpp"
+#include "semesh/stages.hpp"
+
+namespace semesh {
+
+struct StageConfig {
+  StageKind kind = StageKind::DataSource;
+  std::string path;    ///< "integrator", "filters[1]"
+  std::string plugin;
+  bool enabled = true;
+  SourceLocation where;         ///< the stage's node
+  SourceLocation plugin_where;  ///< the `plugin:` value
+  std::map<std::string, ParamSource> params;
+};
+
+struct RunSettings {
+  std::size_t queue_depth = 64;      ///< events read ahead of processing
+  double camera_window_s = 0.1;      ///< frames this close to a scan's time span label it
+  double reorder_window_s = 0.05;    ///< events are held this long (recording time) to restore order
+  double log_interval_s = 5.0;       ///< seconds between log lines when not on a terminal
+};
+
+struct PipelineConfig {
+  std::string file;
+  std::string name;
+  std::string description;
+  std::string camchain_file;   ///< resolved path, "" when none
+  std::string lidar_imu_file;  ///< resolved path, "" when none
+  RunSettings run;
+  std::vector<StageConfig> stages;  ///< in pipeline order; list stages in list order
+
+  /// Enabled stages of one kind.
+  std::vector<const StageConfig*> stagesOf(StageKind kind) const;
+};
+
+/// Reads and checks the pipeline file's structure (stage keys, `plugin:` names present,
+/// known top-level keys) and applies --set overrides ("stage.key=value").
+/// Plugin names and parameters are checked later against the plugins' schemas.
+SEMESH_API PipelineConfig loadPipelineConfig(const std::string& file,
+                                             const std::vector<std::string>& overrides = {});
+
+/// Kinds that take a list of stages (filters, exporters, observers).
+SEMESH_API bool isListStage(StageKind kind);
+
+}  // namespace semesh

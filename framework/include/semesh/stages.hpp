@@ -1,0 +1,186 @@
+#pragma once
+// The stage interfaces. A plugin implements exactly one of them. The pipeline calls them in
+// this order for every LiDAR scan:
+//   DataSource -> Odometry -> LabelTransfer (+ ProjectionFilter chain, with MaskSource masks)
+//   -> Integrator -> Uncertainty -> Mesher -> Observers;  Exporters at the end.
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include "semesh/calibration.hpp"
+#include "semesh/export.hpp"
+#include "semesh/mesh.hpp"
+#include "semesh/messages.hpp"
+#include "semesh/params.hpp"
+#include "semesh/report.hpp"
+#include "semesh/voxel_block_map.hpp"
+
+namespace semesh {
+
+enum class StageKind {
+  DataSource,
+  Odometry,
+  MaskSource,
+  ProjectionFilter,
+  LabelTransfer,
+  Integrator,
+  Mesher,
+  Uncertainty,
+  Exporter,
+  Observer
+};
+
+/// The pipeline-file key of a stage kind ("source", "odometry", ..., "filters", ...).
+SEMESH_API const char* stageKey(StageKind kind);
+/// Human name ("data source", "odometry", ...).
+SEMESH_API const char* stageName(StageKind kind);
+SEMESH_API const std::vector<StageKind>& allStageKinds();
+
+/// What a plugin's factory receives.
+struct StageInit {
+  const ParamSet& params;
+  const Calibration& calibration;
+  std::string out_dir;  ///< the run's output folder (may be empty for `validate`)
+};
+
+/// Base of every stage.
+class SEMESH_API Stage {
+ public:
+  virtual ~Stage();
+  /// Called once before the first event; `report` lives until after finish().
+  virtual void start(RunReport& report) { report_ = &report; }
+  /// Called once after the last event (also after an interrupt).
+  virtual void finish() {}
+
+ protected:
+  RunReport* report_ = nullptr;
+};
+
+class SEMESH_API DataSource : public Stage {
+ public:
+  ~DataSource() override;
+  /// Next message in time order; false at the end of the recording.
+  virtual bool next(SensorEvent& event) = 0;
+  /// Number of LiDAR scans, when known in advance (for progress / ETA).
+  virtual std::optional<std::size_t> expectedScans() const { return std::nullopt; }
+};
+
+/// A scan after odometry: deskewed to its end time, with the IMU pose at that time.
+struct OdometryOutput {
+  Timestamp stamp = 0;  ///< scan end time (every deskewed point is expressed at this time)
+  Eigen::Isometry3d T_W_I = Eigen::Isometry3d::Identity();
+  LidarCloud::Ptr deskewed;  ///< points in frame L at `stamp`; t_ns kept from the input
+  int lidar_index = 0;
+};
+
+class SEMESH_API Odometry : public Stage {
+ public:
+  ~Odometry() override;
+  virtual void addImu(const ImuSample& imu) = 0;
+  /// Registers a scan; false when the scan produced no pose (e.g. still initialising).
+  virtual bool processScan(const LidarScan& scan, OdometryOutput& out) = 0;
+  /// T_W_I at time t for any t inside the processed window (camera stamps between scans).
+  virtual std::optional<Eigen::Isometry3d> poseAt(Timestamp t) const = 0;
+};
+
+class SEMESH_API MaskSource : public Stage {
+ public:
+  ~MaskSource() override;
+  /// The panoptic mask of a frame, or nullptr when the frame has none (geometry-only).
+  virtual std::shared_ptr<const PanopticMask> maskFor(const CameraFrame& frame) = 0;
+};
+
+/// LiDAR points projected into one camera, for the filter chain.
+struct ProjectedPoints {
+  std::vector<cv::Point2f> pixels;
+  std::vector<float> depths;           ///< along the optical axis, metres
+  std::vector<std::uint32_t> indices;  ///< index into the scan
+  std::vector<std::uint8_t> keep;      ///< 1 = still a candidate for a label
+};
+
+class SEMESH_API ProjectionFilter : public Stage {
+ public:
+  ~ProjectionFilter() override;
+  /// Adjusts a mask before points are looked up in it (e.g. erosion). Default: none.
+  virtual void prepareMask(PanopticMask& /*mask*/) {}
+  /// Clears keep[i] for points whose label would be unreliable.
+  virtual void filter(const PanopticMask& mask, ProjectedPoints& points) = 0;
+};
+
+struct TransferInput {
+  const OdometryOutput& scan;
+  const std::vector<LabelledFrame>& frames;  ///< frames near the scan, with their masks
+  const Odometry& odometry;
+  const Calibration& calibration;
+  const std::vector<ProjectionFilter*>& filters;
+};
+
+class SEMESH_API LabelTransfer : public Stage {
+ public:
+  ~LabelTransfer() override;
+  /// Fills `out` with every point of the scan (same order), labelled where possible.
+  virtual void transfer(const TransferInput& in, LabelledCloud& out) = 0;
+};
+
+class SEMESH_API Integrator : public Stage {
+ public:
+  ~Integrator() override;
+  /// The voxel size the map must be created with.
+  virtual double voxelSize() const = 0;
+  /// Fuses one scan (points in frame L, T_W_L its pose); adds changed blocks to `changed`.
+  virtual void integrate(const LabelledCloud& points_L, const Eigen::Isometry3d& T_W_L,
+                         SemanticMap& map, BlockIndexSet& changed) = 0;
+};
+
+class SEMESH_API Uncertainty : public Stage {
+ public:
+  ~Uncertainty() override;
+  virtual void update(SemanticMap& map, const BlockIndexSet& changed) = 0;
+};
+
+class SEMESH_API Mesher : public Stage {
+ public:
+  ~Mesher() override;
+  /// Re-meshes the changed blocks (incremental).
+  virtual void update(const SemanticMap& map, const BlockIndexSet& changed) = 0;
+  /// The current whole mesh.
+  virtual const SemanticMesh& mesh() const = 0;
+};
+
+struct ExportInput {
+  const SemanticMesh* mesh = nullptr;  ///< null when the pipeline has no mesher
+  const SemanticMap* map = nullptr;    ///< null when the pipeline has no integrator
+  const std::vector<StampedPose>* trajectory = nullptr;
+  std::string out_dir;
+};
+
+class SEMESH_API Exporter : public Stage {
+ public:
+  ~Exporter() override;
+  /// Called before the run starts: fail here if the output cannot be written.
+  virtual void prepare(const std::string& /*out_dir*/) {}
+  virtual void write(const ExportInput& in) = 0;
+};
+
+/// What observers see after each scan.
+struct ScanUpdate {
+  Timestamp stamp = 0;
+  std::size_t scan_number = 0;
+  Eigen::Isometry3d T_W_I = Eigen::Isometry3d::Identity();
+  const LabelledCloud* points_L = nullptr;
+  const std::vector<LabelledFrame>* frames = nullptr;
+  const SemanticMesh* mesh = nullptr;
+  const BlockIndexSet* changed_blocks = nullptr;
+};
+
+class SEMESH_API Observer : public Stage {
+ public:
+  ~Observer() override;
+  virtual void onScan(const ScanUpdate& update) = 0;
+};
+
+}  // namespace semesh

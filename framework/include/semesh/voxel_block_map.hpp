@@ -1,0 +1,142 @@
+#pragma once
+// The sparse voxel-block map shared by integrators, meshers, uncertainty and exporters:
+// a hash map from block index to blocks of kBlockEdge^3 voxels, allocated on demand.
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace semesh {
+
+using BlockIndex = Eigen::Vector3i;
+using VoxelIndex = Eigen::Vector3i;  ///< global voxel coordinates
+
+struct BlockIndexHash {
+  std::size_t operator()(const Eigen::Vector3i& i) const noexcept {
+    // The usual spatial hash (Teschner et al.): large primes, xor-folded.
+    return static_cast<std::size_t>(i.x()) * 73856093u ^ static_cast<std::size_t>(i.y()) * 19349669u ^
+           static_cast<std::size_t>(i.z()) * 83492791u;
+  }
+};
+
+using BlockIndexSet = std::unordered_set<BlockIndex, BlockIndexHash>;
+
+/// Number of top-K label histogram slots per voxel.
+constexpr int kLabelSlots = 4;
+
+/// The voxel payload of the semantic TSDF: signed distance, weight, a fixed top-K label
+/// histogram (any label space: labels are ids, not array positions), and uncertainty.
+struct SemanticVoxel {
+  float sdf = 0.0f;
+  float weight = 0.0f;
+  std::uint16_t label = 0xFFFF;  ///< argmax of the histogram; 0xFFFF = none
+  std::uint16_t instance = 0;    ///< map instance id, 0 = none
+  std::array<std::uint16_t, kLabelSlots> hist_label{{0xFFFF, 0xFFFF, 0xFFFF, 0xFFFF}};
+  std::array<float, kLabelSlots> hist_count{{0, 0, 0, 0}};
+  float s_sem = 0.0f;
+  float s_geom = 0.0f;
+};
+
+template <typename VoxelT, int kEdge = 8>
+struct VoxelBlock {
+  static constexpr int kBlockEdge = kEdge;
+  static constexpr int kVoxels = kEdge * kEdge * kEdge;
+  BlockIndex index = BlockIndex::Zero();
+  std::array<VoxelT, kVoxels> voxels{};
+
+  static int linear(int x, int y, int z) { return x + kEdge * (y + kEdge * z); }
+  VoxelT& at(int x, int y, int z) { return voxels[linear(x, y, z)]; }
+  const VoxelT& at(int x, int y, int z) const { return voxels[linear(x, y, z)]; }
+};
+
+template <typename VoxelT, int kEdge = 8>
+class VoxelBlockMap {
+ public:
+  using Block = VoxelBlock<VoxelT, kEdge>;
+  static constexpr int kBlockEdge = kEdge;
+
+  explicit VoxelBlockMap(double voxel_size) : voxel_size_(voxel_size), inv_voxel_size_(1.0 / voxel_size) {}
+
+  double voxelSize() const { return voxel_size_; }
+  double blockSize() const { return voxel_size_ * kEdge; }
+  std::size_t blockCount() const { return blocks_.size(); }
+  std::size_t voxelCount() const { return blocks_.size() * Block::kVoxels; }
+  std::size_t bytesPerBlock() const { return sizeof(Block); }
+
+  /// Global index of the voxel containing point p (voxel i spans [i, i+1) * voxel_size).
+  VoxelIndex voxelIndexOf(const Eigen::Vector3d& p) const {
+    return (p * inv_voxel_size_).array().floor().template cast<int>();
+  }
+  Eigen::Vector3d voxelCenter(const VoxelIndex& v) const {
+    return (v.cast<double>().array() + 0.5).matrix() * voxel_size_;
+  }
+  static BlockIndex blockOf(const VoxelIndex& v) {
+    return BlockIndex(floorDiv(v.x()), floorDiv(v.y()), floorDiv(v.z()));
+  }
+  static Eigen::Vector3i localOf(const VoxelIndex& v) {
+    return Eigen::Vector3i(v.x() - floorDiv(v.x()) * kEdge, v.y() - floorDiv(v.y()) * kEdge,
+                           v.z() - floorDiv(v.z()) * kEdge);
+  }
+
+  Block* find(const BlockIndex& b) {
+    auto it = blocks_.find(b);
+    return it == blocks_.end() ? nullptr : it->second.get();
+  }
+  const Block* find(const BlockIndex& b) const {
+    auto it = blocks_.find(b);
+    return it == blocks_.end() ? nullptr : it->second.get();
+  }
+  Block& allocate(const BlockIndex& b) {
+    auto& slot = blocks_[b];
+    if (!slot) {
+      slot = std::make_unique<Block>();
+      slot->index = b;
+    }
+    return *slot;
+  }
+  /// The voxel at global index v, or nullptr when its block is not allocated.
+  const VoxelT* voxel(const VoxelIndex& v) const {
+    const Block* blk = find(blockOf(v));
+    if (!blk) return nullptr;
+    const Eigen::Vector3i l = localOf(v);
+    return &blk->at(l.x(), l.y(), l.z());
+  }
+  VoxelT& voxelAllocating(const VoxelIndex& v) {
+    Block& blk = allocate(blockOf(v));
+    const Eigen::Vector3i l = localOf(v);
+    return blk.at(l.x(), l.y(), l.z());
+  }
+
+  template <typename Fn>
+  void forEachBlock(Fn&& fn) const {
+    for (const auto& kv : blocks_) fn(*kv.second);
+  }
+  template <typename Fn>
+  void forEachBlock(Fn&& fn) {
+    for (auto& kv : blocks_) fn(*kv.second);
+  }
+  std::vector<BlockIndex> blockIndices() const {
+    std::vector<BlockIndex> out;
+    out.reserve(blocks_.size());
+    for (const auto& kv : blocks_) out.push_back(kv.first);
+    return out;
+  }
+  void clear() { blocks_.clear(); }
+
+ private:
+  static int floorDiv(int v) { return v >= 0 ? v / kEdge : -((-v + kEdge - 1) / kEdge); }
+
+  double voxel_size_;
+  double inv_voxel_size_;
+  std::unordered_map<BlockIndex, std::unique_ptr<Block>, BlockIndexHash> blocks_;
+};
+
+/// The map type every built-in stage shares.
+using SemanticMap = VoxelBlockMap<SemanticVoxel, 8>;
+
+}  // namespace semesh

@@ -1,0 +1,82 @@
+#include "scan_processor.hpp"
+
+namespace semesh::detail {
+
+ScanProcessor::ScanProcessor(Pipeline& pipeline, RunReport& report) : p_(pipeline), report_(report) {
+  for (auto& f : p_.filters) filter_ptrs_.push_back(f.get());
+  if (p_.integrator) map_ = std::make_unique<SemanticMap>(p_.integrator->voxelSize());
+}
+
+void ScanProcessor::toUnlabelled(const LidarCloud& in, LabelledCloud& out) const {
+  out.resize(in.size());
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    const LidarPoint& s = in[i];
+    LabelledPoint& d = out[i];
+    d.x = s.x;
+    d.y = s.y;
+    d.z = s.z;
+    d.data[3] = 1.0f;
+    d.intensity = s.intensity;
+    d.t_ns = s.t_ns;
+    d.ring = s.ring;
+    d.label = kNoLabel;
+    d.instance = 0;
+    d.confidence = 0.0f;
+    d.index = static_cast<std::uint32_t>(i);
+  }
+}
+
+void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFrame>& frames) {
+  OdometryOutput odo;
+  odo.lidar_index = scan.lidar_index;
+  bool have_pose = false;
+  {
+    StageTimer t(report_, "odometry");
+    have_pose = p_.odometry->processScan(scan, odo);
+  }
+  if (!have_pose || !odo.deskewed) {
+    report_.count("odometry.scans_without_pose");
+    return;
+  }
+  trajectory_.push_back(StampedPose{odo.stamp, odo.T_W_I});
+
+  LabelledCloud labelled;
+  if (p_.transfer) {
+    StageTimer t(report_, "transfer");
+    TransferInput in{odo, frames, *p_.odometry, p_.calibration, filter_ptrs_};
+    p_.transfer->transfer(in, labelled);
+  } else {
+    toUnlabelled(*odo.deskewed, labelled);
+  }
+
+  BlockIndexSet changed;
+  if (p_.integrator) {
+    StageTimer t(report_, "integrator");
+    const Eigen::Isometry3d T_W_L = odo.T_W_I * p_.calibration.T_I_L;
+    p_.integrator->integrate(labelled, T_W_L, *map_, changed);
+  }
+  if (p_.uncertainty) {
+    StageTimer t(report_, "uncertainty");
+    p_.uncertainty->update(*map_, changed);
+  }
+  if (p_.mesher) {
+    StageTimer t(report_, "mesher");
+    p_.mesher->update(*map_, changed);
+  }
+  ++scans_processed_;
+  points_processed_ += scan.cloud->size();
+  if (!p_.observers.empty()) {
+    StageTimer t(report_, "observers");
+    ScanUpdate u;
+    u.stamp = odo.stamp;
+    u.scan_number = scans_processed_;
+    u.T_W_I = odo.T_W_I;
+    u.points_L = &labelled;
+    u.frames = &frames;
+    u.mesh = p_.mesher ? &p_.mesher->mesh() : nullptr;
+    u.changed_blocks = &changed;
+    for (auto& o : p_.observers) o->onScan(u);
+  }
+}
+
+}  // namespace semesh::detail

@@ -1,0 +1,59 @@
+#include "semesh/stages.hpp"
+
+namespace semesh {
+
+// Out-of-line destructors give each interface a key function here, so its type
+// information lives in libsemesh once and dynamic_cast works across plugin libraries.
+Stage::~Stage() = default;
+DataSource::~DataSource() = default;
+Odometry::~Odometry() = default;
+MaskSource::~MaskSource() = default;
+ProjectionFilter::~ProjectionFilter() = default;
+LabelTransfer::~LabelTransfer() = default;
+Integrator::~Integrator() = default;
+Uncertainty::~Uncertainty() = default;
+Mesher::~Mesher() = default;
+Exporter::~Exporter() = default;
+Observer::~Observer() = default;
+
+const char* stageKey(StageKind kind) {
+  switch (kind) {
+    case StageKind::DataSource: return "source";
+    case StageKind::Odometry: return "odometry";
+    case StageKind::MaskSource: return "masks";
+    case StageKind::ProjectionFilter: return "filters";
+    case StageKind::LabelTransfer: return "transfer";
+    case StageKind::Integrator: return "integrator";
+    case StageKind::Mesher: return "mesher";
+    case StageKind::Uncertainty: return "uncertainty";
+    case StageKind::Exporter: return "exporters";
+    case StageKind::Observer: return "observers";
+  }
+  return "?";
+}
+
+const char* stageName(StageKind kind) {
+  switch (kind) {
+    case StageKind::DataSource: return "data source";
+    case StageKind::Odometry: return "odometry";
+    case StageKind::MaskSource: return "mask source";
+    case StageKind::ProjectionFilter: return "projection filter";
+    case StageKind::LabelTransfer: return "label transfer";
+    case StageKind::Integrator: return "integrator";
+    case StageKind::Mesher: return "mesher";
+    case StageKind::Uncertainty: return "uncertainty";
+    case StageKind::Exporter: return "exporter";
+    case StageKind::Observer: return "observer";
+  }
+  return "?";
+}
+
+const std::vector<StageKind>& allStageKinds() {
+  static const std::vector<StageKind> kinds{
+      StageKind::DataSource, StageKind::Odometry,   StageKind::MaskSource,  StageKind::ProjectionFilter,
+      StageKind::LabelTransfer, StageKind::Integrator, StageKind::Uncertainty, StageKind::Mesher,
+      StageKind::Exporter,   StageKind::Observer};
+  return kinds;
+}
+
+}  // namespace semesh

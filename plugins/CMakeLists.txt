@@ -1,0 +1,1 @@
+# Each subfolder is one plugin library.

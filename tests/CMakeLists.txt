@@ -1,0 +1,53 @@
+include(GoogleTest)
+
+# Plugins that exist only for the tests: built beside the tests, never installed, found
+# through SEMESH_PLUGIN_PATH, so a user's `semesh plugins` never lists them.
+set(SEMESH_TEST_PLUGIN_DIR ${CMAKE_BINARY_DIR}/test_plugins)
+foreach(p test_source test_odometry test_exporter test_observer test_liar)
+  semesh_add_plugin(${p} SOURCES plugins/${p}.cpp OUTPUT_DIRECTORY ${SEMESH_TEST_PLUGIN_DIR} NO_INSTALL)
+endforeach()
+semesh_add_plugin(test_wrong_abi SOURCES plugins/test_wrong_abi.cpp OUTPUT_DIRECTORY ${SEMESH_TEST_PLUGIN_DIR} NO_INSTALL)
+target_compile_definitions(semesh_plugin_test_wrong_abi PRIVATE SEMESH_PLUGIN_ABI_OVERRIDE=0)
+
+# ../shared sits beside the checkout, for developers and CI alike.
+get_filename_component(SEMESH_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared ABSOLUTE)
+
+add_library(semesh_test_support INTERFACE)
+target_include_directories(semesh_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(semesh_test_support INTERFACE
+  SEMESH_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  SEMESH_BINARY_DIR="${CMAKE_BINARY_DIR}"
+  SEMESH_SHARED_DIR="${SEMESH_SHARED_DIR}"
+  SEMESH_TEST_PLUGIN_DIR="${SEMESH_TEST_PLUGIN_DIR}"
+  SEMESH_CLI="$<TARGET_FILE:semesh_cli>")
+target_link_libraries(semesh_test_support INTERFACE semesh GTest::gtest GTest::gtest_main)
+
+# semesh_add_test(<name> <sources...> [LIBS <libs...>])
+function(semesh_add_test name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE semesh_test_support ${ARG_LIBS})
+  semesh_set_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120
+    PROPERTIES ENVIRONMENT "SEMESH_PLUGIN_PATH=${SEMESH_TEST_PLUGIN_DIR}")
+endfunction()
+
+semesh_add_test(test_framework
+  framework/test_text_match.cpp
+  framework/test_params.cpp
+  framework/test_config_errors.cpp
+  framework/test_voxel_block_map.cpp
+  framework/test_plugins.cpp
+  framework/test_pipeline.cpp)
+add_dependencies(test_framework semesh_plugin_test_source semesh_plugin_test_odometry
+  semesh_plugin_test_exporter semesh_plugin_test_observer semesh_plugin_test_liar semesh_plugin_test_wrong_abi)
+
+semesh_add_test(test_calibration framework/test_calibration.cpp LIBS opencv_core)
+
+semesh_add_test(test_cli framework/test_cli.cpp)
+add_dependencies(test_cli semesh_cli)
+
+# The out-of-tree example plugin, built against an installed semesh.
+add_test(NAME out_of_tree_plugin
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree_plugin.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR}/examples/custom_plugin)
+set_tests_properties(out_of_tree_plugin PROPERTIES TIMEOUT 900)

@@ -1,0 +1,177 @@
+// Calibration reading: the project's Kalibr camchains for NTU VIRAL and Oxford Spires must
+// reproduce the real published calibration files they were converted from, read here by
+// independent readers (OpenCV's FileStorage for the OpenCV-YAML files, yaml-cpp for the
+// plain ones), and every malformed input must be named with its key and line.
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include "semesh/calibration.hpp"
+#include "semesh/errors.hpp"
+#include "test_support.hpp"
+
+using namespace semesh;
+using semesh::test::sharedData;
+using semesh::test::TempDir;
+using semesh::test::writeFile;
+
+namespace {
+
+const std::string kConfigs = std::string(SEMESH_SOURCE_DIR) + "/configs/";
+
+Eigen::Matrix4d cvToEigen(const cv::Mat& m) {
+  Eigen::Matrix4d e;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) e(r, c) = m.at<double>(r, c);
+  return e;
+}
+
+Eigen::Matrix4d fromTxyzQxyzw(const std::vector<double>& v) {
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T.topLeftCorner<3, 3>() = Eigen::Quaterniond(v[6], v[3], v[4], v[5]).normalized().toRotationMatrix();
+  T.topRightCorner<3, 1>() = Eigen::Vector3d(v[0], v[1], v[2]);
+  return T;
+}
+
+std::string errorOf(const std::string& yaml) {
+  static TempDir dir;
+  static int n = 0;
+  const std::string f = dir.file("camchain" + std::to_string(n++) + ".yaml");
+  writeFile(f, yaml);
+  try {
+    loadKalibrCamchain(f);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+const char* kGoodCam =
+    "cam0:\n"
+    "  T_cam_imu:\n"
+    "  - [1, 0, 0, 0.1]\n"
+    "  - [0, 1, 0, 0]\n"
+    "  - [0, 0, 1, 0]\n"
+    "  - [0, 0, 0, 1]\n"
+    "  intrinsics: [400, 400, 320, 240]\n"
+    "  distortion_model: radtan\n"
+    "  distortion_coeffs: [0.1, -0.01, 0.001, 0.0]\n"
+    "  resolution: [640, 480]\n"
+    "  timeshift_cam_imu: 0.002\n"
+    "  rostopic: /cam0/image_raw\n";
+
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return text.replace(at, from.size(), to);
+}
+
+}  // namespace
+
+TEST(Calibration, NtuViralCamchainMatchesTheRealVinsFusionFiles) {
+  const auto cams = loadKalibrCamchain(kConfigs + "ntu_viral/camchain.yaml");
+  ASSERT_EQ(cams.size(), 2u);
+  const char* cam_files[2] = {"ntu-viral-calib/vins_fusion_ntuviral/camLeft.yaml",
+                              "ntu-viral-calib/vins_fusion_ntuviral/camRight.yaml"};
+  const char* body_keys[2] = {"body_T_cam1", "body_T_cam0"};  // VINS: cam0 = right, cam1 = left
+  cv::FileStorage imu_cfg(sharedData("ntu-viral-calib/vins_fusion_ntuviral/viral_stereo_imu_config.yaml"), cv::FileStorage::READ);
+  ASSERT_TRUE(imu_cfg.isOpened());
+  for (int i = 0; i < 2; ++i) {
+    cv::FileStorage fs(sharedData(cam_files[i]), cv::FileStorage::READ);
+    ASSERT_TRUE(fs.isOpened()) << cam_files[i];
+    const auto& c = cams[static_cast<std::size_t>(i)];
+    EXPECT_EQ(c.intrinsics.width, static_cast<int>(fs["image_width"]));
+    EXPECT_EQ(c.intrinsics.height, static_cast<int>(fs["image_height"]));
+    EXPECT_DOUBLE_EQ(c.intrinsics.fx, static_cast<double>(fs["projection_parameters"]["fx"]));
+    EXPECT_DOUBLE_EQ(c.intrinsics.fy, static_cast<double>(fs["projection_parameters"]["fy"]));
+    EXPECT_DOUBLE_EQ(c.intrinsics.cx, static_cast<double>(fs["projection_parameters"]["cx"]));
+    EXPECT_DOUBLE_EQ(c.intrinsics.cy, static_cast<double>(fs["projection_parameters"]["cy"]));
+    EXPECT_EQ(c.intrinsics.model, DistortionModel::RadTan);
+    ASSERT_EQ(c.intrinsics.coeffs.size(), 4u);
+    EXPECT_DOUBLE_EQ(c.intrinsics.coeffs[0], static_cast<double>(fs["distortion_parameters"]["k1"]));
+    EXPECT_DOUBLE_EQ(c.intrinsics.coeffs[1], static_cast<double>(fs["distortion_parameters"]["k2"]));
+    EXPECT_DOUBLE_EQ(c.intrinsics.coeffs[2], static_cast<double>(fs["distortion_parameters"]["p1"]));
+    EXPECT_DOUBLE_EQ(c.intrinsics.coeffs[3], static_cast<double>(fs["distortion_parameters"]["p2"]));
+    cv::Mat body_T_cam;
+    imu_cfg[body_keys[i]] >> body_T_cam;
+    ASSERT_EQ(body_T_cam.rows, 4);
+    // T_cam_imu * body_T_cam must be the identity (up to the 8 printed digits' rigidity).
+    const Eigen::Matrix4d product = c.T_C_I.matrix() * cvToEigen(body_T_cam);
+    EXPECT_LT((product - Eigen::Matrix4d::Identity()).cwiseAbs().maxCoeff(), 1e-7) << c.name << "\n" << product;
+  }
+  EXPECT_EQ(cams[0].topic, "/left/image_raw");
+  const Eigen::Isometry3d T_I_L = loadLidarImuExtrinsic(kConfigs + "ntu_viral/lidar_imu.yaml");
+  EXPECT_NEAR(T_I_L.translation().x(), -0.050, 1e-12);
+  EXPECT_NEAR(T_I_L.translation().z(), 0.055, 1e-12);
+}
+
+TEST(Calibration, OxfordSpiresCamchainMatchesTheRealSensorFile) {
+  const auto cams = loadKalibrCamchain(kConfigs + "oxford_spires/camchain.yaml");
+  ASSERT_EQ(cams.size(), 3u);
+  const YAML::Node sensor = YAML::LoadFile(sharedData("oxford-spires-calib/sensor.yaml"))["sensor"];
+  const Eigen::Isometry3d T_I_L = loadLidarImuExtrinsic(kConfigs + "oxford_spires/lidar_imu.yaml");
+  for (std::size_t i = 0; i < 3; ++i) {
+    const YAML::Node cam = sensor["cameras"][i];
+    const auto intr = cam["intrinsics"].as<std::vector<double>>();
+    const auto dist = cam["extra_params"].as<std::vector<double>>();
+    EXPECT_EQ(cams[i].intrinsics.model, DistortionModel::Equidistant);
+    EXPECT_DOUBLE_EQ(cams[i].intrinsics.fx, intr[0]);
+    EXPECT_DOUBLE_EQ(cams[i].intrinsics.cy, intr[3]);
+    EXPECT_EQ(cams[i].intrinsics.coeffs, dist);
+    EXPECT_EQ(cams[i].intrinsics.width, cam["image_width"].as<int>());
+    EXPECT_EQ(cams[i].topic, cam["topic"].as<std::string>());
+    // Through the chain, each camera's T_cam_lidar must come back exactly as published.
+    const Eigen::Matrix4d T_C_L = (cams[i].T_C_I * T_I_L).matrix();
+    const Eigen::Matrix4d expected = fromTxyzQxyzw(cam["T_cam_lidar_t_xyz_q_xyzw"].as<std::vector<double>>());
+    EXPECT_LT((T_C_L - expected).cwiseAbs().maxCoeff(), 1e-9) << i;
+  }
+  const Eigen::Matrix4d front_imu = fromTxyzQxyzw(sensor["cameras"][0]["T_cam_imu_t_xyz_q_xyzw"].as<std::vector<double>>());
+  EXPECT_LT((cams[0].T_C_I.matrix() - front_imu).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+TEST(Calibration, ReadsAGoodCameraExactly) {
+  EXPECT_EQ(errorOf(kGoodCam), "");
+  TempDir d;
+  writeFile(d.file("c.yaml"), kGoodCam);
+  const auto cams = loadKalibrCamchain(d.file("c.yaml"));
+  ASSERT_EQ(cams.size(), 1u);
+  EXPECT_DOUBLE_EQ(cams[0].time_shift_s, 0.002);
+  EXPECT_DOUBLE_EQ(cams[0].T_C_I.translation().x(), 0.1);
+  EXPECT_EQ(cams[0].intrinsics.coeffs.size(), 4u);
+}
+
+TEST(Calibration, NonOrthonormalRotationNamesTheKeyAndLine) {
+  const std::string e = errorOf(replaced(kGoodCam, "- [0, 1, 0, 0]", "- [0, 1.01, 0, 0]"));
+  EXPECT_NE(e.find(":3:3: error: 'cam0.T_cam_imu': rotation is not orthonormal"), std::string::npos) << e;
+  const std::string refl = errorOf(replaced(kGoodCam, "- [0, 0, 1, 0]\n", "- [0, 0, -1, 0]\n"));
+  EXPECT_NE(refl.find("determinant -1"), std::string::npos) << refl;
+}
+
+TEST(Calibration, ChecksFocalLengthsModelsAndCoefficientCounts) {
+  EXPECT_NE(errorOf(replaced(kGoodCam, "[400, 400, 320, 240]", "[-400, 400, 320, 240]")).find("'cam0.intrinsics': focal lengths must be positive"), std::string::npos);
+  const std::string m = errorOf(replaced(kGoodCam, "radtan", "radtann"));
+  EXPECT_NE(m.find(":8:21: error: 'cam0.distortion_model': unknown distortion model 'radtann' (did you mean 'radtan'?)"), std::string::npos) << m;
+  EXPECT_NE(errorOf(replaced(kGoodCam, "[0.1, -0.01, 0.001, 0.0]", "[0.1, -0.01]")).find("2 coefficients do not fit the radtan model"), std::string::npos);
+  EXPECT_NE(errorOf(replaced(kGoodCam, "  intrinsics: [400, 400, 320, 240]\n", "")).find("'cam0': missing key 'intrinsics'"), std::string::npos);
+  EXPECT_NE(errorOf(replaced(kGoodCam, "- [0, 0, 0, 1]", "- [0, 0, 1, 1]")).find("last row must be [0, 0, 0, 1]"), std::string::npos);
+  EXPECT_NE(errorOf(replaced(kGoodCam, "[640, 480]", "[640]")).find("'cam0.resolution': expected [width, height]"), std::string::npos);
+  EXPECT_NE(errorOf(std::string(kGoodCam) + "cam2: {}\n").find("'cam2': unexpected key"), std::string::npos);
+}
+
+TEST(Calibration, MissingAndMalformedFilesAreNamed) {
+  TempDir d;
+  try {
+    loadKalibrCamchain(d.file("absent.yaml"));
+    FAIL() << "no error for a missing file";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("absent.yaml: error: cannot open the file"), std::string::npos) << e.what();
+  }
+  EXPECT_NE(errorOf("cam0: [1, 2\n").find("malformed YAML"), std::string::npos);
+  writeFile(d.file("li.yaml"), "T_imu_lidar: [1, 0, 0]\n");
+  try {
+    loadLidarImuExtrinsic(d.file("li.yaml"));
+    FAIL() << "no error for a short matrix";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("li.yaml:1:14: error: 'T_imu_lidar': expected a 4x4 matrix"), std::string::npos) << e.what();
+  }
+}

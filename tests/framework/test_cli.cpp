@@ -1,0 +1,110 @@
+// The semesh command's behaviour as a user sees it: exit codes and messages.
+#include <csignal>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "test_support.hpp"
+
+using semesh::test::runCommand;
+using semesh::test::TempDir;
+using semesh::test::writeFile;
+
+namespace {
+
+std::string cli(const std::string& args) {
+  return std::string("SEMESH_PLUGIN_PATH='") + SEMESH_TEST_PLUGIN_DIR + "' '" + SEMESH_CLI + "' " + args;
+}
+
+const char* kPipeline =
+    "name: cli-test\n"
+    "source: {plugin: test_source, scans: 4}\n"
+    "odometry: {plugin: test_odometry}\n"
+    "exporters: [{plugin: test_exporter}]\n";
+
+}  // namespace
+
+TEST(Cli, UsageAndUnknownCommandsExitWithTwo) {
+  EXPECT_EQ(runCommand(cli("")).exit_code, 2);
+  const auto help = runCommand(cli("--help"));
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.output.find("run PIPELINE.yaml [--set stage.key=value]"), std::string::npos);
+  const auto bad = runCommand(cli("frobnicate"));
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("unknown command 'frobnicate'"), std::string::npos);
+  EXPECT_EQ(runCommand(cli("run")).exit_code, 2);
+  EXPECT_EQ(runCommand(cli("run p.yaml --bogus")).exit_code, 2);
+}
+
+TEST(Cli, PluginsListsEveryStageAndOnePluginsParameters) {
+  const auto all = runCommand(cli("plugins"));
+  EXPECT_EQ(all.exit_code, 0);
+  EXPECT_NE(all.output.find("data source ('source'):"), std::string::npos) << all.output;
+  EXPECT_NE(all.output.find("test_source - synthetic events for framework tests"), std::string::npos) << all.output;
+  EXPECT_NE(all.output.find("test_wrong_abi"), std::string::npos) << all.output;  // listed as unusable
+  const auto one = runCommand(cli("plugins test_source"));
+  EXPECT_EQ(one.exit_code, 0);
+  EXPECT_NE(one.output.find("scans (int) = 5  range [0"), std::string::npos) << one.output;
+  EXPECT_NE(one.output.find("number of LiDAR scans"), std::string::npos) << one.output;
+  const auto none = runCommand(cli("plugins test_sourc"));
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_NE(none.output.find("did you mean 'test_source'"), std::string::npos) << none.output;
+}
+
+TEST(Cli, ValidateAcceptsAGoodPipelineAndNamesATypo) {
+  TempDir d;
+  writeFile(d.file("good.yaml"), kPipeline);
+  const auto ok = runCommand(cli("validate " + d.file("good.yaml")));
+  EXPECT_EQ(ok.exit_code, 0) << ok.output;
+  EXPECT_NE(ok.output.find(": ok"), std::string::npos);
+  writeFile(d.file("typo.yaml"), "name: x\nsource:\n  plugin: test_source\n  scns: 4\nodometry: {plugin: test_odometry}\n");
+  const auto typo = runCommand(cli("validate " + d.file("typo.yaml")));
+  EXPECT_EQ(typo.exit_code, 2);
+  EXPECT_NE(typo.output.find(d.file("typo.yaml") + ":4:9: error: unknown key 'source.scns' (did you mean 'scans'?)"), std::string::npos)
+      << typo.output;
+  const auto set = runCommand(cli("validate " + d.file("good.yaml") + " --set source.scans=-1"));
+  EXPECT_EQ(set.exit_code, 2);
+  EXPECT_NE(set.output.find("--set source.scans=-1"), std::string::npos) << set.output;
+}
+
+TEST(Cli, RunSucceedsFailsOnBadDataAndWritesTheReport) {
+  TempDir d;
+  writeFile(d.file("p.yaml"), kPipeline);
+  const auto ok = runCommand(cli("run " + d.file("p.yaml") + " --out " + d.file("out")));
+  EXPECT_EQ(ok.exit_code, 0) << ok.output;
+  EXPECT_NE(ok.output.find("real-time factor"), std::string::npos) << ok.output;
+  EXPECT_TRUE(boost::filesystem::exists(d.file("out/report.json")));
+  const auto bad = runCommand(cli("run " + d.file("p.yaml") + " --out " + d.file("bad") + " --set source.fail_at_scan=2"));
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("simulated unreadable message at scan 2"), std::string::npos) << bad.output;
+  EXPECT_TRUE(boost::filesystem::exists(d.file("bad/test_export.txt")));
+}
+
+TEST(Cli, CtrlCFinishesTheScanExportsAndExitsNonZero) {
+  TempDir d;
+  writeFile(d.file("p.yaml"), kPipeline);
+  const std::string out = d.file("out");
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    setenv("SEMESH_PLUGIN_PATH", SEMESH_TEST_PLUGIN_DIR, 1);
+    const std::string file = d.file("p.yaml");
+    execl(SEMESH_CLI, SEMESH_CLI, "run", file.c_str(), "--out", out.c_str(), "--quiet", "--set", "source.scans=200",
+          "--set", "source.sleep_ms=50", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  const std::string exported = semesh::test::readFile(out + "/test_export.txt");
+  EXPECT_EQ(exported.rfind("poses ", 0), 0u) << exported;
+  EXPECT_NE(exported, "poses 200\n");
+  EXPECT_NE(semesh::test::readFile(out + "/report.json").find("\"interrupted\": true"), std::string::npos);
+}

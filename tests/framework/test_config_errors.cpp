@@ -1,0 +1,150 @@
+// One test per kind of configuration error: each message must name the file, the line
+// and the key, as a user needs to fix it.
+#include <gtest/gtest.h>
+
+#include "semesh/pipeline.hpp"
+#include "test_support.hpp"
+
+using namespace semesh;
+using semesh::test::TempDir;
+using semesh::test::writeFile;
+
+namespace {
+
+const PluginRegistry& registry() {
+  static const PluginRegistry r({SEMESH_TEST_PLUGIN_DIR});
+  return r;
+}
+
+/// Loads and builds a pipeline from `yaml`; returns the error text ("" when it is valid).
+std::string buildError(const std::string& yaml, const std::vector<std::string>& overrides = {},
+                       std::string* file_out = nullptr) {
+  static TempDir dir;
+  static int n = 0;
+  const std::string file = dir.file("pipeline" + std::to_string(n++) + ".yaml");
+  writeFile(file, yaml);
+  if (file_out) *file_out = file;
+  try {
+    const PipelineConfig cfg = loadPipelineConfig(file, overrides);
+    buildPipeline(cfg, registry(), "");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+const std::string kValid =
+    "name: t\n"
+    "source: {plugin: test_source, scans: 3}\n"
+    "odometry: {plugin: test_odometry}\n";
+
+void expectHas(const std::string& text, const std::string& part) {
+  EXPECT_NE(text.find(part), std::string::npos) << "expected '" << part << "' in:\n" << text;
+}
+
+}  // namespace
+
+TEST(ConfigErrors, ValidPipelineBuilds) { EXPECT_EQ(buildError(kValid), ""); }
+
+TEST(ConfigErrors, UnknownPluginListsClosestAndAvailable) {
+  std::string file;
+  const std::string e = buildError("source: {plugin: test_source}\nodometry:\n  plugin: test_odometr\n", {}, &file);
+  expectHas(e, file + ":3:11: error: unknown plugin 'test_odometr'");
+  expectHas(e, "did you mean 'test_odometry'");
+  expectHas(e, "available odometry plugins: test_odometry");
+}
+
+TEST(ConfigErrors, UnknownKeySuggestsTheRightOne) {
+  std::string file;
+  const std::string e = buildError("odometry: {plugin: test_odometry}\nsource:\n  plugin: test_source\n  scanz: 3\n", {}, &file);
+  expectHas(e, file + ":4:10: error: unknown key 'source.scanz'");
+  expectHas(e, "did you mean 'scans'");
+}
+
+TEST(ConfigErrors, MissingRequiredKey) {
+  std::string file;
+  const std::string e = buildError(kValid + "observers:\n  - plugin: test_observer\n", {}, &file);
+  expectHas(e, file + ":5:5: error: missing required key 'observers[0].file'");
+}
+
+TEST(ConfigErrors, WrongType) {
+  std::string file;
+  const std::string e = buildError("source:\n  plugin: test_source\n  scans: many\nodometry: {plugin: test_odometry}\n", {}, &file);
+  expectHas(e, file + ":3:10: error: 'source.scans': wrong type: expected int, got 'many'");
+}
+
+TEST(ConfigErrors, ValueOutOfRange) {
+  std::string file;
+  const std::string e = buildError("source:\n  plugin: test_source\n  scans: -4\nodometry: {plugin: test_odometry}\n", {}, &file);
+  expectHas(e, file + ":3:10: error: 'source.scans': value -4 is out of range [0, 100000]");
+}
+
+TEST(ConfigErrors, ValueNotAmongChoices) {
+  const std::string e = buildError("source: {plugin: test_source, mode: plain}\nodometry: {plugin: test_odometry}\n");
+  expectHas(e, "'source.mode': value 'plain' is not one of plane, box (did you mean 'plane'?)");
+}
+
+TEST(ConfigErrors, AbiMismatch) {
+  std::string file;
+  const std::string e = buildError(kValid + "observers: [{plugin: test_wrong_abi}]\n", {}, &file);
+  expectHas(e, file + ":4:22: error: plugin 'test_wrong_abi'");
+  expectHas(e, "ABI mismatch, built for plugin ABI 0, this semesh has ABI " + std::to_string(kPluginAbiVersion));
+}
+
+TEST(ConfigErrors, PluginOfTheWrongStageKind) {
+  std::string file;
+  const std::string e = buildError(kValid + "integrator:\n  plugin: test_source\n", {}, &file);
+  expectHas(e, file + ":5:11: error: plugin 'test_source' is a data source plugin, but this stage needs a integrator plugin");
+  expectHas(e, "belongs under 'source'");
+}
+
+TEST(ConfigErrors, PluginWhoseObjectIsNotWhatItDeclares) {
+  const std::string e = buildError(kValid + "integrator: {plugin: test_liar}\n");
+  expectHas(e, "declares itself a integrator but its object does not implement that interface");
+}
+
+TEST(ConfigErrors, MalformedYamlNamesThePosition) {
+  std::string file;
+  const std::string e = buildError("source: {plugin: test_source\nodometry: [\n", {}, &file);
+  expectHas(e, file + ":");
+  expectHas(e, "malformed YAML");
+}
+
+TEST(ConfigErrors, UnknownTopLevelKey) {
+  std::string file;
+  const std::string e = buildError(kValid + "integrater: {plugin: x}\n", {}, &file);
+  expectHas(e, file + ":4:1: error: unknown top-level key 'integrater' (did you mean 'integrator'?)");
+}
+
+TEST(ConfigErrors, MissingStagesAndPluginKey) {
+  expectHas(buildError("odometry: {plugin: test_odometry}\n"), "the pipeline has no enabled 'source' stage");
+  std::string file;
+  const std::string e = buildError("source: {scans: 3}\nodometry: {plugin: test_odometry}\n", {}, &file);
+  expectHas(e, file + ":1:9: error: missing required key 'source.plugin'");
+  expectHas(buildError(kValid + "mesher: {plugin: x}\n"), "'mesher' needs an enabled 'integrator' stage");
+}
+
+TEST(ConfigErrors, StageGivenTwice) {
+  std::string file;
+  const std::string e = buildError(kValid + "source: {plugin: test_source}\n", {}, &file);
+  expectHas(e, file + ":4:1: error: 'source' is given twice");
+}
+
+TEST(ConfigErrors, BadStageShapes) {
+  expectHas(buildError(kValid + "exporters: {plugin: test_exporter}\n"), "'exporters': expected a list of stages");
+  expectHas(buildError("source: test_source\nodometry: {plugin: test_odometry}\n"), "'source': expected a mapping");
+  expectHas(buildError(kValid + "run: {queue_dept: 3}\n"), "unknown key 'run.queue_dept' (did you mean 'queue_depth'?)");
+}
+
+TEST(ConfigErrors, OverridesApplyAndTheirErrorsNameTheCommandLine) {
+  EXPECT_EQ(buildError(kValid, {"source.scans=7", "odometry.speed=2.5"}), "");
+  expectHas(buildError(kValid, {"source.scans=abc"}), "command line (--set source.scans=abc): error: 'source.scans': wrong type");
+  expectHas(buildError(kValid, {"integrater.voxel_size=0.1"}), "unknown stage 'integrater' (did you mean 'integrator'?)");
+  expectHas(buildError(kValid, {"source.scanz=2"}), "unknown key 'source.scanz' (did you mean 'scans'?)");
+  expectHas(buildError(kValid, {"novalue"}), "an override has the form stage.key=value");
+  expectHas(buildError(kValid + "exporters: [{plugin: test_exporter}]\n", {"exporters.test_exportr.file=x"}),
+            "no entry with plugin 'test_exportr' in 'exporters' (did you mean 'test_exporter'?)");
+  EXPECT_EQ(buildError(kValid + "exporters: [{plugin: test_exporter}]\n", {"exporters.0.file=x.txt"}), "");
+  EXPECT_EQ(buildError(kValid + "exporters: [{plugin: test_exporter}]\n", {"exporters.test_exporter.enabled=false"}), "");
+  expectHas(buildError(kValid, {"odometry.plugin=test_odometr"}), "unknown plugin 'test_odometr'");
+}

@@ -1,0 +1,145 @@
+// The runner: timestamp order, camera buffering, bad points, interrupts, failures.
+#include <atomic>
+#include <chrono>
+#include <thread>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "semesh/pipeline.hpp"
+#include "test_support.hpp"
+
+using namespace semesh;
+using semesh::test::readFile;
+using semesh::test::TempDir;
+using semesh::test::writeFile;
+
+namespace {
+
+struct PipelineRun {
+  TempDir dir;
+  std::string out;
+  RunResult result;
+  std::string error;
+  nlohmann::json report;
+
+  void go(const std::string& extra_yaml, const std::vector<std::string>& overrides = {},
+          const std::atomic<bool>* interrupt = nullptr) {
+    const std::string file = dir.file("p.yaml");
+    writeFile(file, "name: runner-test\n"
+                    "source: {plugin: test_source, scans: 6, points: 50}\n"
+                    "odometry: {plugin: test_odometry, log: odo.log}\n"
+                    "exporters: [{plugin: test_exporter}]\n"
+                    "observers: [{plugin: test_observer, file: seen.txt}]\n" +
+                        extra_yaml);
+    out = dir.file("out");
+    static const PluginRegistry registry({SEMESH_TEST_PLUGIN_DIR});
+    Pipeline p = buildPipeline(loadPipelineConfig(file, overrides), registry, out);
+    RunOptions opt;
+    opt.out_dir = out;
+    opt.progress_on_terminal = false;
+    opt.interrupt = interrupt;
+    try {
+      runPipeline(p, opt, result);
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+    report = nlohmann::json::parse(readFile(out + "/report.json"));
+  }
+  std::vector<std::string> lines(const std::string& name) const {
+    std::vector<std::string> v;
+    std::istringstream in(readFile(dir.file(name)));
+    for (std::string l; std::getline(in, l);) v.push_back(l);
+    return v;
+  }
+};
+
+}  // namespace
+
+TEST(Pipeline, RunsEveryScanAndWritesReportAndTrajectory) {
+  PipelineRun r;
+  r.go("");
+  EXPECT_EQ(r.error, "");
+  EXPECT_EQ(r.result.scans_processed, 6u);
+  EXPECT_FALSE(r.result.interrupted);
+  EXPECT_EQ(r.report["scans"], 6);
+  EXPECT_EQ(r.report["points"], 300);
+  EXPECT_GT(r.report["peak_rss_bytes"].get<double>(), 0);
+  EXPECT_NEAR(r.report["recording_seconds"].get<double>(), 0.65, 0.011);  // IMU from 0.95 s to 1.6 s
+  EXPECT_TRUE(r.report["stages"].contains("source"));
+  EXPECT_EQ(r.report["stages"]["source"]["plugin"], "test_source");
+  EXPECT_EQ(readFile(r.out + "/test_export.txt"), "poses 6\n");
+  const std::string traj = readFile(r.out + "/trajectory.tum");
+  EXPECT_EQ(std::count(traj.begin(), traj.end(), '\n'), 7);  // header + one line per scan
+}
+
+TEST(Pipeline, BuffersCameraFramesUntilTheScansAroundThemAreProcessed) {
+  PipelineRun r;
+  r.go("");
+  const auto seen = r.lines("seen.txt");
+  ASSERT_EQ(seen.size(), 6u);
+  for (std::size_t k = 0; k < seen.size(); ++k) {
+    std::istringstream in(seen[k]);
+    std::string head;
+    in >> head;
+    const Timestamp scan_begin = kNsPerSecond + static_cast<Timestamp>(k) * 100000000LL;
+    std::vector<Timestamp> frames;
+    for (Timestamp t; in >> t;) frames.push_back(t);
+    // The frame taken mid-scan is there, and so is the next one that arrived after the scan.
+    EXPECT_NE(std::find(frames.begin(), frames.end(), scan_begin + 50000000), frames.end()) << seen[k];
+    if (k + 1 < seen.size()) {
+      EXPECT_NE(std::find(frames.begin(), frames.end(), scan_begin + 150000000), frames.end()) << seen[k];
+    }
+    for (Timestamp t : frames) {
+      EXPECT_GE(t, scan_begin - 100000000);
+      EXPECT_LE(t, scan_begin + 99000000 + 100000000);
+    }
+  }
+}
+
+TEST(Pipeline, RestoresTimestampOrderWithinTheReorderWindow) {
+  PipelineRun sorted;
+  sorted.go("", {"source.swap_pairs=true"});
+  EXPECT_EQ(sorted.report["counters"].value("pipeline.events_out_of_order", 0), 0);
+  EXPECT_EQ(sorted.result.scans_processed, 6u);
+  EXPECT_NE(sorted.lines("odo.log").back().find("imu_ooo 0"), std::string::npos);
+
+  PipelineRun unsorted;
+  unsorted.go("run: {reorder_window: 0}\n", {"source.swap_pairs=true"});
+  EXPECT_GT(unsorted.report["counters"].value("pipeline.events_out_of_order", 0), 0);
+  EXPECT_GT(unsorted.report["counters"].value("pipeline.imu_out_of_order_skipped", 0), 0);
+  EXPECT_NE(unsorted.lines("odo.log").back().find("imu_ooo 0"), std::string::npos);  // never passed on
+}
+
+TEST(Pipeline, DropsAndCountsNonFinitePoints) {
+  PipelineRun r;
+  r.go("", {"source.nan_points=3"});
+  EXPECT_EQ(r.report["counters"]["pipeline.points_dropped_nonfinite"], 18);
+  EXPECT_NE(r.lines("odo.log").front().find("points 50 "), std::string::npos);
+}
+
+TEST(Pipeline, InterruptFinishesTheScanAndExportsWhatExists) {
+  std::atomic<bool> stop{false};
+  std::thread trigger([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    stop = true;
+  });
+  PipelineRun r;
+  r.go("", {"source.scans=200", "source.sleep_ms=20"}, &stop);
+  trigger.join();
+  EXPECT_TRUE(r.result.interrupted);
+  EXPECT_GT(r.result.scans_processed, 0u);
+  EXPECT_LT(r.result.scans_processed, 200u);
+  // Every scan that was processed reached the exporters; nothing half-done was lost.
+  EXPECT_EQ(readFile(r.out + "/test_export.txt"), "poses " + std::to_string(r.result.scans_processed) + "\n");
+  EXPECT_TRUE(r.report["interrupted"].get<bool>());
+}
+
+TEST(Pipeline, ReaderFailureStillExportsAndIsReported) {
+  PipelineRun r;
+  r.go("", {"source.fail_at_scan=3"});
+  EXPECT_NE(r.error.find("simulated unreadable message at scan 3"), std::string::npos) << r.error;
+  EXPECT_EQ(readFile(r.out + "/test_export.txt"), "poses 3\n");
+  EXPECT_TRUE(r.report["failed"].get<bool>());
+}

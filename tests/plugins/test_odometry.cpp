@@ -1,0 +1,52 @@
+// Test odometry: the platform moves along +x at `speed` m/s; records what it was given.
+#include <fstream>
+
+#include "semesh/plugin.hpp"
+
+namespace {
+
+using namespace semesh;
+
+class TestOdometry : public Odometry {
+ public:
+  explicit TestOdometry(const StageInit& init)
+      : speed_(init.params.getDouble("speed")), log_(init.params.getPath("log")) {}
+  void addImu(const ImuSample& imu) override {
+    if (imu.stamp < last_imu_) ++imu_out_of_order_;
+    last_imu_ = imu.stamp;
+    ++imu_count_;
+  }
+  bool processScan(const LidarScan& scan, OdometryOutput& out) override {
+    std::int32_t last = 0;
+    for (const auto& p : scan.cloud->points) last = std::max(last, p.t_ns);
+    out.stamp = scan.stamp + last;
+    out.T_W_I = *poseAt(out.stamp);
+    out.deskewed = scan.cloud;
+    if (!log_.empty()) {
+      std::ofstream f(log_, std::ios::app);
+      f << "scan " << scan.stamp << " points " << scan.cloud->size() << " imu " << imu_count_ << " imu_ooo "
+        << imu_out_of_order_ << "\n";
+    }
+    return true;
+  }
+  std::optional<Eigen::Isometry3d> poseAt(Timestamp t) const override {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation().x() = speed_ * toSeconds(t);
+    return T;
+  }
+
+ private:
+  double speed_;
+  std::string log_;
+  Timestamp last_imu_ = 0;
+  int imu_count_ = 0, imu_out_of_order_ = 0;
+};
+
+std::vector<ParamSpec> schema() {
+  return {ParamSpec::real("speed", 1.0, "platform speed along x, m/s").range(-100, 100),
+          ParamSpec::path("log", "", "append one line per scan to this file (empty: no log)")};
+}
+
+}  // namespace
+
+SEMESH_PLUGIN(TestOdometry, "test_odometry", semesh::StageKind::Odometry, "constant-velocity poses for framework tests", schema)
