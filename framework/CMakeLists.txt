@@ -1,5 +1,6 @@
 add_library(semesh SHARED
   src/calibration.cpp
+  src/class_table.cpp
   src/config.cpp
   src/errors.cpp
   src/event_reader.cpp
@@ -7,6 +8,7 @@ add_library(semesh SHARED
   src/params.cpp
   src/pipeline_build.cpp
   src/pipeline_run.cpp
+  src/ply.cpp
   src/plugin_registry.cpp
   src/progress.cpp
   src/report.cpp
@@ -29,18 +31,7 @@ target_compile_definitions(semesh PRIVATE
 set_target_properties(semesh PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 semesh_set_warnings(semesh)
 
-add_executable(semesh_cli
-  cli/main.cpp
-  cli/cmd_plugins.cpp
-  cli/cmd_run.cpp
-)
-set_target_properties(semesh_cli PROPERTIES OUTPUT_NAME semesh)
-target_link_libraries(semesh_cli PRIVATE semesh)
-target_compile_definitions(semesh_cli PRIVATE SEMESH_VERSION_STRING="${PROJECT_VERSION}")
-semesh_set_warnings(semesh_cli)
-
 install(TARGETS semesh EXPORT semeshTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(TARGETS semesh_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/semesh DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -17,5 +17,6 @@ using Args = std::vector<std::string>;
 int cmdRun(const Args& args);
 int cmdValidate(const Args& args);
 int cmdPlugins(const Args& args);
+int cmdSim(const Args& args);
 
 }  // namespace semesh::cli

@@ -18,6 +18,8 @@ const char* kUsageText =
     "  validate PIPELINE.yaml [--set stage.key=value]...\n"
     "                        check a pipeline as 'run' would, without running it\n"
     "  plugins [NAME]        list plugins by stage, or one plugin's parameters\n"
+    "  sim [--duration S] [--seed N] [--out DIR] [...]\n"
+    "                        write a simulated recording with exact ground truth (--help)\n"
     "\n"
     "exit codes: 0 ok, 1 run failed (bad data, I/O), 2 bad command line or config, 130 interrupted\n";
 
@@ -35,6 +37,7 @@ int main(int argc, char** argv) {
     if (cmd == "run") return cmdRun(args);
     if (cmd == "validate") return cmdValidate(args);
     if (cmd == "plugins") return cmdPlugins(args);
+    if (cmd == "sim") return cmdSim(args);
     if (cmd == "--help" || cmd == "-h" || cmd == "help") {
       std::fputs(kUsageText, stdout);
       return kOk;

@@ -22,7 +22,7 @@ std::vector<const StageConfig*> PipelineConfig::stagesOf(StageKind kind) const {
 
 namespace {
 
-const std::vector<std::string> kTopLevelKeys{"name", "description", "calibration", "run"};
+const std::vector<std::string> kTopLevelKeys{"name", "description", "calibration", "classes", "run"};
 const std::vector<std::string> kCalibrationKeys{"camchain", "lidar_imu"};
 const std::vector<std::string> kRunKeys{"queue_depth", "camera_window", "reorder_window", "log_interval"};
 
@@ -71,6 +71,9 @@ class ConfigReader {
         cfg.name = scalar(kv.second, key);
       } else if (key == "description") {
         cfg.description = scalar(kv.second, key);
+      } else if (key == "classes") {
+        const std::string spec = scalar(kv.second, key);
+        cfg.classes = spec == "ade20k" ? spec : resolvePath(spec, base_dir_);
       } else if (key == "calibration") {
         readCalibration(kv.second, cfg);
       } else if (key == "run") {
@@ -212,6 +215,10 @@ void applyOverride(const std::string& text, PipelineConfig& cfg) {
   StageKind kind;
   if (head == "name" && parts.size() == 1) {
     cfg.name = rhs;
+    return;
+  }
+  if (head == "classes" && parts.size() == 1) {
+    cfg.classes = rhs == "ade20k" ? rhs : resolvePath(rhs, cwd);
     return;
   }
   if (head == "calibration" && parts.size() == 2) {

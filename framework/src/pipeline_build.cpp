@@ -11,12 +11,12 @@ SourceLocation fileStart(const PipelineConfig& c) { return SourceLocation{c.file
 /// Constructs one stage of interface type T from its config.
 template <typename T>
 std::unique_ptr<T> construct(const StageConfig& sc, const PluginRegistry& registry, const Calibration& calib,
-                             const std::string& out_dir, nlohmann::json& description) {
+                             const ClassTable& classes, const std::string& out_dir, nlohmann::json& description) {
   const PluginInfo& info = registry.require(sc.plugin, sc.kind, sc.plugin_where.file.empty() ? sc.where : sc.plugin_where);
   const ParamSet params = ParamSet::validate(info.schema, sc.params, sc.path, sc.where);
   std::unique_ptr<Stage> stage;
   try {
-    stage = info.descriptor->create(StageInit{params, calib, out_dir});
+    stage = info.descriptor->create(StageInit{params, calib, classes, out_dir});
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
@@ -34,17 +34,19 @@ std::unique_ptr<T> construct(const StageConfig& sc, const PluginRegistry& regist
 
 template <typename T>
 std::unique_ptr<T> single(const PipelineConfig& cfg, StageKind kind, const PluginRegistry& registry,
-                          const Calibration& calib, const std::string& out_dir, nlohmann::json& description) {
+                          const Calibration& calib, const ClassTable& classes, const std::string& out_dir,
+                          nlohmann::json& description) {
   const auto stages = cfg.stagesOf(kind);
   if (stages.empty()) return nullptr;
-  return construct<T>(*stages.front(), registry, calib, out_dir, description);
+  return construct<T>(*stages.front(), registry, calib, classes, out_dir, description);
 }
 
 template <typename T>
 std::vector<std::unique_ptr<T>> many(const PipelineConfig& cfg, StageKind kind, const PluginRegistry& registry,
-                                     const Calibration& calib, const std::string& out_dir, nlohmann::json& description) {
+                                     const Calibration& calib, const ClassTable& classes, const std::string& out_dir,
+                                     nlohmann::json& description) {
   std::vector<std::unique_ptr<T>> out;
-  for (const auto* sc : cfg.stagesOf(kind)) out.push_back(construct<T>(*sc, registry, calib, out_dir, description));
+  for (const auto* sc : cfg.stagesOf(kind)) out.push_back(construct<T>(*sc, registry, calib, classes, out_dir, description));
   return out;
 }
 
@@ -68,17 +70,18 @@ Pipeline buildPipeline(const PipelineConfig& config, const PluginRegistry& regis
                       "'filters' act inside the label transfer: add an enabled 'transfer' stage or disable the filters");
 
   p.calibration = loadCalibration(config.camchain_file, config.lidar_imu_file);
+  p.classes = ClassTable::fromSpec(config.classes);
   nlohmann::json d = nlohmann::json::object();
-  p.source = single<DataSource>(config, StageKind::DataSource, registry, p.calibration, out_dir, d);
-  p.odometry = single<Odometry>(config, StageKind::Odometry, registry, p.calibration, out_dir, d);
-  p.masks = single<MaskSource>(config, StageKind::MaskSource, registry, p.calibration, out_dir, d);
-  p.filters = many<ProjectionFilter>(config, StageKind::ProjectionFilter, registry, p.calibration, out_dir, d);
-  p.transfer = single<LabelTransfer>(config, StageKind::LabelTransfer, registry, p.calibration, out_dir, d);
-  p.integrator = single<Integrator>(config, StageKind::Integrator, registry, p.calibration, out_dir, d);
-  p.uncertainty = single<Uncertainty>(config, StageKind::Uncertainty, registry, p.calibration, out_dir, d);
-  p.mesher = single<Mesher>(config, StageKind::Mesher, registry, p.calibration, out_dir, d);
-  p.exporters = many<Exporter>(config, StageKind::Exporter, registry, p.calibration, out_dir, d);
-  p.observers = many<Observer>(config, StageKind::Observer, registry, p.calibration, out_dir, d);
+  p.source = single<DataSource>(config, StageKind::DataSource, registry, p.calibration, p.classes, out_dir, d);
+  p.odometry = single<Odometry>(config, StageKind::Odometry, registry, p.calibration, p.classes, out_dir, d);
+  p.masks = single<MaskSource>(config, StageKind::MaskSource, registry, p.calibration, p.classes, out_dir, d);
+  p.filters = many<ProjectionFilter>(config, StageKind::ProjectionFilter, registry, p.calibration, p.classes, out_dir, d);
+  p.transfer = single<LabelTransfer>(config, StageKind::LabelTransfer, registry, p.calibration, p.classes, out_dir, d);
+  p.integrator = single<Integrator>(config, StageKind::Integrator, registry, p.calibration, p.classes, out_dir, d);
+  p.uncertainty = single<Uncertainty>(config, StageKind::Uncertainty, registry, p.calibration, p.classes, out_dir, d);
+  p.mesher = single<Mesher>(config, StageKind::Mesher, registry, p.calibration, p.classes, out_dir, d);
+  p.exporters = many<Exporter>(config, StageKind::Exporter, registry, p.calibration, p.classes, out_dir, d);
+  p.observers = many<Observer>(config, StageKind::Observer, registry, p.calibration, p.classes, out_dir, d);
   p.description = d;
   return p;
 }

@@ -29,7 +29,8 @@ TEST(Plugins, CreatesAWorkingStageFromTheDescriptor) {
   const PluginInfo& info = r.require("test_source", StageKind::DataSource, SourceLocation{"x", 1, 1, ""});
   const ParamSet params = ParamSet::validate(info.schema, {}, "source", SourceLocation{});
   Calibration calib;
-  auto stage = info.descriptor->create(StageInit{params, calib, ""});
+  const ClassTable classes = ClassTable::ade20k();
+  auto stage = info.descriptor->create(StageInit{params, calib, classes, ""});
   auto* source = dynamic_cast<DataSource*>(stage.get());
   ASSERT_NE(source, nullptr);
   SensorEvent e;

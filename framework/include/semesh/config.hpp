@@ -3,6 +3,7 @@
 //
 //   name: demo
 //   calibration: {camchain: camchain.yaml, lidar_imu: lidar_imu.yaml}
+//   classes: ade20k                  # or a class-table file (see class_table.hpp)
 //   run: {queue_depth: 64, camera_window: 0.1}
 //   source:     {plugin: rosbag, path: recording.bag}
 //   odometry:   {plugin: lio}
@@ -47,6 +48,7 @@ struct PipelineConfig {
   std::string description;
   std::string camchain_file;   ///< resolved path, "" when none
   std::string lidar_imu_file;  ///< resolved path, "" when none
+  std::string classes = "ade20k";  ///< "ade20k" or a resolved class-table file
   RunSettings run;
   std::vector<StageConfig> stages;  ///< in pipeline order; list stages in list order
 

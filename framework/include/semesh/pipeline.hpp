@@ -19,6 +19,7 @@ namespace semesh {
 struct Pipeline {
   PipelineConfig config;
   Calibration calibration;
+  ClassTable classes;
   std::unique_ptr<DataSource> source;
   std::unique_ptr<Odometry> odometry;
   std::unique_ptr<MaskSource> masks;

@@ -12,6 +12,7 @@
 #include <opencv2/core.hpp>
 
 #include "semesh/calibration.hpp"
+#include "semesh/class_table.hpp"
 #include "semesh/export.hpp"
 #include "semesh/mesh.hpp"
 #include "semesh/messages.hpp"
@@ -44,6 +45,7 @@ SEMESH_API const std::vector<StageKind>& allStageKinds();
 struct StageInit {
   const ParamSet& params;
   const Calibration& calibration;
+  const ClassTable& classes;
   std::string out_dir;  ///< the run's output folder (may be empty for `validate`)
 };
 
