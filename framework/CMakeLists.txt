@@ -9,12 +9,15 @@ add_library(semesh SHARED
   src/pipeline_build.cpp
   src/pipeline_run.cpp
   src/ply.cpp
+  src/point_fields.cpp
   src/plugin_registry.cpp
   src/progress.cpp
   src/report.cpp
   src/scan_processor.cpp
   src/stages.cpp
+  src/stamped_files.cpp
   src/text_match.cpp
+  src/trajectory.cpp
   src/yaml_file.cpp
 )
 add_library(semesh::semesh ALIAS semesh)

@@ -65,15 +65,15 @@ void RecordingWriter::writeScan(const SimulatedScan& s) {
     f.count = 1;
     m.fields.push_back(f);
   };
-  field("x", 0, rosio::FLOAT32);
-  field("y", 4, rosio::FLOAT32);
-  field("z", 8, rosio::FLOAT32);
-  field("intensity", 16, rosio::FLOAT32);
-  field("t", 20, rosio::UINT32);
-  field("reflectivity", 24, rosio::UINT16);
-  field("ring", 26, rosio::UINT8);
-  field("noise", 28, rosio::UINT16);
-  field("range", 32, rosio::UINT32);
+  field("x", 0, FLOAT32);
+  field("y", 4, FLOAT32);
+  field("z", 8, FLOAT32);
+  field("intensity", 16, FLOAT32);
+  field("t", 20, UINT32);
+  field("reflectivity", 24, UINT16);
+  field("ring", 26, UINT8);
+  field("noise", 28, UINT16);
+  field("range", 32, UINT32);
   m.data.assign(static_cast<std::size_t>(m.row_step) * m.height, 0);
   for (int r = 0; r < s.beams; ++r)
     for (int c = 0; c < s.columns; ++c) {

@@ -51,3 +51,9 @@ add_dependencies(test_cli semesh_cli)
 add_test(NAME out_of_tree_plugin
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree_plugin.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR}/examples/custom_plugin)
 set_tests_properties(out_of_tree_plugin PROPERTIES TIMEOUT 900)
+
+# Readers (rosbag, folder, masks, point layouts) and the simulator.
+semesh_add_test(test_io io/test_point_fields.cpp io/test_rosbag_source.cpp io/test_folder_source.cpp io/test_masks.cpp
+  LIBS semesh_sim)
+add_dependencies(test_io semesh_plugin_rosbag semesh_plugin_folder semesh_plugin_coco_panoptic semesh_plugin_label_image)
+semesh_add_test(test_sim sim/test_simulator.cpp LIBS semesh_sim)

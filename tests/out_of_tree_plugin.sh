@@ -17,7 +17,9 @@ echo "$listing"
 grep -q "scan_stats_csv  (observer" <<< "$listing"
 grep -q "file (string) = scan_stats.csv" <<< "$listing"
 # The installed plugins are found from the install prefix, not the build tree.
-"$work/prefix/bin/semesh" plugins | grep -q "$work/prefix/lib/semesh/plugins"
+all=$("$work/prefix/bin/semesh" plugins)
+grep -q "$work/prefix/lib/semesh/plugins" <<< "$all"
+grep -q "rosbag - LiDAR, IMU and camera messages" <<< "$all"
 
 cat > "$work/p.yaml" <<'YAML'
 source: {plugin: test_source, scans: 3}

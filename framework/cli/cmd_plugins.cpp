@@ -1,5 +1,6 @@
 #include <cstdio>
 #include <iostream>
+#include <sstream>
 
 #include "commands.hpp"
 #include "semesh/plugin_registry.hpp"
@@ -8,6 +9,12 @@
 namespace semesh::cli {
 
 namespace {
+
+std::string number(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
 
 void printSchema(const PluginInfo& p) {
   std::cout << p.name << "  (" << stageName(p.kind) << ", pipeline key '" << stageKey(p.kind) << "')\n";
@@ -23,7 +30,7 @@ void printSchema(const PluginInfo& p) {
     if (s.required) std::cout << " required";
     else std::cout << " = " << s.default_yaml;
     if (s.min || s.max)
-      std::cout << "  range [" << (s.min ? std::to_string(*s.min) : "-inf") << ", " << (s.max ? std::to_string(*s.max) : "inf") << "]";
+      std::cout << "  range [" << (s.min ? number(*s.min) : "-inf") << ", " << (s.max ? number(*s.max) : "inf") << "]";
     if (!s.choices.empty()) std::cout << "  one of: " << joinNames(s.choices, "|");
     std::cout << "\n        " << s.doc << "\n";
   }

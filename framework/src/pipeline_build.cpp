@@ -69,19 +69,19 @@ Pipeline buildPipeline(const PipelineConfig& config, const PluginRegistry& regis
     throw ConfigError(config.stagesOf(StageKind::ProjectionFilter).front()->where,
                       "'filters' act inside the label transfer: add an enabled 'transfer' stage or disable the filters");
 
-  p.calibration = loadCalibration(config.camchain_file, config.lidar_imu_file);
-  p.classes = ClassTable::fromSpec(config.classes);
+  p.calibration = std::make_shared<const Calibration>(loadCalibration(config.camchain_file, config.lidar_imu_file));
+  p.classes = std::make_shared<const ClassTable>(ClassTable::fromSpec(config.classes));
   nlohmann::json d = nlohmann::json::object();
-  p.source = single<DataSource>(config, StageKind::DataSource, registry, p.calibration, p.classes, out_dir, d);
-  p.odometry = single<Odometry>(config, StageKind::Odometry, registry, p.calibration, p.classes, out_dir, d);
-  p.masks = single<MaskSource>(config, StageKind::MaskSource, registry, p.calibration, p.classes, out_dir, d);
-  p.filters = many<ProjectionFilter>(config, StageKind::ProjectionFilter, registry, p.calibration, p.classes, out_dir, d);
-  p.transfer = single<LabelTransfer>(config, StageKind::LabelTransfer, registry, p.calibration, p.classes, out_dir, d);
-  p.integrator = single<Integrator>(config, StageKind::Integrator, registry, p.calibration, p.classes, out_dir, d);
-  p.uncertainty = single<Uncertainty>(config, StageKind::Uncertainty, registry, p.calibration, p.classes, out_dir, d);
-  p.mesher = single<Mesher>(config, StageKind::Mesher, registry, p.calibration, p.classes, out_dir, d);
-  p.exporters = many<Exporter>(config, StageKind::Exporter, registry, p.calibration, p.classes, out_dir, d);
-  p.observers = many<Observer>(config, StageKind::Observer, registry, p.calibration, p.classes, out_dir, d);
+  p.source = single<DataSource>(config, StageKind::DataSource, registry, *p.calibration, *p.classes, out_dir, d);
+  p.odometry = single<Odometry>(config, StageKind::Odometry, registry, *p.calibration, *p.classes, out_dir, d);
+  p.masks = single<MaskSource>(config, StageKind::MaskSource, registry, *p.calibration, *p.classes, out_dir, d);
+  p.filters = many<ProjectionFilter>(config, StageKind::ProjectionFilter, registry, *p.calibration, *p.classes, out_dir, d);
+  p.transfer = single<LabelTransfer>(config, StageKind::LabelTransfer, registry, *p.calibration, *p.classes, out_dir, d);
+  p.integrator = single<Integrator>(config, StageKind::Integrator, registry, *p.calibration, *p.classes, out_dir, d);
+  p.uncertainty = single<Uncertainty>(config, StageKind::Uncertainty, registry, *p.calibration, *p.classes, out_dir, d);
+  p.mesher = single<Mesher>(config, StageKind::Mesher, registry, *p.calibration, *p.classes, out_dir, d);
+  p.exporters = many<Exporter>(config, StageKind::Exporter, registry, *p.calibration, *p.classes, out_dir, d);
+  p.observers = many<Observer>(config, StageKind::Observer, registry, *p.calibration, *p.classes, out_dir, d);
   p.description = d;
   return p;
 }

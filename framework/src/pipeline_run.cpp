@@ -17,6 +17,7 @@
 #include "scan_processor.hpp"
 #include "semesh/log.hpp"
 #include "semesh/pipeline.hpp"
+#include "semesh/trajectory.hpp"
 
 namespace semesh {
 
@@ -153,19 +154,6 @@ class Scheduler {
   Timestamp first_stamp_ = 0, last_stamp_ = 0, last_imu_ = 0;
 };
 
-void writeTrajectoryTum(const std::vector<StampedPose>& traj, const std::string& file) {
-  std::ofstream out(file);
-  if (!out) throw DataError(file, "cannot write the trajectory file");
-  out << "# timestamp_s tx ty tz qx qy qz qw  (T_W_I: IMU frame in world, one line per scan)\n";
-  out << std::fixed;
-  for (const auto& p : traj) {
-    const Eigen::Quaterniond q(p.T_W_I.linear());
-    const Eigen::Vector3d t = p.T_W_I.translation();
-    out << std::setprecision(9) << toSeconds(p.stamp) << ' ' << t.x() << ' ' << t.y() << ' ' << t.z() << ' '
-        << q.x() << ' ' << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
-  }
-}
-
 void finishStages(Pipeline& p) {
   auto fin = [](auto& stage) {
     if (stage) stage->finish();
@@ -253,7 +241,7 @@ void runPipeline(Pipeline& p, const RunOptions& options, RunResult& result) {
       StageTimer t(report, "exporters");
       for (auto& e : p.exporters) e->write(in);
     }
-    writeTrajectoryTum(proc.trajectory(), (fs::path(options.out_dir) / "trajectory.tum").string());
+    writeTumTrajectory((fs::path(options.out_dir) / "trajectory.tum").string(), proc.trajectory());
   } catch (...) {
     if (!failure) failure = std::current_exception();
   }

@@ -43,7 +43,7 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
   LabelledCloud labelled;
   if (p_.transfer) {
     StageTimer t(report_, "transfer");
-    TransferInput in{odo, frames, *p_.odometry, p_.calibration, filter_ptrs_};
+    TransferInput in{odo, frames, *p_.odometry, *p_.calibration, filter_ptrs_};
     p_.transfer->transfer(in, labelled);
   } else {
     toUnlabelled(*odo.deskewed, labelled);
@@ -52,7 +52,7 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
   BlockIndexSet changed;
   if (p_.integrator) {
     StageTimer t(report_, "integrator");
-    const Eigen::Isometry3d T_W_L = odo.T_W_I * p_.calibration.T_I_L;
+    const Eigen::Isometry3d T_W_L = odo.T_W_I * p_.calibration->T_I_L;
     p_.integrator->integrate(labelled, T_W_L, *map_, changed);
   }
   if (p_.uncertainty) {

@@ -7,7 +7,7 @@
 #include <sensor_msgs/PointCloud2.h>
 
 #include "image.hpp"
-#include "pointcloud2.hpp"
+#include "semesh/point_fields.hpp"
 #include "semesh/messages.hpp"
 
 namespace semesh::rosio {

@@ -28,8 +28,8 @@ TEST(Plugins, CreatesAWorkingStageFromTheDescriptor) {
   PluginRegistry r({SEMESH_TEST_PLUGIN_DIR});
   const PluginInfo& info = r.require("test_source", StageKind::DataSource, SourceLocation{"x", 1, 1, ""});
   const ParamSet params = ParamSet::validate(info.schema, {}, "source", SourceLocation{});
-  Calibration calib;
-  const ClassTable classes = ClassTable::ade20k();
+  const Calibration calib;
+  const ClassTable classes = ClassTable::ade20k();  // both outlive the stage
   auto stage = info.descriptor->create(StageInit{params, calib, classes, ""});
   auto* source = dynamic_cast<DataSource*>(stage.get());
   ASSERT_NE(source, nullptr);

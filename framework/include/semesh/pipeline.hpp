@@ -18,8 +18,10 @@ namespace semesh {
 /// Every stage of a pipeline, constructed and checked.
 struct Pipeline {
   PipelineConfig config;
-  Calibration calibration;
-  ClassTable classes;
+  // Held on the heap: stages keep references to them (StageInit), which must stay valid
+  // when the Pipeline object itself is moved.
+  std::shared_ptr<const Calibration> calibration;
+  std::shared_ptr<const ClassTable> classes;
   std::unique_ptr<DataSource> source;
   std::unique_ptr<Odometry> odometry;
   std::unique_ptr<MaskSource> masks;

@@ -41,7 +41,8 @@ SEMESH_API const char* stageKey(StageKind kind);
 SEMESH_API const char* stageName(StageKind kind);
 SEMESH_API const std::vector<StageKind>& allStageKinds();
 
-/// What a plugin's factory receives.
+/// What a plugin's factory receives. `calibration` and `classes` outlive the stage, so a
+/// stage may keep references to them; `params` is valid only while the factory runs.
 struct StageInit {
   const ParamSet& params;
   const Calibration& calibration;

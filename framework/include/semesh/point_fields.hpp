@@ -1,6 +1,7 @@
 #pragma once
-// Decoding sensor_msgs/PointCloud2 payloads into LiDAR scans, independent of ROS types so
-// that the decoder can be tested and fuzzed on raw bytes.
+// Decoding packed point layouts (sensor_msgs/PointCloud2, pcl::PCLPointCloud2 from PCD/PLY,
+// KITTI .bin) into LiDAR scans. No ROS types: the same code serves the rosbag and folder
+// sources, and tests and fuzzers feed it raw bytes.
 //
 // Per-point time conventions understood (field name, type -> meaning):
 //   t           uint32   ns since the scan stamp            (Ouster)
@@ -14,8 +15,10 @@
 #include <vector>
 
 #include "semesh/messages.hpp"
+#include "semesh/params.hpp"
+#include "semesh/report.hpp"
 
-namespace semesh::rosio {
+namespace semesh {
 
 /// sensor_msgs/PointField datatypes.
 enum FieldType : std::uint8_t { INT8 = 1, UINT8 = 2, INT16 = 3, UINT16 = 4, INT32 = 5, UINT32 = 6, FLOAT32 = 7, FLOAT64 = 8 };
@@ -62,4 +65,11 @@ LidarScan decodePointCloud2(const PointCloud2View& cloud, const DecodeOptions& o
 
 std::size_t fieldTypeSize(std::uint8_t datatype);
 
-}  // namespace semesh::rosio
+/// The parameters every source that decodes point layouts takes (time_field, point_time,
+/// ring_field, scan_period, min_range, max_range), and reading them back.
+std::vector<ParamSpec> pointDecodingParams();
+DecodeOptions decodeOptionsFrom(const ParamSet& params);
+/// Adds a source's decoding counters to the run report (source.points_*).
+void reportDecodeStats(RunReport& report, const DecodeStats& stats);
+
+}  // namespace semesh

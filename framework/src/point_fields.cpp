@@ -1,4 +1,4 @@
-#include "pointcloud2.hpp"
+#include "semesh/point_fields.hpp"
 
 #include <cmath>
 #include <cstring>
@@ -7,7 +7,7 @@
 #include "semesh/errors.hpp"
 #include "semesh/text_match.hpp"
 
-namespace semesh::rosio {
+namespace semesh {
 
 std::size_t fieldTypeSize(std::uint8_t t) {
   switch (t) {
@@ -60,6 +60,12 @@ LidarScan decodePointCloud2(const PointCloud2View& c, const DecodeOptions& opt, 
   const std::string where = c.topic.empty() ? std::string("point cloud") : c.topic;
   auto fail = [&](const std::string& m) -> DataError { return DataError(where, m); };
   const std::size_t n = static_cast<std::size_t>(c.width) * c.height;
+  if (n == 0) {  // an empty cloud (drivers publish them at start-up): an empty scan
+    LidarScan empty;
+    empty.stamp = c.stamp;
+    stats.time_source = "none";
+    return empty;
+  }
   if (c.point_step == 0 && n > 0) throw fail("PointCloud2 has point_step 0");
   if (c.height > 1 && c.row_step < static_cast<std::size_t>(c.width) * c.point_step)
     throw fail("PointCloud2 row_step " + std::to_string(c.row_step) + " is shorter than width * point_step");
@@ -194,4 +200,33 @@ LidarScan decodePointCloud2(const PointCloud2View& c, const DecodeOptions& opt, 
   return scan;
 }
 
-}  // namespace semesh::rosio
+std::vector<ParamSpec> pointDecodingParams() {
+  return {
+      ParamSpec::text("time_field", "auto", "per-point time field: auto (t, offset_time, time, timestamp, time_sec+time_nsec), a field name, azimuth or none"),
+      ParamSpec::text("point_time", "azimuth", "for clouds without a time field: times from the azimuth, or none").oneOf({"azimuth", "none"}),
+      ParamSpec::text("ring_field", "auto", "ring field: auto (ring, laser_id, line), a field name, or none"),
+      ParamSpec::real("scan_period", 0.1, "sweep duration for azimuth-derived times [s]").range(0.001, 10),
+      ParamSpec::real("min_range", 0.3, "returns closer than this are dropped (and counted) [m]").range(0, 1000),
+      ParamSpec::real("max_range", 200.0, "returns farther than this are dropped (and counted) [m]").range(0.1, 100000)};
+}
+
+DecodeOptions decodeOptionsFrom(const ParamSet& p) {
+  DecodeOptions o;
+  o.time_field = p.getString("time_field");
+  o.ring_field = p.getString("ring_field");
+  o.fallback = p.getString("point_time") == "none" ? PointTime::None : PointTime::Azimuth;
+  o.scan_period_s = p.getDouble("scan_period");
+  o.min_range = p.getDouble("min_range");
+  o.max_range = p.getDouble("max_range");
+  if (o.min_range >= o.max_range) throw p.error("min_range", "must be smaller than max_range");
+  return o;
+}
+
+void reportDecodeStats(RunReport& r, const DecodeStats& s) {
+  r.count("source.points_in", static_cast<std::int64_t>(s.points_in));
+  r.count("source.points_dropped_nonfinite", static_cast<std::int64_t>(s.dropped_nonfinite));
+  r.count("source.points_dropped_zero_range", static_cast<std::int64_t>(s.dropped_zero_range));
+  r.count("source.points_dropped_out_of_range", static_cast<std::int64_t>(s.dropped_out_of_range));
+}
+
+}  // namespace semesh

@@ -1,0 +1,23 @@
+# The demo pipeline, on a recording made by `semesh sim` (the README's first command
+# writes one to build/demo/recording). Every path is a plain key, so another recording in
+# the same formats is one --set away:
+#   semesh run configs/demo.yaml --set source.path=REC/recording.bag --set masks.path=REC/masks \
+#     --set odometry.path=REC/gt_trajectory.tum --set calibration.camchain=REC/camchain.yaml \
+#     --set calibration.lidar_imu=REC/lidar_imu.yaml
+name: demo
+description: simulated hall; ground-truth poses, imperfect panoptic masks
+calibration:
+  camchain: ../build/demo/recording/camchain.yaml
+  lidar_imu: ../build/demo/recording/lidar_imu.yaml
+classes: ade20k
+source:
+  plugin: rosbag
+  path: ../build/demo/recording/recording.bag
+  topics: {lidar: /os_cloud_node/points, imu: /imu/data, cameras: [/cam0/image_raw/compressed]}
+odometry:
+  plugin: trajectory_file
+  path: ../build/demo/recording/gt_trajectory.tum
+  deskew: true
+masks:
+  plugin: coco_panoptic
+  path: ../build/demo/recording/masks

@@ -1,0 +1,1 @@
+semesh_add_plugin(rosbag SOURCES rosbag_source.cpp LIBRARIES semesh_rosbag_io)

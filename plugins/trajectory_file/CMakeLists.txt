@@ -1,0 +1,1 @@
+semesh_add_plugin(trajectory_file SOURCES trajectory_file.cpp)

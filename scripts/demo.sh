@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# The first command for a new user: installs the Debian packages, builds semesh, simulates
+# a 20 s recording of a hall and runs the demo pipeline on it.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/deps.sh
+scripts/build.sh
+rec=build/demo/recording
+out=build/demo/out
+if [ ! -f "$rec/recording.json" ]; then
+  build/bin/semesh sim --scene hall --duration 20 --seed 1 --out "$rec"
+fi
+build/bin/semesh run configs/demo.yaml --out "$out"
+echo
+echo "demo done: results in $out (report.json, trajectory.tum)"

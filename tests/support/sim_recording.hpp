@@ -1,0 +1,46 @@
+#pragma once
+// A small simulated recording shared by the tests of one executable (made once).
+#include <string>
+
+#include "simulator.hpp"
+#include "test_support.hpp"
+
+namespace semesh::test {
+
+struct SimRecording {
+  sim::SimOptions options;
+  std::string dir;
+  std::string file(const std::string& name) const { return dir + "/" + name; }
+};
+
+/// 2 s of the hall, 16 x 512 LiDAR, one 320x240 camera with raw images.
+inline sim::SimOptions smallSimOptions(const std::string& out) {
+  sim::SimOptions o;
+  o.out_dir = out;
+  o.seed = 3;
+  o.duration_s = 2.0;
+  o.lidar.beams = 16;
+  o.lidar.columns = 512;
+  o.camera.width = 320;
+  o.camera.height = 240;
+  o.camera.fx = o.camera.fy = 190;
+  o.camera.cx = 160;
+  o.camera.cy = 120;
+  o.image_format = "raw";
+  o.gt_points_per_m2 = 20;
+  return o;
+}
+
+inline const SimRecording& smallRecording() {
+  static TempDir dir;
+  static SimRecording rec = [] {
+    SimRecording r;
+    r.dir = dir.file("rec");
+    r.options = smallSimOptions(r.dir);
+    sim::runSimulation(r.options);
+    return r;
+  }();
+  return rec;
+}
+
+}  // namespace semesh::test
