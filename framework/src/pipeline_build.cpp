@@ -8,15 +8,26 @@ namespace {
 
 SourceLocation fileStart(const PipelineConfig& c) { return SourceLocation{c.file, 1, 1, ""}; }
 
-/// Constructs one stage of interface type T from its config.
-template <typename T>
-std::unique_ptr<T> construct(const StageConfig& sc, const PluginRegistry& registry, const Calibration& calib,
-                             const ClassTable& classes, const std::string& out_dir, nlohmann::json& description) {
+/// A stage whose plugin is resolved and whose parameters are validated, not yet built.
+struct ResolvedStage {
+  const StageConfig* config;
+  const PluginInfo* plugin;
+  ParamSet params;
+};
+
+ResolvedStage resolve(const StageConfig& sc, const PluginRegistry& registry) {
   const PluginInfo& info = registry.require(sc.plugin, sc.kind, sc.plugin_where.file.empty() ? sc.where : sc.plugin_where);
-  const ParamSet params = ParamSet::validate(info.schema, sc.params, sc.path, sc.where);
+  return ResolvedStage{&sc, &info, ParamSet::validate(info.schema, sc.params, sc.path, sc.where)};
+}
+
+/// Constructs one stage of interface type T.
+template <typename T>
+std::unique_ptr<T> construct(const ResolvedStage& r, const Calibration& calib, const ClassTable& classes,
+                             const std::string& out_dir, nlohmann::json& description) {
+  const StageConfig& sc = *r.config;
   std::unique_ptr<Stage> stage;
   try {
-    stage = info.descriptor->create(StageInit{params, calib, classes, out_dir});
+    stage = r.plugin->descriptor->create(StageInit{r.params, calib, classes, out_dir});
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
@@ -24,30 +35,11 @@ std::unique_ptr<T> construct(const StageConfig& sc, const PluginRegistry& regist
   }
   T* typed = dynamic_cast<T*>(stage.get());
   if (!typed)
-    throw ConfigError(sc.where, "plugin '" + sc.plugin + "' (" + info.file + ") declares itself a " + stageName(sc.kind) +
+    throw ConfigError(sc.where, "plugin '" + sc.plugin + "' (" + r.plugin->file + ") declares itself a " + stageName(sc.kind) +
                                     " but its object does not implement that interface");
   stage.release();
-  nlohmann::json d{{"plugin", sc.plugin}, {"file", info.file}, {"params", params.asText()}};
-  description[sc.path] = d;
+  description[sc.path] = nlohmann::json{{"plugin", sc.plugin}, {"file", r.plugin->file}, {"params", r.params.asText()}};
   return std::unique_ptr<T>(typed);
-}
-
-template <typename T>
-std::unique_ptr<T> single(const PipelineConfig& cfg, StageKind kind, const PluginRegistry& registry,
-                          const Calibration& calib, const ClassTable& classes, const std::string& out_dir,
-                          nlohmann::json& description) {
-  const auto stages = cfg.stagesOf(kind);
-  if (stages.empty()) return nullptr;
-  return construct<T>(*stages.front(), registry, calib, classes, out_dir, description);
-}
-
-template <typename T>
-std::vector<std::unique_ptr<T>> many(const PipelineConfig& cfg, StageKind kind, const PluginRegistry& registry,
-                                     const Calibration& calib, const ClassTable& classes, const std::string& out_dir,
-                                     nlohmann::json& description) {
-  std::vector<std::unique_ptr<T>> out;
-  for (const auto* sc : cfg.stagesOf(kind)) out.push_back(construct<T>(*sc, registry, calib, classes, out_dir, description));
-  return out;
 }
 
 }  // namespace
@@ -69,19 +61,34 @@ Pipeline buildPipeline(const PipelineConfig& config, const PluginRegistry& regis
     throw ConfigError(config.stagesOf(StageKind::ProjectionFilter).front()->where,
                       "'filters' act inside the label transfer: add an enabled 'transfer' stage or disable the filters");
 
+  // Every plugin and parameter first (a typo is reported before a missing file), then the
+  // calibration and class table, then the stages in pipeline order.
+  std::vector<ResolvedStage> resolved;
+  for (const auto& sc : config.stages)
+    if (sc.enabled) resolved.push_back(resolve(sc, registry));
   p.calibration = std::make_shared<const Calibration>(loadCalibration(config.camchain_file, config.lidar_imu_file));
   p.classes = std::make_shared<const ClassTable>(ClassTable::fromSpec(config.classes));
   nlohmann::json d = nlohmann::json::object();
-  p.source = single<DataSource>(config, StageKind::DataSource, registry, *p.calibration, *p.classes, out_dir, d);
-  p.odometry = single<Odometry>(config, StageKind::Odometry, registry, *p.calibration, *p.classes, out_dir, d);
-  p.masks = single<MaskSource>(config, StageKind::MaskSource, registry, *p.calibration, *p.classes, out_dir, d);
-  p.filters = many<ProjectionFilter>(config, StageKind::ProjectionFilter, registry, *p.calibration, *p.classes, out_dir, d);
-  p.transfer = single<LabelTransfer>(config, StageKind::LabelTransfer, registry, *p.calibration, *p.classes, out_dir, d);
-  p.integrator = single<Integrator>(config, StageKind::Integrator, registry, *p.calibration, *p.classes, out_dir, d);
-  p.uncertainty = single<Uncertainty>(config, StageKind::Uncertainty, registry, *p.calibration, *p.classes, out_dir, d);
-  p.mesher = single<Mesher>(config, StageKind::Mesher, registry, *p.calibration, *p.classes, out_dir, d);
-  p.exporters = many<Exporter>(config, StageKind::Exporter, registry, *p.calibration, *p.classes, out_dir, d);
-  p.observers = many<Observer>(config, StageKind::Observer, registry, *p.calibration, *p.classes, out_dir, d);
+  auto one = [&](StageKind kind, auto& slot) {
+    using T = typename std::decay_t<decltype(slot)>::element_type;
+    for (const auto& r : resolved)
+      if (r.config->kind == kind) slot = construct<T>(r, *p.calibration, *p.classes, out_dir, d);
+  };
+  auto list = [&](StageKind kind, auto& slots) {
+    using T = typename std::decay_t<decltype(slots)>::value_type::element_type;
+    for (const auto& r : resolved)
+      if (r.config->kind == kind) slots.push_back(construct<T>(r, *p.calibration, *p.classes, out_dir, d));
+  };
+  one(StageKind::DataSource, p.source);
+  one(StageKind::Odometry, p.odometry);
+  one(StageKind::MaskSource, p.masks);
+  list(StageKind::ProjectionFilter, p.filters);
+  one(StageKind::LabelTransfer, p.transfer);
+  one(StageKind::Integrator, p.integrator);
+  one(StageKind::Uncertainty, p.uncertainty);
+  one(StageKind::Mesher, p.mesher);
+  list(StageKind::Exporter, p.exporters);
+  list(StageKind::Observer, p.observers);
   p.description = d;
   return p;
 }
