@@ -57,3 +57,7 @@ semesh_add_test(test_io io/test_point_fields.cpp io/test_rosbag_source.cpp io/te
   LIBS semesh_sim)
 add_dependencies(test_io semesh_plugin_rosbag semesh_plugin_folder semesh_plugin_coco_panoptic semesh_plugin_label_image)
 semesh_add_test(test_sim sim/test_simulator.cpp LIBS semesh_sim)
+
+# End to end: the semesh command on simulated recordings.
+semesh_add_test(test_e2e e2e/test_demo_pipeline.cpp LIBS semesh_sim)
+add_dependencies(test_e2e semesh_cli semesh_plugin_rosbag semesh_plugin_coco_panoptic semesh_plugin_trajectory_file)
