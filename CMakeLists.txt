@@ -51,6 +51,7 @@ add_subdirectory(io/rosbag)
 add_subdirectory(sim)
 add_subdirectory(framework/cli)
 add_subdirectory(plugins)
+add_subdirectory(bench)
 
 if(SEMESH_BUILD_TESTS)
   enable_testing()
