@@ -3,11 +3,12 @@
 add_executable(semesh_cli
   main.cpp
   cmd_sim.cpp
+  cmd_eval.cpp
   cmd_plugins.cpp
   cmd_run.cpp
 )
 set_target_properties(semesh_cli PROPERTIES OUTPUT_NAME semesh)
-target_link_libraries(semesh_cli PRIVATE semesh semesh_sim)
+target_link_libraries(semesh_cli PRIVATE semesh semesh_sim semesh_eval)
 target_compile_definitions(semesh_cli PRIVATE SEMESH_VERSION_STRING="${PROJECT_VERSION}")
 semesh_set_warnings(semesh_cli)
 

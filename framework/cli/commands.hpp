@@ -18,5 +18,6 @@ int cmdRun(const Args& args);
 int cmdValidate(const Args& args);
 int cmdPlugins(const Args& args);
 int cmdSim(const Args& args);
+int cmdEval(const Args& args);
 
 }  // namespace semesh::cli

@@ -20,6 +20,8 @@ const char* kUsageText =
     "  plugins [NAME]        list plugins by stage, or one plugin's parameters\n"
     "  sim [--duration S] [--seed N] [--out DIR] [...]\n"
     "                        write a simulated recording with exact ground truth (--help)\n"
+    "  eval traj --est A.tum --gt B.tum [--align se3|sim3|none] [--json OUT]\n"
+    "                        ATE and RPE of a trajectory against ground truth\n"
     "\n"
     "exit codes: 0 ok, 1 run failed (bad data, I/O), 2 bad command line or config, 130 interrupted\n";
 
@@ -38,6 +40,7 @@ int main(int argc, char** argv) {
     if (cmd == "validate") return cmdValidate(args);
     if (cmd == "plugins") return cmdPlugins(args);
     if (cmd == "sim") return cmdSim(args);
+    if (cmd == "eval") return cmdEval(args);
     if (cmd == "--help" || cmd == "-h" || cmd == "help") {
       std::fputs(kUsageText, stdout);
       return kOk;

@@ -286,6 +286,13 @@ std::string formatSummary(const RunResult& r) {
   os << "  time per stage (s, total; source/masks run on the reader thread):\n";
   for (const auto& kv : r.report.stageTimes())
     os << "    " << std::left << std::setw(20) << kv.first << std::right << std::setprecision(3) << kv.second << "\n";
+  const auto per_scan = r.report.perScanMillis();
+  if (!per_scan.empty()) {
+    os << "  time per scan (ms: median / p95 / max):\n";
+    for (const auto& kv : per_scan)
+      os << "    " << std::left << std::setw(20) << kv.first << std::right << std::setprecision(2) << kv.second[0] << " / "
+         << kv.second[1] << " / " << kv.second[2] << "\n";
+  }
   const auto counters = r.report.counters();
   if (!counters.empty()) {
     os << "  counters:\n";

@@ -3,6 +3,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <fstream>
 
 #include "semesh/log.hpp"
@@ -20,9 +21,23 @@ std::int64_t RunReport::counter(const std::string& name) const {
   return it == counters_.end() ? 0 : it->second;
 }
 
-void RunReport::addStageTime(const std::string& stage, double seconds) {
+void RunReport::addStageTime(const std::string& stage, double seconds, bool per_scan) {
   std::lock_guard<std::mutex> lock(mutex_);
   stage_seconds_[stage] += seconds;
+  if (per_scan) stage_samples_[stage].push_back(static_cast<float>(seconds));
+}
+
+std::map<std::string, std::array<double, 3>> RunReport::perScanMillis() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::map<std::string, std::array<double, 3>> out;
+  for (const auto& kv : stage_samples_) {
+    std::vector<float> v = kv.second;
+    if (v.empty()) continue;
+    std::sort(v.begin(), v.end());
+    auto at = [&](double q) { return 1e3 * v[std::min(v.size() - 1, static_cast<std::size_t>(q * (v.size() - 1) + 0.5))]; };
+    out[kv.first] = {at(0.5), at(0.95), 1e3 * v.back()};
+  }
+  return out;
 }
 
 double RunReport::stageTime(const std::string& stage) const {
@@ -54,8 +69,11 @@ void RunReport::set(const std::string& key, const nlohmann::json& value) {
 }
 
 nlohmann::json RunReport::toJson() const {
+  nlohmann::json per_scan = nlohmann::json::object();
+  for (const auto& kv : perScanMillis()) per_scan[kv.first] = {{"median_ms", kv.second[0]}, {"p95_ms", kv.second[1]}, {"max_ms", kv.second[2]}};
   std::lock_guard<std::mutex> lock(mutex_);
   nlohmann::json j = values_;
+  j["stage_ms_per_scan"] = per_scan;
   j["counters"] = counters_;
   j["stage_seconds"] = stage_seconds_;
   nlohmann::json warnings = nlohmann::json::array();

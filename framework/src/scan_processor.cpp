@@ -31,7 +31,7 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
   odo.lidar_index = scan.lidar_index;
   bool have_pose = false;
   {
-    StageTimer t(report_, "odometry");
+    StageTimer t(report_, "odometry", true);
     have_pose = p_.odometry->processScan(scan, odo);
   }
   if (!have_pose || !odo.deskewed) {
@@ -42,7 +42,7 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
 
   LabelledCloud labelled;
   if (p_.transfer) {
-    StageTimer t(report_, "transfer");
+    StageTimer t(report_, "transfer", true);
     TransferInput in{odo, frames, *p_.odometry, *p_.calibration, filter_ptrs_};
     p_.transfer->transfer(in, labelled);
   } else {
@@ -51,22 +51,22 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
 
   BlockIndexSet changed;
   if (p_.integrator) {
-    StageTimer t(report_, "integrator");
+    StageTimer t(report_, "integrator", true);
     const Eigen::Isometry3d T_W_L = odo.T_W_I * p_.calibration->T_I_L;
     p_.integrator->integrate(labelled, T_W_L, *map_, changed);
   }
   if (p_.uncertainty) {
-    StageTimer t(report_, "uncertainty");
+    StageTimer t(report_, "uncertainty", true);
     p_.uncertainty->update(*map_, changed);
   }
   if (p_.mesher) {
-    StageTimer t(report_, "mesher");
+    StageTimer t(report_, "mesher", true);
     p_.mesher->update(*map_, changed);
   }
   ++scans_processed_;
   points_processed_ += scan.cloud->size();
   if (!p_.observers.empty()) {
-    StageTimer t(report_, "observers");
+    StageTimer t(report_, "observers", true);
     ScanUpdate u;
     u.stamp = odo.stamp;
     u.scan_number = scans_processed_;

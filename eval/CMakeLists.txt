@@ -1,0 +1,5 @@
+# Evaluation behind `semesh eval`: trajectories (and, later, meshes and labels).
+add_library(semesh_eval STATIC trajectory_metrics.cpp)
+target_include_directories(semesh_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(semesh_eval PUBLIC semesh)
+semesh_set_warnings(semesh_eval)

@@ -1,0 +1,53 @@
+#pragma once
+// Trajectory accuracy as evo computes it: association by timestamp, Umeyama alignment
+// (SE(3), Sim(3) or none), absolute trajectory error of the positions, and relative pose
+// error over path-length segments.
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "semesh/messages.hpp"
+
+namespace semesh::eval {
+
+enum class Alignment { None, SE3, Sim3 };
+
+struct RpeSegment {
+  double length_m = 0;
+  std::size_t pairs = 0;
+  double trans_rmse_m = 0;        ///< RMSE of the relative translation error (evo_rpe, --delta L --delta_unit m)
+  double trans_mean_percent = 0;  ///< mean translation error / L (KITTI style)
+  double rot_mean_deg_per_m = 0;  ///< mean rotation error / L
+};
+
+struct TrajectoryMetrics {
+  std::size_t matched = 0;
+  double ate_rmse = 0, ate_mean = 0, ate_median = 0, ate_max = 0;
+  double scale = 1.0;
+  double path_length = 0;
+  double drift_percent = 0;  ///< final position error / path length, after alignment
+  std::vector<RpeSegment> rpe;
+  Eigen::Isometry3d alignment = Eigen::Isometry3d::Identity();
+
+  nlohmann::json toJson() const;
+  std::string toText() const;
+};
+
+struct TrajectoryEvalOptions {
+  Alignment align = Alignment::SE3;
+  double max_time_diff_s = 0.01;  ///< evo's default t_max_diff
+  std::vector<double> segments_m{1.0, 5.0, 10.0};
+};
+
+/// Pairs each estimated pose with the ground-truth pose closest in time (within
+/// max_time_diff), aligns, and computes the metrics. Throws semesh::Error when fewer
+/// than 3 poses match.
+TrajectoryMetrics evaluateTrajectory(const std::vector<StampedPose>& estimate, const std::vector<StampedPose>& truth,
+                                     const TrajectoryEvalOptions& options);
+
+/// Umeyama's least-squares similarity (or rigid) transform mapping `from` onto `to`.
+Eigen::Isometry3d umeyama(const std::vector<Eigen::Vector3d>& from, const std::vector<Eigen::Vector3d>& to, bool with_scale,
+                          double* scale);
+
+}  // namespace semesh::eval

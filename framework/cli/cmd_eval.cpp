@@ -1,0 +1,65 @@
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+#include "commands.hpp"
+#include "semesh/errors.hpp"
+#include "semesh/trajectory.hpp"
+#include "trajectory_metrics.hpp"
+
+namespace semesh::cli {
+
+namespace {
+
+const char* kEvalUsage =
+    "usage: semesh eval traj --est EST.tum --gt GT.tum [--align se3|sim3|none] [--max-diff S] [--json OUT]\n"
+    "  ATE (RMSE of positions after alignment) and RPE over 1, 5 and 10 m of path, with\n"
+    "  poses associated by timestamp (nearest within --max-diff, default 0.01 s, as evo).\n";
+
+int evalTraj(const Args& args) {
+  std::string est, gt, json;
+  eval::TrajectoryEvalOptions o;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    const bool has = i + 1 < args.size();
+    if (a == "--est" && has) est = args[++i];
+    else if (a == "--gt" && has) gt = args[++i];
+    else if (a == "--json" && has) json = args[++i];
+    else if (a == "--max-diff" && has) o.max_time_diff_s = std::stod(args[++i]);
+    else if (a == "--align" && has) {
+      const std::string v = args[++i];
+      if (v == "se3") o.align = eval::Alignment::SE3;
+      else if (v == "sim3") o.align = eval::Alignment::Sim3;
+      else if (v == "none") o.align = eval::Alignment::None;
+      else {
+        std::fprintf(stderr, "semesh eval traj: --align is se3, sim3 or none, got '%s'\n", v.c_str());
+        return kUsage;
+      }
+    } else {
+      std::fprintf(stderr, "semesh eval traj: unexpected '%s'\n%s", a.c_str(), kEvalUsage);
+      return kUsage;
+    }
+  }
+  if (est.empty() || gt.empty()) {
+    std::fputs(kEvalUsage, stderr);
+    return kUsage;
+  }
+  const auto m = eval::evaluateTrajectory(readTumTrajectory(est), readTumTrajectory(gt), o);
+  std::cout << m.toText();
+  if (!json.empty()) {
+    std::ofstream out(json);
+    out << m.toJson().dump(2) << "\n";
+    if (!out) throw DataError(json, "cannot write");
+  }
+  return kOk;
+}
+
+}  // namespace
+
+int cmdEval(const Args& args) {
+  if (!args.empty() && args[0] == "traj") return evalTraj(Args(args.begin() + 1, args.end()));
+  std::fputs(kEvalUsage, stderr);
+  return kUsage;
+}
+
+}  // namespace semesh::cli
