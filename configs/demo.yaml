@@ -2,10 +2,11 @@
 # writes one to build/demo/recording). Every path is a plain key, so another recording in
 # the same formats is one --set away:
 #   semesh run configs/demo.yaml --set source.path=REC/recording.bag --set masks.path=REC/masks \
-#     --set odometry.path=REC/gt_trajectory.tum --set calibration.camchain=REC/camchain.yaml \
-#     --set calibration.lidar_imu=REC/lidar_imu.yaml
+#     --set calibration.camchain=REC/camchain.yaml --set calibration.lidar_imu=REC/lidar_imu.yaml
+# Ground-truth poses instead of the odometry:
+#   --set odometry.plugin=trajectory_file --set odometry.path=REC/gt_trajectory.tum
 name: demo
-description: simulated hall; ground-truth poses, imperfect panoptic masks
+description: simulated hall; LiDAR-inertial odometry, imperfect panoptic masks
 calibration:
   camchain: ../build/demo/recording/camchain.yaml
   lidar_imu: ../build/demo/recording/lidar_imu.yaml
@@ -15,9 +16,7 @@ source:
   path: ../build/demo/recording/recording.bag
   topics: {lidar: /os_cloud_node/points, imu: /imu/data, cameras: [/cam0/image_raw/compressed]}
 odometry:
-  plugin: trajectory_file
-  path: ../build/demo/recording/gt_trajectory.tum
-  deskew: true
+  plugin: lio
 masks:
   plugin: coco_panoptic
   path: ../build/demo/recording/masks

@@ -2,6 +2,7 @@ add_library(semesh SHARED
   src/calibration.cpp
   src/class_table.cpp
   src/config.cpp
+  src/deskew.cpp
   src/errors.cpp
   src/event_reader.cpp
   src/log.cpp

@@ -11,5 +11,6 @@ if [ ! -f "$rec/recording.json" ]; then
   build/bin/semesh sim --scene hall --duration 20 --seed 1 --out "$rec"
 fi
 build/bin/semesh run configs/demo.yaml --out "$out"
+build/bin/semesh eval traj --est "$out/trajectory.tum" --gt "$rec/gt_trajectory.tum" --json "$out/trajectory_eval.json"
 echo
-echo "demo done: results in $out (report.json, trajectory.tum)"
+echo "demo done: results in $out (report.json, trajectory.tum, trajectory_eval.json)"

@@ -8,6 +8,7 @@
 
 #include "ieskf.hpp"
 #include "local_map.hpp"
+#include "semesh/deskew.hpp"
 #include "semesh/plugin.hpp"
 #include "semesh/trajectory.hpp"
 #include "so3.hpp"
@@ -67,7 +68,7 @@ class LioOdometry : public Odometry {
     // Propagate to the scan end, keeping the pose at every IMU sample for deskewing.
     std::vector<TimedPose> sweep{{t_state_, pose(filter_.x)}};
     propagateTo(t_end, &sweep);
-    LidarCloud::Ptr deskewed = deskew(scan, t_end, sweep);
+    LidarCloud::Ptr deskewed = deskew(scan, sweep);
     const std::vector<Eigen::Vector3d> pts = downsample(*deskewed);
 
     const NavState prior = filter_.x;
@@ -192,31 +193,16 @@ class LioOdometry : public Odometry {
     last_accel_ = accel;
   }
 
-  LidarCloud::Ptr deskew(const LidarScan& scan, Timestamp t_end, const std::vector<TimedPose>& sweep) const {
+  LidarCloud::Ptr deskew(const LidarScan& scan, const std::vector<TimedPose>& sweep) const {
     auto cloud = std::make_shared<LidarCloud>(*scan.cloud);
-    const Eigen::Isometry3d T_Lend_W = (sweep.back().T * T_I_L_).inverse();
-    std::int32_t cached = std::numeric_limits<std::int32_t>::min();
-    Eigen::Isometry3f T = Eigen::Isometry3f::Identity();
-    for (auto& q : cloud->points) {
-      if (q.t_ns != cached) {
-        cached = q.t_ns;
-        const Timestamp t = scan.stamp + q.t_ns;
-        auto hi = std::lower_bound(sweep.begin(), sweep.end(), t, [](const TimedPose& p, Timestamp x) { return p.t < x; });
-        Eigen::Isometry3d T_W_I;
-        if (hi == sweep.end()) T_W_I = sweep.back().T;
-        else if (hi == sweep.begin()) T_W_I = hi->T;
-        else {
-          const auto lo = std::prev(hi);
-          T_W_I = interpolatePose(lo->T, hi->T, static_cast<double>(t - lo->t) / static_cast<double>(hi->t - lo->t));
-        }
-        T = (T_Lend_W * T_W_I * T_I_L_).cast<float>();
-      }
-      const Eigen::Vector3f v = T * q.getVector3fMap();
-      q.x = v.x();
-      q.y = v.y();
-      q.z = v.z();
-    }
-    (void)t_end;
+    auto T_W_L_at = [&](Timestamp t) -> Eigen::Isometry3d {
+      auto hi = std::lower_bound(sweep.begin(), sweep.end(), t, [](const TimedPose& p, Timestamp x) { return p.t < x; });
+      if (hi == sweep.end()) return sweep.back().T * T_I_L_;
+      if (hi == sweep.begin()) return hi->T * T_I_L_;
+      const auto lo = std::prev(hi);
+      return interpolatePose(lo->T, hi->T, static_cast<double>(t - lo->t) / static_cast<double>(hi->t - lo->t)) * T_I_L_;
+    };
+    deskewInPlace(*cloud, scan.stamp, sweep.back().T * T_I_L_, T_W_L_at);
     return cloud;
   }
 

@@ -1,6 +1,7 @@
 // Odometry `trajectory_file`: poses from a TUM or KITTI file instead of estimating them
 // (ground truth, or a trajectory computed elsewhere such as FAST-LIO2's), with optional
 // deskewing of every point from its own time.
+#include "semesh/deskew.hpp"
 #include "semesh/plugin.hpp"
 #include "semesh/trajectory.hpp"
 
@@ -42,22 +43,11 @@ class TrajectoryFileOdometry : public Odometry {
       out.deskewed = scan.cloud;
       return true;
     }
-    // p_Lend = T_Lend_W * T_W_L(t_i) * p_L(t_i), with poses cached per distinct point time.
-    const Eigen::Isometry3d T_Lend_W = (out.T_W_I * T_I_L_).inverse();
     auto cloud = std::make_shared<LidarCloud>(*scan.cloud);
-    std::int32_t cached_t = std::numeric_limits<std::int32_t>::min();
-    Eigen::Isometry3f T = Eigen::Isometry3f::Identity();
-    for (auto& p : cloud->points) {
-      if (p.t_ns != cached_t) {
-        cached_t = p.t_ns;
-        const auto pose = track_.at(scan.stamp + p.t_ns);
-        T = pose ? (T_Lend_W * (*pose) * T_I_L_).cast<float>() : Eigen::Isometry3f::Identity();
-      }
-      const Eigen::Vector3f q = T * p.getVector3fMap();
-      p.x = q.x();
-      p.y = q.y();
-      p.z = q.z();
-    }
+    deskewInPlace(*cloud, scan.stamp, out.T_W_I * T_I_L_, [&](Timestamp t) -> Eigen::Isometry3d {
+      const auto pose = track_.at(t);
+      return (pose ? *pose : out.T_W_I) * T_I_L_;
+    });
     out.deskewed = cloud;
     return true;
   }

@@ -29,7 +29,7 @@ TEST(DemoPipeline, RunsOnASimulatedRecordingAndReportsEverything) {
   const std::string cmd = std::string("'") + SEMESH_CLI + "' run '" + SEMESH_SOURCE_DIR + "/configs/demo.yaml' --out " + d.file("out") +
                           " --set source.path=" + rec.file("recording.bag") +
                           " --set 'source.topics={lidar: /os_cloud_node/points, imu: /imu/data, cameras: [/cam0/image_raw]}'" +
-                          " --set masks.path=" + d.file("masks") + " --set odometry.path=" + rec.file("gt_trajectory.tum") +
+                          " --set masks.path=" + d.file("masks") + " --set odometry.plugin=trajectory_file --set odometry.path=" + rec.file("gt_trajectory.tum") +
                           " --set calibration.camchain=" + rec.file("camchain.yaml") +
                           " --set calibration.lidar_imu=" + rec.file("lidar_imu.yaml");
   const auto r = runCommand(cmd);
