@@ -1,5 +1,6 @@
 add_library(semesh SHARED
   src/calibration.cpp
+  src/camera_model.cpp
   src/class_table.cpp
   src/config.cpp
   src/deskew.cpp

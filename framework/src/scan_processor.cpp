@@ -23,6 +23,7 @@ void ScanProcessor::toUnlabelled(const LidarCloud& in, LabelledCloud& out) const
     d.instance = 0;
     d.confidence = 0.0f;
     d.index = static_cast<std::uint32_t>(i);
+    d.views = 0;
   }
 }
 

@@ -37,6 +37,7 @@ struct EIGEN_ALIGN16 LabelledPoint {
   std::uint32_t instance;  ///< panoptic instance / segment id, 0 when none
   float confidence;        ///< score of the mask that gave the label, 0 when none
   std::uint32_t index;     ///< index of this point in the input scan
+  std::uint8_t views;      ///< how many cameras' images the point projects into
   PCL_MAKE_ALIGNED_OPERATOR_NEW
 };
 
@@ -65,7 +66,7 @@ POINT_CLOUD_REGISTER_POINT_STRUCT(semesh::LabelledPoint,
     (float, x, x)(float, y, y)(float, z, z)(float, intensity, intensity)
     (std::int32_t, t_ns, t_ns)(std::uint16_t, ring, ring)(std::uint16_t, label, label)
     (std::uint32_t, instance, instance)(float, confidence, confidence)
-    (std::uint32_t, index, index))
+    (std::uint32_t, index, index)(std::uint8_t, views, views))
 
 POINT_CLOUD_REGISTER_POINT_STRUCT(semesh::MeshVertex,
     (float, x, x)(float, y, y)(float, z, z)

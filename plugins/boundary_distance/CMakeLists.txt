@@ -1,0 +1,1 @@
+semesh_add_plugin(boundary_distance SOURCES boundary_distance.cpp LIBRARIES opencv_imgproc)

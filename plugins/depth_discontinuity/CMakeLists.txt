@@ -1,0 +1,1 @@
+semesh_add_plugin(depth_discontinuity SOURCES depth_discontinuity.cpp LIBRARIES opencv_imgproc)

@@ -1,0 +1,1 @@
+semesh_add_plugin(mask_erosion SOURCES mask_erosion.cpp LIBRARIES opencv_imgproc)
