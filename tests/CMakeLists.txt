@@ -67,6 +67,7 @@ semesh_add_test(test_odometry odometry/test_lio.cpp odometry/test_trajectory_eva
 add_dependencies(test_odometry semesh_plugin_lio semesh_plugin_rosbag semesh_plugin_trajectory_file)
 
 # Label transfer: camera models against OpenCV, direct projection and its filters.
-semesh_add_test(test_transfer transfer/test_camera_model.cpp transfer/test_direct_projection.cpp LIBS opencv_calib3d)
+semesh_add_test(test_transfer transfer/test_camera_model.cpp transfer/test_direct_projection.cpp transfer/test_real_frames.cpp
+  LIBS opencv_calib3d opencv_imgcodecs ${PCL_IO_LIBRARIES})
 add_dependencies(test_transfer semesh_plugin_direct_projection semesh_plugin_mask_erosion semesh_plugin_boundary_distance
   semesh_plugin_depth_discontinuity)
