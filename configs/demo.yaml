@@ -20,3 +20,10 @@ odometry:
 masks:
   plugin: coco_panoptic
   path: ../build/demo/recording/masks
+filters:
+  - {plugin: mask_erosion}
+  - {plugin: boundary_distance}
+  - {plugin: depth_discontinuity}
+transfer:
+  plugin: direct_projection
+  write_labelled: true

@@ -12,5 +12,6 @@ if [ ! -f "$rec/recording.json" ]; then
 fi
 build/bin/semesh run configs/demo.yaml --out "$out"
 build/bin/semesh eval traj --est "$out/trajectory.tum" --gt "$rec/gt_trajectory.tum" --json "$out/trajectory_eval.json"
+build/bin/semesh eval labels --labelled "$out/labelled" --gt "$rec/gt_labels" --json "$out/labels_eval.json"
 echo
-echo "demo done: results in $out (report.json, trajectory.tum, trajectory_eval.json)"
+echo "demo done: results in $out (report.json, trajectory.tum + trajectory_eval.json, labelled/ + labels_eval.json)"
