@@ -63,14 +63,24 @@ LabelMetrics evaluateLabels(const std::string& labelled_dir, const std::string& 
   return m;
 }
 
+namespace {
+
+/// Labelled points of ground-truth class `row` and how many of them are right.
+std::pair<std::size_t, std::size_t> rowTotals(std::uint16_t gt, const std::map<std::uint16_t, std::size_t>& row) {
+  std::size_t total = 0, right = 0;
+  for (const auto& [pred, n] : row) {
+    total += n;
+    right += pred == gt ? n : 0;
+  }
+  return {total, right};
+}
+
+}  // namespace
+
 nlohmann::json LabelMetrics::toJson(const ClassTable& classes) const {
   nlohmann::json per = nlohmann::json::object();
   for (const auto& [gt, row] : confusion) {
-    std::size_t total = 0, right = 0;
-    for (const auto& [pred, n] : row) {
-      total += n;
-      right += pred == gt ? n : 0;
-    }
+    const auto [total, right] = rowTotals(gt, row);
     const auto iv = in_view_by_class.count(gt) ? in_view_by_class.at(gt) : 0;
     per[classes.nameOf(gt)] = {{"id", gt}, {"labelled", total}, {"in_view", iv}, {"precision", total ? double(right) / total : 0.0},
                                {"coverage", iv ? double(total) / iv : 0.0}};
@@ -90,11 +100,7 @@ std::string LabelMetrics::toText(const ClassTable& classes) const {
   os << std::left << std::setw(14) << "class" << std::right << std::setw(10) << "in view" << std::setw(10) << "labelled" << std::setw(12)
      << "precision" << std::setw(10) << "coverage" << "\n";
   for (const auto& [gt, row] : confusion) {
-    std::size_t total = 0, right = 0;
-    for (const auto& [pred, n] : row) {
-      total += n;
-      right += pred == gt ? n : 0;
-    }
+    const auto [total, right] = rowTotals(gt, row);
     const auto iv = in_view_by_class.count(gt) ? in_view_by_class.at(gt) : 0;
     os << std::left << std::setw(14) << classes.nameOf(gt) << std::right << std::setw(10) << iv << std::setw(10) << total << std::setw(11)
        << (total ? 100.0 * right / total : 0.0) << "%" << std::setw(9) << (iv ? 100.0 * total / iv : 0.0) << "%\n";

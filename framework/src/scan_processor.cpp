@@ -7,26 +7,6 @@ ScanProcessor::ScanProcessor(Pipeline& pipeline, RunReport& report) : p_(pipelin
   if (p_.integrator) map_ = std::make_unique<SemanticMap>(p_.integrator->voxelSize());
 }
 
-void ScanProcessor::toUnlabelled(const LidarCloud& in, LabelledCloud& out) const {
-  out.resize(in.size());
-  for (std::size_t i = 0; i < in.size(); ++i) {
-    const LidarPoint& s = in[i];
-    LabelledPoint& d = out[i];
-    d.x = s.x;
-    d.y = s.y;
-    d.z = s.z;
-    d.data[3] = 1.0f;
-    d.intensity = s.intensity;
-    d.t_ns = s.t_ns;
-    d.ring = s.ring;
-    d.label = kNoLabel;
-    d.instance = 0;
-    d.confidence = 0.0f;
-    d.index = static_cast<std::uint32_t>(i);
-    d.views = 0;
-  }
-}
-
 void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFrame>& frames) {
   OdometryOutput odo;
   odo.lidar_index = scan.lidar_index;
@@ -47,7 +27,7 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
     TransferInput in{odo, frames, *p_.odometry, *p_.calibration, filter_ptrs_};
     p_.transfer->transfer(in, labelled);
   } else {
-    toUnlabelled(*odo.deskewed, labelled);
+    semesh::toUnlabelled(*odo.deskewed, labelled);
   }
 
   BlockIndexSet changed;

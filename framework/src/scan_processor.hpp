@@ -21,8 +21,6 @@ class ScanProcessor {
   const SemanticMap* map() const { return map_.get(); }
 
  private:
-  void toUnlabelled(const LidarCloud& in, LabelledCloud& out) const;
-
   Pipeline& p_;
   RunReport& report_;
   std::unique_ptr<SemanticMap> map_;

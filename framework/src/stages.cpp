@@ -56,4 +56,25 @@ const std::vector<StageKind>& allStageKinds() {
   return kinds;
 }
 
+
+void toUnlabelled(const LidarCloud& in, LabelledCloud& out) {
+  out.resize(in.size());
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    const LidarPoint& s = in[i];
+    LabelledPoint& d = out[i];
+    d.x = s.x;
+    d.y = s.y;
+    d.z = s.z;
+    d.data[3] = 1.0f;
+    d.intensity = s.intensity;
+    d.t_ns = s.t_ns;
+    d.ring = s.ring;
+    d.label = kNoLabel;
+    d.instance = 0;
+    d.confidence = 0.0f;
+    d.index = static_cast<std::uint32_t>(i);
+    d.views = 0;
+  }
+}
+
 }  // namespace semesh

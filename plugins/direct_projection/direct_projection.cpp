@@ -38,23 +38,7 @@ class DirectProjection : public LabelTransfer {
 
   void transfer(const TransferInput& in, LabelledCloud& out) override {
     const LidarCloud& scan = *in.scan.deskewed;
-    out.resize(scan.size());
-    for (std::size_t i = 0; i < scan.size(); ++i) {
-      const LidarPoint& s = scan[i];
-      LabelledPoint& d = out[i];
-      d.x = s.x;
-      d.y = s.y;
-      d.z = s.z;
-      d.data[3] = 1.0f;
-      d.intensity = s.intensity;
-      d.t_ns = s.t_ns;
-      d.ring = s.ring;
-      d.label = kNoLabel;
-      d.instance = 0;
-      d.confidence = 0.0f;
-      d.index = static_cast<std::uint32_t>(i);
-      d.views = 0;
-    }
+    toUnlabelled(scan, out);
     candidates_.assign(scan.size(), {});
     std::size_t frame_slot = 0;
     for (const LabelledFrame& f : in.frames) {

@@ -13,6 +13,8 @@
 #include <pcl/point_types.h>
 #include <pcl/register_point_struct.h>
 
+#include "semesh/export.hpp"
+
 namespace semesh {
 
 /// Class id meaning "no semantic label" (geometry-only observation).
@@ -55,6 +57,9 @@ struct EIGEN_ALIGN16 MeshVertex {
 
 using LidarCloud = pcl::PointCloud<LidarPoint>;
 using LabelledCloud = pcl::PointCloud<LabelledPoint>;
+
+/// Every point of `in`, unlabelled (kNoLabel, no instance, no views), `index` = position.
+SEMESH_API void toUnlabelled(const LidarCloud& in, LabelledCloud& out);
 
 }  // namespace semesh
 
