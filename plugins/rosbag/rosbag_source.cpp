@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <memory>
 
+#include <boost/filesystem.hpp>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 
@@ -62,6 +63,7 @@ class RosbagSource : public DataSource {
 
  private:
   void open(const ParamSet& p) {
+    if (!boost::filesystem::is_regular_file(path_)) throw p.error("path", "no such file '" + path_ + "'");
     try {
       bag_.open(path_, rosbag::bagmode::Read);
     } catch (const rosbag::BagException& ex) {

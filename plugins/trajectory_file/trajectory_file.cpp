@@ -1,6 +1,8 @@
 // Odometry `trajectory_file`: poses from a TUM or KITTI file instead of estimating them
 // (ground truth, or a trajectory computed elsewhere such as FAST-LIO2's), with optional
 // deskewing of every point from its own time.
+#include <boost/filesystem.hpp>
+
 #include "semesh/deskew.hpp"
 #include "semesh/plugin.hpp"
 #include "semesh/trajectory.hpp"
@@ -15,6 +17,7 @@ class TrajectoryFileOdometry : public Odometry {
       : deskew_(init.params.getBool("deskew")), T_I_L_(init.calibration.T_I_L),
         offset_(fromSeconds(init.params.getDouble("time_offset"))) {
     const ParamSet& p = init.params;
+    if (!boost::filesystem::is_regular_file(p.getPath("path"))) throw p.error("path", "no such file '" + p.getPath("path") + "'");
     std::vector<StampedPose> poses = p.getString("format") == "kitti"
                                          ? readKittiTrajectory(p.getPath("path"), p.getPath("times"))
                                          : readTumTrajectory(p.getPath("path"));

@@ -71,6 +71,18 @@ TEST(Cli, ValidateAcceptsAGoodPipelineAndNamesATypo) {
   EXPECT_NE(set.output.find("--set source.scans=-1"), std::string::npos) << set.output;
 }
 
+TEST(Cli, DatasetConfigsAreValidUpToTheRecordingTheUserBrings) {
+  // Everything in the shipped dataset pipelines checks out (plugins, parameters, the
+  // converted calibration); what stops them is the bag, which is not shipped.
+  for (const char* name : {"ntu_viral", "oxford_spires"}) {
+    const std::string file = std::string(SEMESH_SOURCE_DIR) + "/configs/" + name + ".yaml";
+    const auto r = runCommand(std::string("'") + SEMESH_CLI + "' validate '" + file + "'");
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find(file + ":"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("error: 'source.path': no such file"), std::string::npos) << r.output;
+  }
+}
+
 TEST(Cli, RunSucceedsFailsOnBadDataAndWritesTheReport) {
   TempDir d;
   writeFile(d.file("p.yaml"), kPipeline);
