@@ -192,7 +192,7 @@ TEST(Lio, DegenerateGeometryKeepsPropagatingAndSaysSo) {
         p.x = 4.0f;
         p.y = -3.0f + 0.1f * a;
         p.z = -1.5f + 0.1f * b;
-        p.t_ns = 99000000 * (a * 30 + b) / 1800;
+        p.t_ns = static_cast<std::int32_t>(99000000LL * (a * 30 + b) / 1800);
         scan.cloud->push_back(p);
       }
     OdometryOutput out;
