@@ -76,7 +76,6 @@ SimulatedScan LidarSim::scan(const RayCaster& caster, const Scene& scene, const 
       s.truth[i] = LidarTruth{label, scene.tri_instance[h.triangle], h.distance};
     }
   });
-  (void)scan_index;
   return s;
 }
 

@@ -150,10 +150,10 @@ void RecordingWriter::writeMask(const std::string& folder, const std::string& ca
   std::ofstream((dir / (stem + ".json")).string()) << nlohmann::json{{"segments_info", segs}}.dump(1) << "\n";
 }
 
-void RecordingWriter::writeCategories(const std::string& folder, const ClassTable& classes, const std::vector<std::uint16_t>& used) {
+void RecordingWriter::writeCategories(const std::string& folder, const ClassTable& classes) {
+  // The whole label space, as panoptic models ship it, not only the classes in the scene.
   nlohmann::json cats = nlohmann::json::array();
   for (const auto& c : classes.all()) {
-    (void)used;
     cats.push_back({{"id", c.id}, {"name", c.name}, {"isthing", c.is_thing ? 1 : 0}, {"color", {c.rgb[0], c.rgb[1], c.rgb[2]}}});
   }
   fs::create_directories(fs::path(out_dir_) / folder);

@@ -23,7 +23,7 @@ class RecordingWriter {
   void writeFrame(const CameraCalibration& camera, const RenderedFrame& frame);
   /// COCO panoptic PNG + JSON in `folder`/<camera>/<stamp_ns>.{png,json}.
   void writeMask(const std::string& folder, const std::string& camera, const RenderedFrame& mask);
-  void writeCategories(const std::string& folder, const ClassTable& classes, const std::vector<std::uint16_t>& used);
+  void writeCategories(const std::string& folder, const ClassTable& classes);
   void close();
 
   static void writeCamchain(const std::string& path, const std::vector<CameraCalibration>& cams);

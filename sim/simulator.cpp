@@ -70,8 +70,8 @@ SimSummary runSimulation(const SimOptions& o) {
   const std::vector<std::uint16_t> scene_classes(used.begin(), used.end());
 
   RecordingWriter writer(o.out_dir, o.image_format);
-  writer.writeCategories("masks", classes, scene_classes);
-  writer.writeCategories("masks_gt", classes, scene_classes);
+  writer.writeCategories("masks", classes);
+  writer.writeCategories("masks_gt", classes);
 
   // Everything in time order: IMU samples, scans (start times), camera frames.
   struct Event {

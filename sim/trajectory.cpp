@@ -17,7 +17,6 @@ Trajectory::Trajectory(const Scene& scene, const TrajectoryOptions& o) : options
   // position: the spline's speed varies around the mean (0.75x .. 1.25x).
   knot_dt_ = 0.8;
   const double total = o.duration_s * o.speed + 4 * o.speed * knot_dt_;
-  double s = 0;
   auto lapPoint = [&](double u) -> Eigen::Vector2d {
     u = std::fmod(u, lap);
     if (u < straight) return {lo.x() + ry + u, yc - ry};
@@ -33,7 +32,7 @@ Trajectory::Trajectory(const Scene& scene, const TrajectoryOptions& o) : options
     return {lo.x() + ry + ry * std::cos(a), yc + ry * std::sin(a)};
   };
   // Start slightly before u = 0 so that t = 0 is well inside the spline's support.
-  s = -2 * o.speed * knot_dt_;
+  double s = -2 * o.speed * knot_dt_;
   while (s < total + 4 * o.speed * knot_dt_) {
     Eigen::Vector2d p = lapPoint(s + lap * 10);
     p += Eigen::Vector2d(jitter(rng), jitter(rng)) * std::min(0.6, ry) * 0.5;

@@ -134,12 +134,7 @@ class RosbagSource : public DataSource {
     std::vector<std::string> wanted;
     for (const auto& r : roles_) wanted.push_back(r.first);
     view_ = std::make_unique<rosbag::View>(bag_, rosbag::TopicQuery(wanted));
-    std::size_t scans = 0;
-    for (const rosbag::ConnectionInfo* c : view_->getConnections())
-      if (c->datatype == kPointCloud2) (void)c;
-    rosbag::View lidar_view(bag_, rosbag::TopicQuery(lidars));
-    scans = lidar_view.size();
-    expected_scans_ = scans;
+    expected_scans_ = rosbag::View(bag_, rosbag::TopicQuery(lidars)).size();  // from the index: no reading
     it_ = view_->begin();
   }
 
