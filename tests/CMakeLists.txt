@@ -60,7 +60,9 @@ semesh_add_test(test_sim sim/test_simulator.cpp LIBS semesh_sim)
 
 # End to end: the semesh command on simulated recordings.
 semesh_add_test(test_e2e e2e/test_demo_pipeline.cpp LIBS semesh_sim)
-add_dependencies(test_e2e semesh_cli semesh_plugin_rosbag semesh_plugin_coco_panoptic semesh_plugin_trajectory_file)
+add_dependencies(test_e2e semesh_cli semesh_plugin_rosbag semesh_plugin_coco_panoptic semesh_plugin_trajectory_file
+  semesh_plugin_lio semesh_plugin_direct_projection semesh_plugin_mask_erosion semesh_plugin_boundary_distance
+  semesh_plugin_depth_discontinuity)
 
 # Odometry: lio and trajectory evaluation.
 semesh_add_test(test_odometry odometry/test_lio.cpp odometry/test_trajectory_eval.cpp LIBS semesh_sim semesh_eval)

@@ -51,3 +51,29 @@ TEST(DemoPipeline, RunsOnASimulatedRecordingAndReportsEverything) {
     EXPECT_LT((g->translation() - p.T_W_I.translation()).norm(), 1e-6);
   }
 }
+
+TEST(DemoPipeline, DefaultOdometryAndLabelTransferOnASimulatedRecording) {
+  // The demo as shipped (lio, three filters, direct projection), on the small recording.
+  const auto& rec = smallRecording();
+  TempDir d;
+  const std::string cmd = std::string("'") + SEMESH_CLI + "' run '" + SEMESH_SOURCE_DIR + "/configs/demo.yaml' --quiet --out " + d.file("out") +
+                          " --set source.path=" + rec.file("recording.bag") +
+                          " --set 'source.topics={lidar: /os_cloud_node/points, imu: /imu/data, cameras: [/cam0/image_raw]}'" +
+                          " --set masks.path=" + rec.file("masks") + " --set calibration.camchain=" + rec.file("camchain.yaml") +
+                          " --set calibration.lidar_imu=" + rec.file("lidar_imu.yaml");
+  const auto r = runCommand(cmd);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto report = nlohmann::json::parse(readFile(d.file("out/report.json")));
+  EXPECT_GE(report["scans"].get<int>(), 8);  // the first second initialises the filter
+  EXPECT_GT(report["counters"]["transfer.points_labelled"].get<long long>(), 10000);
+  const auto labels = runCommand(std::string("'") + SEMESH_CLI + "' eval labels --labelled " + d.file("out/labelled") + " --gt " +
+                                 rec.file("gt_labels") + " --json " + d.file("labels.json"));
+  ASSERT_EQ(labels.exit_code, 0) << labels.output;
+  const auto m = nlohmann::json::parse(readFile(d.file("labels.json")));
+  EXPECT_GT(m["precision"].get<double>(), 0.95) << labels.output;
+  EXPECT_GT(m["coverage"].get<double>(), 0.6) << labels.output;
+  const auto traj = runCommand(std::string("'") + SEMESH_CLI + "' eval traj --est " + d.file("out/trajectory.tum") + " --gt " +
+                               rec.file("gt_trajectory.tum") + " --json " + d.file("traj.json"));
+  ASSERT_EQ(traj.exit_code, 0) << traj.output;
+  EXPECT_LT(nlohmann::json::parse(readFile(d.file("traj.json")))["ate_rmse_m"].get<double>(), 0.05) << traj.output;
+}
