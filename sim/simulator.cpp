@@ -36,19 +36,29 @@ Eigen::Isometry3d simCameraExtrinsic(int i) {
   return T_I_C.inverse();
 }
 
+namespace {
+TrajectoryOptions trajectoryOptions(const SimOptions& o) {
+  TrajectoryOptions t = o.trajectory;
+  t.duration_s = o.duration_s;
+  t.seed = o.seed;
+  return t;
+}
+}  // namespace
+
+SimWorld::SimWorld(const SimOptions& o)
+    : scene(buildScene(SceneOptions{o.scene, o.seed})), trajectory(scene, trajectoryOptions(o)), caster(scene) {}
+
 SimSummary runSimulation(const SimOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   SimSummary sum;
   fs::create_directories(o.out_dir);
   const ClassTable classes = ClassTable::ade20k();
-  const Scene scene = buildScene(SceneOptions{o.scene, o.seed});
+  const SimWorld world(o);
+  const Scene& scene = world.scene;
+  const Trajectory& traj = world.trajectory;
+  const RayCaster& caster = world.caster;
   sum.scene_description = scene.description;
   sum.triangles = scene.triangles.size();
-  TrajectoryOptions to = o.trajectory;
-  to.duration_s = o.duration_s;
-  to.seed = o.seed;
-  const Trajectory traj(scene, to);
-  const RayCaster caster(scene);
   const LidarSim lidar(o.lidar, simLidarExtrinsic());
   std::vector<CameraSim> cams;
   std::vector<CameraCalibration> calibs;

@@ -30,6 +30,15 @@ struct SimSummary {
   std::string scene_description;
 };
 
+/// The scene, the trajectory through it and a ray caster, as a run with these options
+/// makes them (tests recompute what the simulator wrote from this).
+struct SimWorld {
+  explicit SimWorld(const SimOptions& o);
+  Scene scene;
+  Trajectory trajectory;
+  RayCaster caster;
+};
+
 /// Writes the whole recording into options.out_dir (created if needed).
 SimSummary runSimulation(const SimOptions& options);
 

@@ -52,7 +52,7 @@ TEST(DemoPipeline, RunsOnASimulatedRecordingAndReportsEverything) {
   }
 }
 
-TEST(DemoPipeline, DefaultOdometryAndLabelTransferOnASimulatedRecording) {
+TEST(DemoPipeline, ShippedPipelineWithLioAndLabelTransferOnASimulatedRecording) {
   // The demo as shipped (lio, three filters, direct projection), on the small recording.
   const auto& rec = smallRecording();
   TempDir d;

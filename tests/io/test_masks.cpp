@@ -53,15 +53,11 @@ TEST(CocoPanoptic, ReadsTheSimulatorsMasksExactly) {
   masks->start(report);
   // Recompute the first frame's ground truth in memory and compare pixel by pixel.
   const sim::SimOptions& o = rec.options;
-  const sim::Scene scene = sim::buildScene(sim::SceneOptions{o.scene, o.seed});
-  sim::TrajectoryOptions to = o.trajectory;
-  to.duration_s = o.duration_s;
-  to.seed = o.seed;
-  const sim::Trajectory traj(scene, to);
-  const sim::RayCaster caster(scene);
+  const sim::SimWorld world(o);
   sim::CameraOptions co = o.camera;
   co.T_C_I = sim::simCameraExtrinsic(0);
-  const sim::RenderedFrame truth = sim::CameraSim(co).render(caster, scene, ClassTable::ade20k(), traj, co.phase_s, o.epoch);
+  const sim::RenderedFrame truth =
+      sim::CameraSim(co).render(world.caster, world.scene, ClassTable::ade20k(), world.trajectory, co.phase_s, o.epoch);
   const auto mask = masks->maskFor(frameAt(truth.stamp + 1000));  // within tolerance
   ASSERT_NE(mask, nullptr);
   EXPECT_EQ(cv::norm(mask->segment_ids, truth.segments, cv::NORM_INF), 0.0);

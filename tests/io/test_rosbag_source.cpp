@@ -97,12 +97,10 @@ TEST(RosbagSource, SimulatorRoundTripIsBitExact) {
   auto src = bagSource("{path: " + rec.file("recording.bag") + ", topics: {lidar: /os_cloud_node/points, imu: /imu/data, cameras: [/cam0/image_raw]}, min_range: 0}", calib);
   // What the simulator generates, recomputed in memory with the same seed.
   const sim::SimOptions& o = rec.options;
-  const sim::Scene scene = sim::buildScene(sim::SceneOptions{o.scene, o.seed});
-  sim::TrajectoryOptions to = o.trajectory;
-  to.duration_s = o.duration_s;
-  to.seed = o.seed;
-  const sim::Trajectory traj(scene, to);
-  const sim::RayCaster caster(scene);
+  const sim::SimWorld world(o);
+  const sim::Scene& scene = world.scene;
+  const sim::Trajectory& traj = world.trajectory;
+  const sim::RayCaster& caster = world.caster;
   const sim::LidarSim lidar(o.lidar, sim::simLidarExtrinsic());
   const auto imu = sim::simulateImu(traj, o.imu, o.epoch, o.seed);
   sim::CameraOptions co = o.camera;

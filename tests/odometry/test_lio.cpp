@@ -128,12 +128,10 @@ TEST(Lio, DeskewReproducesTheUndistortedSweep) {
   const auto& rec = walkRecording();
   const Calibration calib = loadCalibration("", rec.file("lidar_imu.yaml"));
   auto exact = makeStage<Odometry>(StageKind::Odometry, "trajectory_file", "{path: " + rec.file("gt_trajectory.tum") + "}", calib);
-  const sim::Scene scene = sim::buildScene(sim::SceneOptions{rec.options.scene, rec.options.seed});
-  sim::TrajectoryOptions to = rec.options.trajectory;
-  to.duration_s = rec.options.duration_s;
-  to.seed = rec.options.seed;
-  const sim::Trajectory traj(scene, to);
-  const sim::RayCaster caster(scene);
+  const sim::SimWorld world(rec.options);
+  const sim::Scene& scene = world.scene;
+  const sim::Trajectory& traj = world.trajectory;
+  const sim::RayCaster& caster = world.caster;
   const sim::LidarSim lidar(rec.options.lidar, sim::simLidarExtrinsic());
   const sim::SimulatedScan s = lidar.scan(caster, scene, traj, 3.0, rec.options.epoch, rec.options.seed, 30);
   LidarScan scan;

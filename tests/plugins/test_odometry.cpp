@@ -7,9 +7,9 @@ namespace {
 
 using namespace semesh;
 
-class TestOdometry : public Odometry {
+class ConstantVelocityOdometry : public Odometry {
  public:
-  explicit TestOdometry(const StageInit& init)
+  explicit ConstantVelocityOdometry(const StageInit& init)
       : speed_(init.params.getDouble("speed")), log_(init.params.getPath("log")) {}
   void addImu(const ImuSample& imu) override {
     if (imu.stamp < last_imu_) ++imu_out_of_order_;
@@ -49,4 +49,4 @@ std::vector<ParamSpec> schema() {
 
 }  // namespace
 
-SEMESH_PLUGIN(TestOdometry, "test_odometry", semesh::StageKind::Odometry, "constant-velocity poses for framework tests", schema)
+SEMESH_PLUGIN(ConstantVelocityOdometry, "test_odometry", semesh::StageKind::Odometry, "constant-velocity poses for framework tests", schema)

@@ -55,18 +55,6 @@ double rayTriangle(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eig
 
 Eigen::Vector3d vec(const MeshVertex& v) { return Eigen::Vector3d(v.x, v.y, v.z); }
 
-struct World {
-  sim::Scene scene;
-  sim::Trajectory traj;
-  World(const sim::SimOptions& o)
-      : scene(sim::buildScene(sim::SceneOptions{o.scene, o.seed})), traj(scene, [&] {
-          sim::TrajectoryOptions t = o.trajectory;
-          t.duration_s = o.duration_s;
-          t.seed = o.seed;
-          return t;
-        }()) {}
-};
-
 std::string bytesOf(const std::string& path) { return readFile(path); }
 
 }  // namespace
@@ -75,17 +63,17 @@ TEST(Simulator, LidarPointsLieOnTheGroundTruthMesh) {
   const auto& rec = smallRecording();
   const SemanticMesh gt = readSemanticMeshPly(rec.file("gt_mesh.ply"));
   ASSERT_GT(gt.faces.size(), 1000u);
-  World w(rec.options);
-  const sim::RayCaster caster(w.scene);
+  const sim::SimWorld w(rec.options);
+  const sim::RayCaster& caster = w.caster;
   const sim::LidarSim lidar(rec.options.lidar, sim::simLidarExtrinsic());
-  const sim::SimulatedScan s = lidar.scan(caster, w.scene, w.traj, 0.5, rec.options.epoch, rec.options.seed, 5);
+  const sim::SimulatedScan s = lidar.scan(caster, w.scene, w.trajectory, 0.5, rec.options.epoch, rec.options.seed, 5);
   int checked = 0;
   double worst = 0;
   for (std::size_t i = 0; i < s.points.size(); i += 97) {
     if (s.points[i].isZero()) continue;
     // The point was measured in frame L at its own firing time.
     const double t = toSeconds(s.stamp - rec.options.epoch) + s.t_ns[i] * 1e-9;
-    const Eigen::Vector3d p = w.traj.at(t).T_W_I * sim::simLidarExtrinsic() * s.points[i].cast<double>();
+    const Eigen::Vector3d p = w.trajectory.at(t).T_W_I * sim::simLidarExtrinsic() * s.points[i].cast<double>();
     double best = 1e9;
     std::uint16_t best_label = 0;
     for (std::size_t f = 0; f < gt.faces.size(); ++f) {
@@ -110,13 +98,13 @@ TEST(Simulator, LidarPointsLieOnTheGroundTruthMesh) {
 TEST(Simulator, MaskPixelsCarryTheClassOfTheTriangleTheirRayHits) {
   const auto& rec = smallRecording();
   const SemanticMesh gt = readSemanticMeshPly(rec.file("gt_mesh.ply"));
-  World w(rec.options);
-  const sim::RayCaster caster(w.scene);
+  const sim::SimWorld w(rec.options);
+  const sim::RayCaster& caster = w.caster;
   sim::CameraOptions co = rec.options.camera;
   co.T_C_I = sim::simCameraExtrinsic(0);
   const double t = co.phase_s + 5 / co.rate_hz;
-  const sim::RenderedFrame f = sim::CameraSim(co).render(caster, w.scene, ClassTable::ade20k(), w.traj, t, rec.options.epoch);
-  const Eigen::Isometry3d T_W_C = w.traj.at(t).T_W_I * co.T_C_I.inverse();
+  const sim::RenderedFrame f = sim::CameraSim(co).render(caster, w.scene, ClassTable::ade20k(), w.trajectory, t, rec.options.epoch);
+  const Eigen::Isometry3d T_W_C = w.trajectory.at(t).T_W_I * co.T_C_I.inverse();
   const cv::Matx33d K(co.fx, 0, co.cx, 0, co.fy, co.cy, 0, 0, 1);
   int checked = 0, agree = 0;
   for (int v = 3; v < co.height; v += 23)
@@ -151,10 +139,10 @@ TEST(Simulator, MaskPixelsCarryTheClassOfTheTriangleTheirRayHits) {
 
 TEST(Simulator, ImuIsTheTrajectorysDerivative) {
   const auto& rec = smallRecording();
-  World w(rec.options);
+  const sim::SimWorld w(rec.options);
   const double h = 1e-5;
   for (double t : {0.3, 0.9, 1.4}) {
-    const auto s = w.traj.at(t), a = w.traj.at(t - h), b = w.traj.at(t + h);
+    const auto s = w.trajectory.at(t), a = w.trajectory.at(t - h), b = w.trajectory.at(t + h);
     const Eigen::Vector3d v_fd = (b.T_W_I.translation() - a.T_W_I.translation()) / (2 * h);
     EXPECT_LT((v_fd - s.velocity).norm(), 1e-5) << t;
     const Eigen::Vector3d a_fd = (b.velocity - a.velocity) / (2 * h);
@@ -165,8 +153,8 @@ TEST(Simulator, ImuIsTheTrajectorysDerivative) {
   }
   sim::ImuOptions quiet = rec.options.imu;
   quiet.gyro_noise = quiet.accel_noise = quiet.gyro_bias_walk = quiet.accel_bias_walk = quiet.gyro_bias0 = quiet.accel_bias0 = 0;
-  const auto imu = sim::simulateImu(w.traj, quiet, 0, 1);
-  const auto s = w.traj.at(1.0);
+  const auto imu = sim::simulateImu(w.trajectory, quiet, 0, 1);
+  const auto s = w.trajectory.at(1.0);
   const ImuSample& m = imu[200];  // t = 1.0 s at 200 Hz
   EXPECT_LT((m.gyro - s.omega_body).norm(), 1e-12);
   const Eigen::Vector3d f = s.T_W_I.linear().transpose() * (s.acceleration + Eigen::Vector3d(0, 0, quiet.gravity));
@@ -175,9 +163,9 @@ TEST(Simulator, ImuIsTheTrajectorysDerivative) {
 
 TEST(Simulator, TrajectoryStaysInTheWalkwayAtWalkingSpeed) {
   const auto& rec = smallRecording();
-  World w(rec.options);
+  const sim::SimWorld w(rec.options);
   for (double t = 0; t <= rec.options.duration_s; t += 0.05) {
-    const auto s = w.traj.at(t);
+    const auto s = w.trajectory.at(t);
     const Eigen::Vector3d p = s.T_W_I.translation();
     EXPECT_GT(p.x(), w.scene.walk_min.x() - 0.5);
     EXPECT_LT(p.x(), w.scene.walk_max.x() + 0.5);
