@@ -73,3 +73,7 @@ semesh_add_test(test_transfer transfer/test_camera_model.cpp transfer/test_direc
   LIBS opencv_calib3d opencv_imgcodecs ${PCL_IO_LIBRARIES})
 add_dependencies(test_transfer semesh_plugin_direct_projection semesh_plugin_mask_erosion semesh_plugin_boundary_distance
   semesh_plugin_depth_discontinuity)
+
+# Integration: the label-aware TSDF.
+semesh_add_test(test_integration integration/test_semantic_tsdf.cpp)
+add_dependencies(test_integration semesh_plugin_semantic_tsdf)

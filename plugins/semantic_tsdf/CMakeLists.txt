@@ -1,0 +1,1 @@
+semesh_add_plugin(semantic_tsdf SOURCES semantic_tsdf.cpp)

@@ -1,0 +1,59 @@
+#pragma once
+// The per-voxel rules of the label-aware TSDF (paper eqs. 2-4), as pure functions so that
+// each can be checked against hand-computed values.
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace semesh::tsdf {
+
+/// eq. 2: confidence increment of a label observed at range r, a log-normal density in
+/// ln(max(0, r - r0)); 0 at or below r0.
+inline double lognormalIncrement(double r, double r0, double mu, double sigma) {
+  const double x = r - r0;
+  if (!(x > 0)) return 0.0;
+  const double z = (std::log(x) - mu) / sigma;
+  return std::exp(-0.5 * z * z) / (x * sigma * std::sqrt(2.0 * M_PI));
+}
+
+/// f_range: the multiplier of the first bucket whose upper edge exceeds r (edges sorted,
+/// multipliers one longer than edges: the last applies beyond the last edge).
+inline double rangeMultiplier(double r, const std::vector<double>& edges, const std::vector<double>& multipliers) {
+  for (std::size_t i = 0; i < edges.size(); ++i)
+    if (r < edges[i]) return multipliers[i];
+  return multipliers.back();
+}
+
+/// eq. 3: mu(l, r) = clip(mu0 * f_label(l) * f_range(r), mu_min, mu_max).
+inline double dynamicTruncation(double mu0, double f_label, double f_range, double mu_min, double mu_max) {
+  return std::clamp(mu0 * f_label * f_range, mu_min, mu_max);
+}
+
+enum class Normalization { Paper, Standard };
+
+struct FusionParams {
+  double epsilon = 0.1;     ///< behind-surface drop-off starts at -epsilon (= voxel size)
+  double gamma = 1.5;       ///< sparsity compensation inside the band
+  double w_max = 255.0;
+  bool drop_off = true;
+  bool sparsity = true;
+  Normalization normalization = Normalization::Standard;
+};
+
+/// eqs. 4a-4e: fuses one observation (signed distance phi, base weight w, truncation mu)
+/// into a voxel's (phi_v, w_v). phi must lie in [-mu, mu] for the caller to ask.
+inline void fuse(float& phi_v, float& w_v, double phi, double w, double mu, const FusionParams& p) {
+  double wt = w;
+  if (p.drop_off && phi < -p.epsilon) wt = w * (mu + phi) / (mu - p.epsilon);  // 4a: fades to 0 at -mu
+  if (p.sparsity && std::abs(phi) < mu) wt *= p.gamma;                           // 4b
+  if (!(wt > 0)) return;
+  const double w_sum = static_cast<double>(w_v) + wt;
+  const double w_new = std::min(p.w_max, w_sum);                                  // 4c
+  // 4d: the paper divides by the clamped weight; the standard running mean by w_v + wt.
+  const double denom = p.normalization == Normalization::Paper ? w_new : w_sum;
+  const double phi_new = (wt * phi + static_cast<double>(w_v) * phi_v) / denom;
+  phi_v = static_cast<float>(std::clamp(phi_new, -mu, mu));                       // 4e
+  w_v = static_cast<float>(w_new);
+}
+
+}  // namespace semesh::tsdf
