@@ -1,7 +1,9 @@
 // Integrator `semantic_tsdf`: label-aware TSDF fusion on the voxel-block map (paper eqs.
 // 2-4). With `semantics: false` the same code path is the geometry-only baseline (fixed
 // truncation, no label state), Voxblox's "simple" integrator.
+#include <algorithm>
 #include <cmath>
+#include <tuple>
 #include <map>
 #include <unordered_map>
 
@@ -44,6 +46,7 @@ class SemanticTsdf : public Integrator {
     lmu_ = p.getDouble("confidence_mu");
     lsigma_ = p.getDouble("confidence_sigma");
     use_scores_ = p.getBool("use_scores");
+    merged_ = p.getString("strategy") == "merged";
   }
 
   double voxelSize() const override { return voxel_; }
@@ -52,6 +55,7 @@ class SemanticTsdf : public Integrator {
     const Eigen::Vector3d o = T_W_L.translation();
     votes_.clear();
     std::int64_t skipped = 0;
+    bundles_.clear();
     for (const auto& q : pts.points) {
       const Eigen::Vector3d pL = q.getVector3fMap().cast<double>();
       const double r = pL.norm();
@@ -60,16 +64,38 @@ class SemanticTsdf : public Integrator {
         continue;
       }
       const Eigen::Vector3d pG = T_W_L * pL;
-      const Eigen::Vector3d dir = (pG - o) / r;
-      const double mu = truncation(map, pG, q, r);
-      const double w = baseWeight(pL, r);
-      castBand(map, pG, dir, mu, w, changed);
+      if (merged_) {
+        // Voxblox's "merged": the points that fall in one voxel are cast as one ray, from
+        // their mean position with the sum of their weights.
+        Bundle& b = bundles_[map.voxelIndexOf(pG)];
+        b.sum_L += pL;
+        b.w += baseWeight(pL, r);
+        ++b.n;
+        if (b.n == 1) b.first = &q;
+      } else {
+        castBand(map, pG, (pG - o) / r, truncation(map, pG, q, r), baseWeight(pL, r), changed);
+      }
       if (semantics_ && q.label != kNoLabel) {
         auto& v = votes_[map.voxelIndexOf(pG)];
         auto& e = v.by_label[q.label];
         ++e.first;
         e.second += r;
         v.score_sum[q.label] += q.confidence;
+      }
+    }
+    if (merged_) {
+      // Deterministic order: sort the bundles by voxel index.
+      std::vector<std::pair<VoxelIndex, const Bundle*>> order;
+      order.reserve(bundles_.size());
+      for (const auto& kv : bundles_) order.emplace_back(kv.first, &kv.second);
+      std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) {
+        return std::tie(a.first.x(), a.first.y(), a.first.z()) < std::tie(b.first.x(), b.first.y(), b.first.z());
+      });
+      for (const auto& [vi, b] : order) {
+        const Eigen::Vector3d pL = b->sum_L / b->n;
+        const double r = pL.norm();
+        const Eigen::Vector3d pG = T_W_L * pL;
+        castBand(map, pG, (pG - o) / r, truncation(map, pG, *b->first, r), b->w, changed);
       }
     }
     if (semantics_) fuseLabels(map);
@@ -79,6 +105,12 @@ class SemanticTsdf : public Integrator {
  private:
   struct VoxelHash {
     std::size_t operator()(const VoxelIndex& v) const noexcept { return BlockIndexHash{}(v); }
+  };
+  struct Bundle {
+    Eigen::Vector3d sum_L = Eigen::Vector3d::Zero();
+    double w = 0;
+    int n = 0;
+    const LabelledPoint* first = nullptr;
   };
 
   double truncation(const SemanticMap& map, const Eigen::Vector3d& pG, const LabelledPoint& q, double r) const {
@@ -177,6 +209,8 @@ class SemanticTsdf : public Integrator {
   FusionParams fusion_;
   std::vector<double> edges_, mults_;
   std::unordered_map<VoxelIndex, Vote, VoxelHash> votes_;
+  std::unordered_map<VoxelIndex, Bundle, VoxelHash> bundles_;
+  bool merged_ = false;
 };
 
 std::vector<ParamSpec> schema() {
@@ -200,7 +234,9 @@ std::vector<ParamSpec> schema() {
           ParamSpec::real("confidence_r0", 0.5, "eq. 2: short-range offset r0 [m]").range(0, 100),
           ParamSpec::real("confidence_mu", 1.5, "eq. 2: log-normal mu").range(-10, 10),
           ParamSpec::real("confidence_sigma", 1.0, "eq. 2: log-normal sigma").range(0.01, 10),
-          ParamSpec::boolean("use_scores", true, "scale label increments by the mask scores")};
+          ParamSpec::boolean("use_scores", true, "scale label increments by the mask scores"),
+          ParamSpec::text("strategy", "simple", "simple: every point casts its band; merged: one band per voxel of points (Voxblox)")
+              .oneOf({"simple", "merged"})};
 }
 
 }  // namespace
