@@ -145,13 +145,23 @@ class SemanticTsdf : public Integrator {
       t_max[k] = d != 0 ? (boundary - a[k]) / d : std::numeric_limits<double>::infinity();
       t_delta[k] = d != 0 ? voxel_ / std::abs(d) : std::numeric_limits<double>::infinity();
     }
+    SemanticMap::Block* block = nullptr;
+    BlockIndex block_index = BlockIndex::Zero();
     for (int guard = 0; guard < 10000; ++guard) {
       const Eigen::Vector3d x = map.voxelCenter(v);
       const double phi = (pG - x).dot(dir);  // positive in front of the surface
       if (std::abs(phi) <= mu) {
-        SemanticVoxel& vox = map.voxelAllocating(v);
+        // Consecutive voxels of a band mostly share a block: look the block up only when
+        // the ray crosses into another one.
+        const BlockIndex bi = SemanticMap::blockOf(v);
+        if (!block || bi != block_index) {
+          block = &map.allocate(bi);
+          block_index = bi;
+          changed.insert(bi);
+        }
+        const Eigen::Vector3i l = SemanticMap::localOf(v);
+        SemanticVoxel& vox = block->at(l.x(), l.y(), l.z());
         fuse(vox.sdf, vox.weight, phi, w, mu, fusion_);
-        changed.insert(SemanticMap::blockOf(v));
       }
       if (v == end) break;
       int k = t_max.x() < t_max.y() ? (t_max.x() < t_max.z() ? 0 : 2) : (t_max.y() < t_max.z() ? 1 : 2);
