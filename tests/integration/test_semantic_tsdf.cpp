@@ -1,5 +1,8 @@
 // The label-aware TSDF: fusion rules against hand-computed values (eqs. 2-4) and a plane
 // seen head-on.
+#include <map>
+#include <tuple>
+
 #include <gtest/gtest.h>
 
 #include "../../plugins/semantic_tsdf/fusion_rules.hpp"
@@ -99,4 +102,90 @@ TEST(SemanticTsdf, LabelsAccumulateAndAreNotOverwrittenByUnlabelledPoints) {
   EXPECT_EQ(v->label, 42);  // 2 votes against 1
   scan(kNoLabel);
   EXPECT_EQ(v->label, 42);
+}
+
+namespace {
+
+/// Does the segment a-b pass through the axis-aligned box [lo, hi]? (slab test)
+bool segmentHitsBox(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  double t0 = 0, t1 = 1;
+  const Eigen::Vector3d d = b - a;
+  for (int k = 0; k < 3; ++k) {
+    if (std::abs(d[k]) < 1e-15) {
+      if (a[k] < lo[k] || a[k] > hi[k]) return false;
+      continue;
+    }
+    double ta = (lo[k] - a[k]) / d[k], tb = (hi[k] - a[k]) / d[k];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+    if (t0 > t1) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+TEST(SemanticTsdf, GeometryOnlyEqualsAStraightforwardReferenceTsdf) {
+  // A small scene (a wall and a box corner) seen from three poses. The reference visits,
+  // for every point, every voxel whose cube its band crosses, and fuses with the same
+  // rules; the plugin's voxel traversal must give the same values.
+  auto tsdf = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", "{semantics: false, voxel_size: 0.1, weighting: inv_r2}");
+  RunReport report;
+  tsdf->start(report);
+  SemanticMap map(0.1);
+  BlockIndexSet changed;
+  std::map<std::tuple<int, int, int>, std::pair<float, float>> ref;
+  const double vs = 0.1, mu = 0.3;
+  FusionParams fp;
+  fp.epsilon = vs;
+  for (int pose = 0; pose < 3; ++pose) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(0.13 * pose, -0.21 * pose, 0.07);
+    T.linear() = Eigen::AngleAxisd(0.2 * pose, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    LabelledCloud pts;
+    for (int i = -15; i <= 15; ++i)
+      for (int j = -10; j <= 10; ++j) {
+        // World points on the plane x = 2.5 and on a box face y = 0.6, seen from this pose
+        // (offsets keep rays off voxel faces, where two traversals may rightly differ).
+        const double y = 0.05 * i + 0.00731, z = 0.05 * j + 0.00377;
+        const Eigen::Vector3d w = (i + j) % 3 ? Eigen::Vector3d(2.5, y, z) : Eigen::Vector3d(1.5 + 0.03 * i + 0.0019, 0.6, z);
+        const Eigen::Vector3d l = T.inverse() * w;
+        LabelledPoint p;
+        p.x = static_cast<float>(l.x());
+        p.y = static_cast<float>(l.y());
+        p.z = static_cast<float>(l.z());
+        p.label = kNoLabel;
+        pts.push_back(p);
+      }
+    tsdf->integrate(pts, T, map, changed);
+    for (const auto& p : pts.points) {
+      const Eigen::Vector3d pL = p.getVector3fMap().cast<double>();
+      const double r = pL.norm();
+      const Eigen::Vector3d pG = T * pL, dir = (pG - T.translation()) / r;
+      const Eigen::Vector3d a = pG - mu * dir, b = pG + mu * dir;
+      const Eigen::Vector3i lo = Eigen::Vector3i((a.cwiseMin(b) / vs).array().floor().cast<int>()) - Eigen::Vector3i::Ones();
+      const Eigen::Vector3i hi = Eigen::Vector3i((a.cwiseMax(b) / vs).array().floor().cast<int>()) + Eigen::Vector3i::Ones();
+      for (int x = lo.x(); x <= hi.x(); ++x)
+        for (int y = lo.y(); y <= hi.y(); ++y)
+          for (int z = lo.z(); z <= hi.z(); ++z) {
+            const Eigen::Vector3d cmin = Eigen::Vector3d(x, y, z) * vs, cmax = cmin + Eigen::Vector3d::Constant(vs);
+            if (!segmentHitsBox(a, b, cmin, cmax)) continue;
+            const Eigen::Vector3d c = cmin + Eigen::Vector3d::Constant(vs / 2);
+            const double phi = (pG - c).dot(dir);
+            if (std::abs(phi) > mu) continue;
+            auto& v = ref[{x, y, z}];
+            fuse(v.first, v.second, phi, 1.0 / std::max(r * r, 1e-2), mu, fp);
+          }
+    }
+  }
+  std::size_t compared = 0, mismatched = 0;
+  for (const auto& [key, val] : ref) {
+    const SemanticVoxel* v = map.voxel(VoxelIndex(std::get<0>(key), std::get<1>(key), std::get<2>(key)));
+    ASSERT_NE(v, nullptr);
+    ++compared;
+    if (std::abs(v->sdf - val.first) > 1e-5 || std::abs(v->weight - val.second) > 1e-5) ++mismatched;
+  }
+  EXPECT_GT(compared, 1000u);
+  EXPECT_EQ(mismatched, 0u) << mismatched << " of " << compared;
 }
