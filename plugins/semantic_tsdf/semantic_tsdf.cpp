@@ -47,6 +47,7 @@ class SemanticTsdf : public Integrator {
     lsigma_ = p.getDouble("confidence_sigma");
     use_scores_ = p.getBool("use_scores");
     merged_ = p.getString("strategy") == "merged";
+    budget_blocks_ = static_cast<std::size_t>(p.getDouble("memory_budget_mb") * 1024 * 1024 / sizeof(SemanticMap::Block));
   }
 
   double voxelSize() const override { return voxel_; }
@@ -54,7 +55,7 @@ class SemanticTsdf : public Integrator {
   void integrate(const LabelledCloud& pts, const Eigen::Isometry3d& T_W_L, SemanticMap& map, BlockIndexSet& changed) override {
     const Eigen::Vector3d o = T_W_L.translation();
     votes_.clear();
-    std::int64_t skipped = 0;
+    std::int64_t skipped = 0, unknown = 0;
     bundles_.clear();
     for (const auto& q : pts.points) {
       const Eigen::Vector3d pL = q.getVector3fMap().cast<double>();
@@ -76,6 +77,7 @@ class SemanticTsdf : public Integrator {
         castBand(map, pG, (pG - o) / r, truncation(map, pG, q, r), baseWeight(pL, r), changed);
       }
       if (semantics_ && q.label != kNoLabel) {
+        if (!classes_.find(q.label)) ++unknown;  // an open class table: fused, counted
         auto& v = votes_[map.voxelIndexOf(pG)];
         auto& e = v.by_label[q.label];
         ++e.first;
@@ -100,6 +102,7 @@ class SemanticTsdf : public Integrator {
     }
     if (semantics_) fuseLabels(map);
     if (skipped && report_) report_->count("integrator.points_out_of_range", skipped);
+    if (unknown && report_) report_->count("integrator.labels_outside_class_table", unknown);
   }
 
  private:
@@ -155,6 +158,10 @@ class SemanticTsdf : public Integrator {
         // the ray crosses into another one.
         const BlockIndex bi = SemanticMap::blockOf(v);
         if (!block || bi != block_index) {
+          if (map.find(bi) == nullptr && map.blockCount() >= budget_blocks_)
+            throw DataError("semantic_tsdf", "the map would grow beyond memory_budget_mb (" + std::to_string(map.blockCount()) + " blocks of " +
+                                                 std::to_string(sizeof(SemanticMap::Block)) + " bytes at voxel_size " + std::to_string(voxel_) +
+                                                 " m): raise the budget or the voxel size");
           block = &map.allocate(bi);
           block_index = bi;
           changed.insert(bi);
@@ -192,6 +199,8 @@ class SemanticTsdf : public Integrator {
   }
 
   static void addToHistogram(SemanticVoxel& v, std::uint16_t label, float inc) {
+    const auto units = static_cast<std::uint32_t>(std::lround(inc * SemanticVoxel::kHistScale));
+    if (units == 0) return;
     int slot = -1, weakest = 0;
     for (int k = 0; k < kLabelSlots; ++k) {
       if (v.hist_label[static_cast<std::size_t>(k)] == label) slot = k;
@@ -199,12 +208,15 @@ class SemanticTsdf : public Integrator {
     }
     if (slot < 0) {
       // Top-K: a new label takes the weakest slot if it outweighs it.
-      if (v.hist_label[static_cast<std::size_t>(weakest)] != kNoLabel && v.hist_count[static_cast<std::size_t>(weakest)] >= inc) return;
+      if (v.hist_label[static_cast<std::size_t>(weakest)] != kNoLabel && v.hist_count[static_cast<std::size_t>(weakest)] >= units) return;
       slot = weakest;
       v.hist_label[static_cast<std::size_t>(slot)] = label;
       v.hist_count[static_cast<std::size_t>(slot)] = 0;
     }
-    v.hist_count[static_cast<std::size_t>(slot)] += inc;
+    auto& c = v.hist_count[static_cast<std::size_t>(slot)];
+    while (static_cast<std::uint32_t>(c) + units > 0xFFFF)  // halve all: the ratios stay
+      for (auto& h : v.hist_count) h = static_cast<std::uint16_t>(h / 2);
+    c = static_cast<std::uint16_t>(std::min<std::uint32_t>(0xFFFF, static_cast<std::uint32_t>(c) + units));
     int top = 0;
     for (int k = 1; k < kLabelSlots; ++k)
       if (v.hist_count[static_cast<std::size_t>(k)] > v.hist_count[static_cast<std::size_t>(top)]) top = k;
@@ -221,6 +233,7 @@ class SemanticTsdf : public Integrator {
   std::unordered_map<VoxelIndex, Vote, VoxelHash> votes_;
   std::unordered_map<VoxelIndex, Bundle, VoxelHash> bundles_;
   bool merged_ = false;
+  std::size_t budget_blocks_ = 0;
 };
 
 std::vector<ParamSpec> schema() {
@@ -246,7 +259,9 @@ std::vector<ParamSpec> schema() {
           ParamSpec::real("confidence_sigma", 1.0, "eq. 2: log-normal sigma").range(0.01, 10),
           ParamSpec::boolean("use_scores", true, "scale label increments by the mask scores"),
           ParamSpec::text("strategy", "simple", "simple: every point casts its band; merged: one band per voxel of points (Voxblox)")
-              .oneOf({"simple", "merged"})};
+              .oneOf({"simple", "merged"}),
+          ParamSpec::real("memory_budget_mb", 8192, "the map may not grow beyond this; the run stops with an error and exports what exists [MiB]")
+              .range(1, 1e7)};
 }
 
 }  // namespace

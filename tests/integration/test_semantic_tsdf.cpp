@@ -189,3 +189,57 @@ TEST(SemanticTsdf, GeometryOnlyEqualsAStraightforwardReferenceTsdf) {
   EXPECT_GT(compared, 1000u);
   EXPECT_EQ(mismatched, 0u) << mismatched << " of " << compared;
 }
+
+TEST(SemanticTsdf, VoxelIs32BytesAndHistogramsSurviveSaturation) {
+  EXPECT_EQ(sizeof(SemanticVoxel), 32u);
+  auto tsdf = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", "{voxel_size: 0.1, use_scores: false}");
+  RunReport report;
+  tsdf->start(report);
+  SemanticMap map(0.1);
+  BlockIndexSet changed;
+  LabelledCloud pts;
+  LabelledPoint p;
+  p.x = 4.05f;
+  p.y = 0.05f;
+  p.z = 0.05f;
+  p.confidence = 1.0f;
+  pts.push_back(p);
+  // 3 votes of class 42 for each vote of class 19, far more than 16 bits of count hold.
+  for (int k = 0; k < 2000; ++k) {
+    pts[0].label = k % 4 == 3 ? 19 : 42;
+    tsdf->integrate(pts, Eigen::Isometry3d::Identity(), map, changed);
+  }
+  const SemanticVoxel* v = map.voxel(map.voxelIndexOf(Eigen::Vector3d(4.05, 0.05, 0.05)));
+  ASSERT_NE(v, nullptr);
+  EXPECT_EQ(v->label, 42);
+  float c42 = 0, c19 = 0;
+  for (int k = 0; k < kLabelSlots; ++k) {
+    if (v->hist_label[static_cast<std::size_t>(k)] == 42) c42 = v->count(k);
+    if (v->hist_label[static_cast<std::size_t>(k)] == 19) c19 = v->count(k);
+  }
+  EXPECT_NEAR(c42 / c19, 3.0, 0.1);
+}
+
+TEST(SemanticTsdf, RefusesToGrowBeyondTheMemoryBudget) {
+  auto tsdf = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", "{voxel_size: 0.05, memory_budget_mb: 1}");
+  RunReport report;
+  tsdf->start(report);
+  SemanticMap map(0.05);
+  BlockIndexSet changed;
+  LabelledCloud pts;
+  for (int i = 0; i < 400; ++i) {
+    LabelledPoint p;
+    p.x = 5.0f + 0.5f * static_cast<float>(i % 20);
+    p.y = 0.5f * static_cast<float>(i / 20);
+    p.z = 0.3f;
+    p.label = kNoLabel;
+    pts.push_back(p);
+  }
+  try {
+    tsdf->integrate(pts, Eigen::Isometry3d::Identity(), map, changed);
+    FAIL() << "no error beyond the budget";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("memory_budget_mb"), std::string::npos) << e.what();
+  }
+  EXPECT_LE(map.blockCount() * sizeof(SemanticMap::Block), 1024u * 1024u);
+}

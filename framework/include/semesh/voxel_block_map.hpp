@@ -30,17 +30,27 @@ using BlockIndexSet = std::unordered_set<BlockIndex, BlockIndexHash>;
 constexpr int kLabelSlots = 4;
 
 /// The voxel payload of the semantic TSDF: signed distance, weight, a fixed top-K label
-/// histogram (any label space: labels are ids, not array positions), and uncertainty.
+/// histogram (any label space: labels are ids, not array positions), and uncertainty, in
+/// 32 bytes. Histogram counts are fixed point (kHistScale per unit of confidence; when one
+/// would overflow, all are halved, which keeps their ratios); uncertainty scores are
+/// fixed point in [0, 1] (kScoreScale).
 struct SemanticVoxel {
+  static constexpr float kHistScale = 1024.0f;
+  static constexpr float kScoreScale = 65535.0f;
   float sdf = 0.0f;
   float weight = 0.0f;
   std::uint16_t label = 0xFFFF;  ///< argmax of the histogram; 0xFFFF = none
   std::uint16_t instance = 0;    ///< map instance id, 0 = none
   std::array<std::uint16_t, kLabelSlots> hist_label{{0xFFFF, 0xFFFF, 0xFFFF, 0xFFFF}};
-  std::array<float, kLabelSlots> hist_count{{0, 0, 0, 0}};
-  float s_sem = 0.0f;
-  float s_geom = 0.0f;
+  std::array<std::uint16_t, kLabelSlots> hist_count{{0, 0, 0, 0}};
+  std::uint16_t s_sem = 0;   ///< semantic uncertainty * kScoreScale
+  std::uint16_t s_geom = 0;  ///< geometric uncertainty * kScoreScale
+
+  float count(int slot) const { return hist_count[static_cast<std::size_t>(slot)] / kHistScale; }
+  float semanticScore() const { return s_sem / kScoreScale; }
+  float geometricScore() const { return s_geom / kScoreScale; }
 };
+static_assert(sizeof(SemanticVoxel) == 32, "the semantic voxel is meant to fit 32 bytes");
 
 template <typename VoxelT, int kEdge = 8>
 struct VoxelBlock {
