@@ -27,3 +27,6 @@ filters:
 transfer:
   plugin: direct_projection
   write_labelled: true
+integrator:
+  plugin: semantic_tsdf
+  voxel_size: 0.1

@@ -75,5 +75,5 @@ add_dependencies(test_transfer semesh_plugin_direct_projection semesh_plugin_mas
   semesh_plugin_depth_discontinuity)
 
 # Integration: the label-aware TSDF.
-semesh_add_test(test_integration integration/test_semantic_tsdf.cpp)
+semesh_add_test(test_integration integration/test_semantic_tsdf.cpp integration/test_semantic_tsdf_parallel.cpp)
 add_dependencies(test_integration semesh_plugin_semantic_tsdf)

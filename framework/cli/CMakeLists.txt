@@ -6,6 +6,8 @@ add_executable(semesh_cli
   cmd_eval.cpp
   cmd_plugins.cpp
   cmd_run.cpp
+  cmd_bench.cpp
+  bench_support.cpp
 )
 set_target_properties(semesh_cli PROPERTIES OUTPUT_NAME semesh)
 target_link_libraries(semesh_cli PRIVATE semesh semesh_sim semesh_eval)

@@ -22,6 +22,7 @@ const char* kUsageText =
     "                        write a simulated recording with exact ground truth (--help)\n"
     "  eval traj --est A.tum --gt B.tum [--align se3|sim3|none] [--json OUT]\n"
     "                        ATE and RPE of a trajectory against ground truth\n"
+    "  bench integrate [...] throughput and memory of the integrator on simulator scans (--help)\n"
     "\n"
     "exit codes: 0 ok, 1 run failed (bad data, I/O), 2 bad command line or config, 130 interrupted\n";
 
@@ -41,6 +42,7 @@ int main(int argc, char** argv) {
     if (cmd == "plugins") return cmdPlugins(args);
     if (cmd == "sim") return cmdSim(args);
     if (cmd == "eval") return cmdEval(args);
+    if (cmd == "bench") return cmdBench(args);
     if (cmd == "--help" || cmd == "-h" || cmd == "help") {
       std::fputs(kUsageText, stdout);
       return kOk;

@@ -22,7 +22,7 @@ std::vector<const StageConfig*> PipelineConfig::stagesOf(StageKind kind) const {
 
 namespace {
 
-const std::vector<std::string> kTopLevelKeys{"name", "description", "calibration", "classes", "run"};
+const std::vector<std::string> kTopLevelKeys{"name", "description", "calibration", "classes", "run", "base", "set"};
 const std::vector<std::string> kCalibrationKeys{"camchain", "lidar_imu"};
 const std::vector<std::string> kRunKeys{"queue_depth", "camera_window", "reorder_window", "log_interval"};
 
@@ -48,6 +48,8 @@ std::string resolvePath(const std::string& p, const std::string& base_dir) {
   return path.lexically_normal().string();
 }
 
+void applyOverride(const std::string& text, PipelineConfig& cfg, const SourceLocation& where, const std::string& cwd);
+
 class ConfigReader {
  public:
   ConfigReader(std::string file) : file_(std::move(file)) {
@@ -61,6 +63,7 @@ class ConfigReader {
     if (!root.IsMap())
       throw ConfigError(SourceLocation{file_, 1, 1, ""}, "a pipeline file must be a mapping of stage keys (source, odometry, ...)");
     const auto known = allTopLevelKeys();
+    if (root["base"]) return readVariant(root);
     for (const auto& kv : root) {
       const std::string key = kv.first.as<std::string>("");
       const SourceLocation where = locationOf(kv.first, file_);
@@ -78,6 +81,8 @@ class ConfigReader {
         readCalibration(kv.second, cfg);
       } else if (key == "run") {
         readRun(kv.second, cfg);
+      } else if (key == "set") {
+        throw ConfigError(where, "'set' applies overrides to a 'base' pipeline: add base: <pipeline.yaml>");
       } else {
         throw ConfigError(where, "unknown top-level key '" + key + "'" + didYouMean(key, known) +
                                      "; known keys: " + joinNames(known));
@@ -88,6 +93,37 @@ class ConfigReader {
   }
 
  private:
+  /// A variant: `base: FILE` (read first), then `set:` overrides as on the command line,
+  /// located in this file and resolving paths from its folder; `name` and `description`
+  /// may be replaced. Ablation grids are written this way (configs/ablations/).
+  PipelineConfig readVariant(const YAML::Node& root) {
+    const YAML::Node base = root["base"];
+    const std::string base_file = resolvePath(scalar(base, "base"), base_dir_);
+    if (!fs::exists(base_file)) throw ConfigError(locationOf(base, file_), "'base': no such file " + base_file);
+    if (base_file == fs::absolute(file_).string()) throw ConfigError(locationOf(base, file_), "'base' names this file itself");
+    PipelineConfig cfg = ConfigReader(base_file).read();
+    cfg.file = file_;
+    cfg.name = fs::path(file_).stem().string();
+    for (const auto& kv : root) {
+      const std::string key = kv.first.as<std::string>("");
+      if (key == "base") continue;
+      if (key == "name") cfg.name = scalar(kv.second, key);
+      else if (key == "description") cfg.description = scalar(kv.second, key);
+      else if (key == "set") {
+        if (!kv.second.IsSequence())
+          throw ConfigError(locationOf(kv.second, file_), "'set': expected a list of stage.key=value overrides");
+        for (const auto& item : kv.second) {
+          SourceLocation where = locationOf(item, file_);
+          where.note = "set: " + scalar(item, "set");
+          applyOverride(item.Scalar(), cfg, where, base_dir_);
+        }
+      } else {
+        throw ConfigError(locationOf(kv.first, file_), "a file with 'base' may only give name, description and set, not '" + key + "'");
+      }
+    }
+    return cfg;
+  }
+
   std::string scalar(const YAML::Node& n, const std::string& key) const {
     if (!n.IsScalar()) throw ConfigError(locationOf(n, file_), "'" + key + "': expected a single value");
     return n.Scalar();
@@ -196,8 +232,14 @@ std::vector<std::string> splitDots(const std::string& s) {
   return parts;
 }
 
+void applyOverride(const std::string& text, PipelineConfig& cfg, const SourceLocation& where, const std::string& cwd);
+
 void applyOverride(const std::string& text, PipelineConfig& cfg) {
-  SourceLocation where{"command line", -1, -1, "--set " + text};
+  applyOverride(text, cfg, SourceLocation{"command line", -1, -1, "--set " + text}, fs::current_path().string());
+}
+
+/// One stage.key=value override; `cwd` resolves relative paths in it.
+void applyOverride(const std::string& text, PipelineConfig& cfg, const SourceLocation& where, const std::string& cwd) {
   const auto eq = text.find('=');
   if (eq == std::string::npos || eq == 0)
     throw ConfigError(where, "an override has the form stage.key=value");
@@ -209,7 +251,6 @@ void applyOverride(const std::string& text, PipelineConfig& cfg) {
   } catch (const YAML::Exception& e) {
     throw ConfigError(where, "the value '" + rhs + "' is not valid YAML: " + e.msg);
   }
-  const std::string cwd = fs::current_path().string();
   const auto parts = splitDots(lhs);
   const std::string& head = parts[0];
   StageKind kind;

@@ -1,1 +1,1 @@
-semesh_add_plugin(semantic_tsdf SOURCES semantic_tsdf.cpp)
+semesh_add_plugin(semantic_tsdf SOURCES semantic_tsdf.cpp LIBRARIES TBB::tbb)

@@ -1,13 +1,32 @@
 // Integrator `semantic_tsdf`: label-aware TSDF fusion on the voxel-block map (paper eqs.
 // 2-4). With `semantics: false` the same code path is the geometry-only baseline (fixed
-// truncation, no label state), Voxblox's "simple" integrator.
+// truncation, no label state).
+//
+// One scan runs in phases (see scan_partition.hpp for why this is deterministic):
+//   1. prepare points (parallel): world hit, ray, range, weight, hit voxel;
+//   2. group them by hit block; look up the hit blocks that exist;
+//   3. per hit block (parallel): truncation from the voxel's label, the blocks the bands
+//      reach, the map instance already at each hit;
+//   4. segment -> map instance assignment (serial, small);
+//   5. allocate missing blocks (serial; the memory budget is checked before any);
+//   6. colour by colour, hit blocks in parallel: cast bands, fuse label votes;
+//   7. bookkeeping: changed blocks, unused new blocks freed, instance merges, carving.
 #include <algorithm>
 #include <cmath>
-#include <tuple>
-#include <map>
+#include <memory>
+#include <set>
 #include <unordered_map>
+#include <unordered_set>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "band_caster.hpp"
 #include "fusion_rules.hpp"
+#include "instance_tracker.hpp"
+#include "label_histogram.hpp"
+#include "scan_partition.hpp"
 #include "semesh/plugin.hpp"
 
 namespace {
@@ -15,9 +34,10 @@ namespace {
 using namespace semesh;
 using namespace semesh::tsdf;
 
-struct Vote {
-  std::map<std::uint16_t, std::pair<int, double>> by_label;  // count, sum of range * 1
-  std::map<std::uint16_t, double> score_sum;
+enum class Strategy { Simple, Merged, Fast };
+
+struct BlockHash {
+  std::size_t operator()(const BlockIndex& b) const noexcept { return BlockIndexHash{}(b); }
 };
 
 class SemanticTsdf : public Integrator {
@@ -28,14 +48,17 @@ class SemanticTsdf : public Integrator {
     mu0_ = p.getDouble("truncation_voxels") * voxel_;
     mu_min_ = p.getDouble("truncation_min_voxels") * voxel_;
     mu_max_ = p.getDouble("truncation_max_voxels") * voxel_;
+    if (mu_min_ > mu_max_) throw p.error("truncation_min_voxels", "is larger than truncation_max_voxels");
     semantics_ = p.getBool("semantics");
-    weighting_ = p.getString("weighting");
-    fusion_.epsilon = p.getDouble("epsilon_voxels") * voxel_;
-    fusion_.gamma = p.getDouble("sparsity_gamma");
-    fusion_.w_max = p.getDouble("max_weight");
-    fusion_.drop_off = p.getBool("drop_off");
-    fusion_.sparsity = fusion_.gamma != 1.0;
-    fusion_.normalization = p.getString("normalization") == "paper" ? Normalization::Paper : Normalization::Standard;
+    dynamic_ = p.getBool("dynamic_truncation");
+    const std::string weighting = p.getString("weighting");
+    weighting_ = weighting == "inv_z2" ? 1 : (weighting == "inv_r2" ? 2 : 0);
+    rules_.epsilon = p.getDouble("epsilon_voxels") * voxel_;
+    rules_.gamma = p.getDouble("sparsity_gamma");
+    rules_.w_max = p.getDouble("max_weight");
+    rules_.drop_off = p.getBool("drop_off");
+    rules_.sparsity = rules_.gamma != 1.0;
+    rules_.normalization = p.getString("normalization") == "paper" ? Normalization::Paper : Normalization::Standard;
     min_range_ = p.getDouble("min_range");
     max_range_ = p.getDouble("max_range");
     edges_ = p.getDoubleList("range_buckets");
@@ -46,202 +69,446 @@ class SemanticTsdf : public Integrator {
     lmu_ = p.getDouble("confidence_mu");
     lsigma_ = p.getDouble("confidence_sigma");
     use_scores_ = p.getBool("use_scores");
-    merged_ = p.getString("strategy") == "merged";
+    const std::string strategy = p.getString("strategy");
+    strategy_ = strategy == "merged" ? Strategy::Merged : (strategy == "fast" ? Strategy::Fast : Strategy::Simple);
+    fast_rays_ = static_cast<int>(p.getInt("fast_rays_per_voxel"));
+    carving_ = p.getBool("space_carving");
+    InstanceParams ip;
+    ip.assign = semantics_ && p.getBool("instances");
+    ip.consolidate = p.getBool("consolidation");
+    ip.min_overlap = p.getDouble("instance_min_overlap");
+    ip.min_segment_points = static_cast<int>(p.getInt("instance_min_points"));
+    ip.merge_after = static_cast<int>(p.getInt("instance_merge_after"));
+    instance_band_ = p.getDouble("instance_band_voxels") * voxel_;
+    tracker_ = InstanceTracker(ip);
     budget_blocks_ = static_cast<std::size_t>(p.getDouble("memory_budget_mb") * 1024 * 1024 / sizeof(SemanticMap::Block));
+    const auto threads = p.getInt("threads");
+    arena_ = std::make_unique<tbb::task_arena>(threads > 0 ? static_cast<int>(threads) : tbb::task_arena::automatic);
+    // Truncation multipliers by label id, looked up per point without a map search.
+    f_label_.assign(0x10000, 1.0f);
+    known_.assign(0x10000, 0);
+    for (const ClassInfo& c : classes_.all()) {
+      f_label_[c.id] = static_cast<float>(c.truncation_multiplier);
+      known_[c.id] = 1;
+    }
   }
 
   double voxelSize() const override { return voxel_; }
 
   void integrate(const LabelledCloud& pts, const Eigen::Isometry3d& T_W_L, SemanticMap& map, BlockIndexSet& changed) override {
-    const Eigen::Vector3d o = T_W_L.translation();
-    votes_.clear();
-    std::int64_t skipped = 0, unknown = 0;
-    bundles_.clear();
-    for (const auto& q : pts.points) {
-      const Eigen::Vector3d pL = q.getVector3fMap().cast<double>();
-      const double r = pL.norm();
-      if (!(r >= min_range_ && r <= max_range_)) {
-        ++skipped;
-        continue;
-      }
-      const Eigen::Vector3d pG = T_W_L * pL;
-      if (merged_) {
-        // Voxblox's "merged": the points that fall in one voxel are cast as one ray, from
-        // their mean position with the sum of their weights.
-        Bundle& b = bundles_[map.voxelIndexOf(pG)];
-        b.sum_L += pL;
-        b.w += baseWeight(pL, r);
-        ++b.n;
-        if (b.n == 1) b.first = &q;
-      } else {
-        castBand(map, pG, (pG - o) / r, truncation(map, pG, q, r), baseWeight(pL, r), changed);
-      }
-      if (semantics_ && q.label != kNoLabel) {
-        if (!classes_.find(q.label)) ++unknown;  // an open class table: fused, counted
-        auto& v = votes_[map.voxelIndexOf(pG)];
-        auto& e = v.by_label[q.label];
-        ++e.first;
-        e.second += r;
-        v.score_sum[q.label] += q.confidence;
-      }
-    }
-    if (merged_) {
-      // Deterministic order: sort the bundles by voxel index.
-      std::vector<std::pair<VoxelIndex, const Bundle*>> order;
-      order.reserve(bundles_.size());
-      for (const auto& kv : bundles_) order.emplace_back(kv.first, &kv.second);
-      std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) {
-        return std::tie(a.first.x(), a.first.y(), a.first.z()) < std::tie(b.first.x(), b.first.y(), b.first.z());
-      });
-      for (const auto& [vi, b] : order) {
-        const Eigen::Vector3d pL = b->sum_L / b->n;
-        const double r = pL.norm();
-        const Eigen::Vector3d pG = T_W_L * pL;
-        castBand(map, pG, (pG - o) / r, truncation(map, pG, *b->first, r), b->w, changed);
-      }
-    }
-    if (semantics_) fuseLabels(map);
-    if (skipped && report_) report_->count("integrator.points_out_of_range", skipped);
-    if (unknown && report_) report_->count("integrator.labels_outside_class_table", unknown);
+    arena_->execute([&] { integrateScan(pts, T_W_L, map, changed); });
   }
 
  private:
-  struct VoxelHash {
-    std::size_t operator()(const VoxelIndex& v) const noexcept { return BlockIndexHash{}(v); }
-  };
-  struct Bundle {
-    Eigen::Vector3d sum_L = Eigen::Vector3d::Zero();
-    double w = 0;
-    int n = 0;
-    const LabelledPoint* first = nullptr;
-  };
-
-  double truncation(const SemanticMap& map, const Eigen::Vector3d& pG, const LabelledPoint& q, double r) const {
-    if (!semantics_) return mu0_;
-    // The majority-voted label of the voxel the point falls in, else the point's own.
-    std::uint16_t l = kNoLabel;
-    if (const SemanticVoxel* v = map.voxel(map.voxelIndexOf(pG))) l = v->label;
-    if (l == kNoLabel) l = q.label;
-    const ClassInfo* c = l == kNoLabel ? nullptr : classes_.find(l);
-    return dynamicTruncation(mu0_, c ? c->truncation_multiplier : 1.0, rangeMultiplier(r, edges_, mults_), mu_min_, mu_max_);
+  void integrateScan(const LabelledCloud& pts, const Eigen::Isometry3d& T_W_L, SemanticMap& map, BlockIndexSet& changed) {
+    origin_ = T_W_L.translation();
+    prepare(pts, T_W_L, map);
+    partition_.build(prepared_);
+    for (HitBlockGroup& g : partition_.groups) g.nb.blocks[13] = map.find(g.index);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, partition_.groups.size(), 8), [&](const auto& range) {
+      for (std::size_t gi = range.begin(); gi != range.end(); ++gi) planGroup(partition_.groups[gi]);
+    });
+    if (semantics_) assignInstances();
+    std::vector<Pending> pending = allocateBlocks(map);
+    for (const auto& colour : partition_.by_colour)
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, colour.size(), 1), [&](const auto& range) {
+        for (std::size_t k = range.begin(); k != range.end(); ++k) castGroup(partition_.groups[colour[k]]);
+      });
+    finishScan(map, changed, pending);
+    applyMerges(map, changed);
+    if (carving_) carve(map, changed);
   }
 
-  double baseWeight(const Eigen::Vector3d& pL, double r) const {
-    if (weighting_ == "inv_z2") return 1.0 / std::max(pL.z() * pL.z(), 1e-2);
-    if (weighting_ == "inv_r2") return 1.0 / std::max(r * r, 1e-2);
-    return 1.0;
-  }
-
-  /// Every voxel the band [pG - mu dir, pG + mu dir] passes through (Amanatides-Woo).
-  void castBand(SemanticMap& map, const Eigen::Vector3d& pG, const Eigen::Vector3d& dir, double mu, double w, BlockIndexSet& changed) {
-    const Eigen::Vector3d a = pG - mu * dir, b = pG + mu * dir;
+  // Phase 1: every input point, in parallel, into prepared_ (same index).
+  void prepare(const LabelledCloud& pts, const Eigen::Isometry3d& T_W_L, const SemanticMap& map) {
+    prepared_.resize(pts.size());
+    input_instance_.resize(pts.size());
+    const Eigen::Matrix3d R = T_W_L.linear();
+    const Eigen::Vector3d t = T_W_L.translation();
     const double inv = 1.0 / voxel_;
-    Eigen::Vector3i v = (a * inv).array().floor().cast<int>();
-    const Eigen::Vector3i end = (b * inv).array().floor().cast<int>();
-    Eigen::Vector3i step;
-    Eigen::Vector3d t_max, t_delta;
-    const double len = (b - a).norm();
-    for (int k = 0; k < 3; ++k) {
-      const double d = dir[k];
-      step[k] = d > 0 ? 1 : (d < 0 ? -1 : 0);
-      const double boundary = (v[k] + (d > 0 ? 1 : 0)) * voxel_;
-      t_max[k] = d != 0 ? (boundary - a[k]) / d : std::numeric_limits<double>::infinity();
-      t_delta[k] = d != 0 ? voxel_ / std::abs(d) : std::numeric_limits<double>::infinity();
-    }
-    SemanticMap::Block* block = nullptr;
-    BlockIndex block_index = BlockIndex::Zero();
-    for (int guard = 0; guard < 10000; ++guard) {
-      const Eigen::Vector3d x = map.voxelCenter(v);
-      const double phi = (pG - x).dot(dir);  // positive in front of the surface
-      if (std::abs(phi) <= mu) {
-        // Consecutive voxels of a band mostly share a block: look the block up only when
-        // the ray crosses into another one.
-        const BlockIndex bi = SemanticMap::blockOf(v);
-        if (!block || bi != block_index) {
-          if (map.find(bi) == nullptr && map.blockCount() >= budget_blocks_)
-            throw DataError("semantic_tsdf", "the map would grow beyond memory_budget_mb (" + std::to_string(map.blockCount()) + " blocks of " +
-                                                 std::to_string(sizeof(SemanticMap::Block)) + " bytes at voxel_size " + std::to_string(voxel_) +
-                                                 " m): raise the budget or the voxel size");
-          block = &map.allocate(bi);
-          block_index = bi;
-          changed.insert(bi);
-        }
-        const Eigen::Vector3i l = SemanticMap::localOf(v);
-        SemanticVoxel& vox = block->at(l.x(), l.y(), l.z());
-        fuse(vox.sdf, vox.weight, phi, w, mu, fusion_);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pts.size(), 2048), [&](const auto& range) {
+      for (std::size_t i = range.begin(); i != range.end(); ++i) {
+        const LabelledPoint& q = pts.points[i];
+        PreparedPoint& P = prepared_[i];
+        const Eigen::Vector3d pL(q.x, q.y, q.z);
+        const double r = pL.norm();
+        P.valid = r >= min_range_ && r <= max_range_;  // false for NaN too
+        P.carve = P.cast = false;
+        if (!P.valid) continue;
+        P.dir = R * (pL / r);
+        P.p = R * pL + t;
+        P.range = static_cast<float>(r);
+        P.weight = static_cast<float>(weighting_ == 1 ? 1.0 / std::max(pL.z() * pL.z(), 1e-2)
+                                                      : (weighting_ == 2 ? 1.0 / std::max(r * r, 1e-2) : 1.0));
+        P.label = semantics_ ? q.label : kNoLabel;
+        P.score = q.confidence;
+        input_instance_[i] = q.instance;
+        P.segment = 0;
+        P.seen_instance = P.instance = 0;
+        P.voxel = (P.p * inv).array().floor().cast<int>();
+        P.local = static_cast<std::uint16_t>((P.voxel.x() & 7) + 8 * ((P.voxel.y() & 7) + 8 * (P.voxel.z() & 7)));
       }
-      if (v == end) break;
-      int k = t_max.x() < t_max.y() ? (t_max.x() < t_max.z() ? 0 : 2) : (t_max.y() < t_max.z() ? 1 : 2);
-      if (t_max[k] > len + 1e-9) break;
-      v[k] += step[k];
-      t_max[k] += t_delta[k];
+    });
+    std::int64_t skipped = 0, unknown = 0;
+    for (const PreparedPoint& P : prepared_) {
+      if (!P.valid) ++skipped;
+      else if (P.label != kNoLabel && !known_[P.label]) ++unknown;  // open class table: fused, counted
+    }
+    if (skipped && report_) report_->count("integrator.points_out_of_range", skipped);
+    if (unknown && report_) report_->count("integrator.labels_outside_class_table", unknown);
+    const SemanticVoxel* at_origin = map.voxel(map.voxelIndexOf(origin_));
+    origin_inside_ = at_origin && at_origin->weight > 0 && at_origin->sdf < 0;
+    if (origin_inside_ && report_) {
+      report_->count("integrator.scans_with_origin_behind_a_surface");
+      report_->warnOnce("integrator.origin_inside",
+                        "a scan's sensor origin lies behind an integrated surface (inside a wall?): its points are fused, "
+                        "space carving is skipped for it; check the odometry or the extrinsics");
     }
   }
 
-  /// Majority vote per voxel among this scan's labelled points, one increment eta(r) to the
-  /// winner (times its mean mask score when use_scores), argmax as the voxel's label.
-  void fuseLabels(SemanticMap& map) {
-    for (auto& [vi, vote] : votes_) {
-      std::uint16_t best = kNoLabel;
-      int best_n = -1;
-      for (const auto& [l, e] : vote.by_label)
-        if (e.first > best_n) {
-          best = l;
-          best_n = e.first;
+  // Phase 3: per hit block, before any voxel changes this scan: the points sorted into
+  // runs per hit voxel (stable, so each run stays in scan order), each point's truncation,
+  // which points cast a band (the strategy), and the blocks those bands reach.
+  void planGroup(HitBlockGroup& g) {
+    const SemanticMap::Block* hit = g.nb.blocks[13];
+    std::uint32_t* idx = partition_.order.data() + g.begin;
+    const std::uint32_t n = g.end - g.begin;
+    // Sort by (hit voxel, scan position): unique keys, so the order is fully determined.
+    thread_local std::vector<std::uint64_t> keys;
+    keys.resize(n);
+    for (std::uint32_t k = 0; k < n; ++k) keys[k] = static_cast<std::uint64_t>(prepared_[idx[k]].local) << 32 | idx[k];
+    std::sort(keys.begin(), keys.end());
+    for (std::uint32_t k = 0; k < n; ++k) idx[k] = static_cast<std::uint32_t>(keys[k]);
+    g.needed = 0;
+    g.skipped_rays = 0;
+    for (std::uint32_t k = 0; k != n; ++k) {
+      PreparedPoint& P = prepared_[idx[k]];
+      const SemanticVoxel* v = hit ? &hit->voxels[P.local] : nullptr;
+      if (semantics_) {
+        // eq. 3 with the voxel's current label at the hit, else the point's own.
+        std::uint16_t l = v && v->label != kNoLabel ? v->label : P.label;
+        const double f = l == kNoLabel ? 1.0 : f_label_[l];
+        P.mu = dynamic_ ? static_cast<float>(dynamicTruncation(mu0_, f, rangeMultiplier(P.range, edges_, mults_), mu_min_, mu_max_))
+                        : static_cast<float>(mu0_);
+        if (v && v->instance != 0 && P.label != kNoLabel && v->label == P.label && v->weight > 0 && std::abs(v->sdf) <= instance_band_)
+          P.seen_instance = v->instance;
+      } else {
+        P.mu = static_cast<float>(mu0_);
+      }
+    }
+    for (std::uint32_t s = 0; s < n;) {
+      std::uint32_t e = s;
+      while (e < n && prepared_[idx[e]].local == prepared_[idx[s]].local) ++e;
+      prepared_[idx[s]].carve = true;
+      for (std::uint32_t k = s; k < e; ++k) {
+        PreparedPoint& P = prepared_[idx[k]];
+        P.cast = strategy_ == Strategy::Simple || k == s || (strategy_ == Strategy::Fast && static_cast<int>(k - s) < fast_rays_);
+      }
+      if (strategy_ == Strategy::Fast && static_cast<int>(e - s) > fast_rays_) g.skipped_rays += e - s - static_cast<std::uint32_t>(fast_rays_);
+      if (strategy_ == Strategy::Merged) mergeRun(idx + s, e - s);
+      s = e;
+    }
+    const double inv = 1.0 / voxel_;
+    for (std::uint32_t k = 0; k != n; ++k) {
+      const PreparedPoint& P = prepared_[idx[k]];
+      if (!P.cast) continue;
+      const Eigen::Vector3i va = ((P.p - P.mu * P.dir) * inv).array().floor().cast<int>();
+      const Eigen::Vector3i vb = ((P.p + P.mu * P.dir) * inv).array().floor().cast<int>();
+      g.needed |= bandBlockMask(va, vb, g.index);
+    }
+  }
+
+  /// Voxblox's "merged": the points of one voxel cast one band from their mean (which
+  /// stays inside the voxel), with the sum of their weights; the run's first point carries
+  /// it. Ranges, labels and scores stay per point for the label vote.
+  void mergeRun(const std::uint32_t* ids, std::size_t n) {
+    if (n == 1) return;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    double w = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      mean += prepared_[ids[k]].p;
+      w += prepared_[ids[k]].weight;
+    }
+    mean /= static_cast<double>(n);
+    const Eigen::Vector3d ray = mean - origin_;
+    const double r = ray.norm();
+    PreparedPoint& first = prepared_[ids[0]];
+    if (!(r > 0)) return;
+    first.p = mean;
+    first.dir = ray / r;
+    first.weight = static_cast<float>(w);
+  }
+
+  // Phase 4: this frame's segments (class + mask instance) matched to map instances.
+  void assignInstances() {
+    segment_ids_.clear();
+    segments_.clear();
+    std::uint64_t last_key = ~0ull;
+    std::uint32_t last_seg = 0;
+    for (std::size_t i = 0; i < prepared_.size(); ++i) {
+      PreparedPoint& P = prepared_[i];
+      if (!P.valid || P.label == kNoLabel || input_instance_[i] == 0) continue;
+      const std::uint64_t key = (static_cast<std::uint64_t>(P.label) << 32) | input_instance_[i];
+      if (key != last_key) {
+        auto [it, fresh] = segment_ids_.try_emplace(key, static_cast<std::uint32_t>(segments_.size()));
+        if (fresh) {
+          segments_.emplace_back();
+          segments_.back().label = P.label;
         }
-      const double r = vote.by_label[best].second / best_n;
-      double inc = lognormalIncrement(r, r0_, lmu_, lsigma_);
-      if (use_scores_) inc *= vote.score_sum[best] / best_n;
-      if (!(inc > 0)) continue;
-      SemanticVoxel& v = map.voxelAllocating(vi);
-      addToHistogram(v, best, static_cast<float>(inc));
+        last_key = key;
+        last_seg = it->second;
+      }
+      P.segment = last_seg + 1;
+      SegmentObservation& s = segments_[last_seg];
+      ++s.points;
+      if (P.seen_instance != 0) {
+        auto& ov = s.overlaps;
+        auto it = std::find_if(ov.begin(), ov.end(), [&](const auto& e) { return e.first == P.seen_instance; });
+        if (it == ov.end()) ov.emplace_back(P.seen_instance, 1);
+        else ++it->second;
+      }
+    }
+    const std::vector<std::uint16_t> assigned = tracker_.assign(segments_);
+    for (PreparedPoint& P : prepared_)
+      if (P.segment) P.instance = assigned[P.segment - 1];
+  }
+
+  struct Pending {
+    std::uint32_t group;
+    int slot;
+    BlockIndex key;
+  };
+
+  // Phase 5: resolves every needed neighbourhood block; refuses to grow beyond the budget
+  // before allocating anything.
+  std::vector<Pending> allocateBlocks(SemanticMap& map) {
+    std::vector<Pending> pending;
+    new_blocks_.clear();
+    for (std::uint32_t gi = 0; gi < partition_.groups.size(); ++gi) {
+      HitBlockGroup& g = partition_.groups[gi];
+      for (int slot = 0; slot < 27; ++slot) {
+        if (!(g.needed >> slot & 1u)) continue;
+        const BlockIndex key = g.index + BlockIndex(slot % 3 - 1, slot / 3 % 3 - 1, slot / 9 - 1);
+        SemanticMap::Block* b = slot == 13 ? g.nb.blocks[13] : map.find(key);
+        g.nb.blocks[static_cast<std::size_t>(slot)] = b;
+        if (!b) {
+          pending.push_back({gi, slot, key});
+          new_blocks_.try_emplace(key, NewBlock{});
+        }
+      }
+    }
+    if (map.blockCount() + new_blocks_.size() > budget_blocks_)
+      throw DataError("semantic_tsdf", "the map would grow beyond memory_budget_mb (" + std::to_string(map.blockCount()) + " blocks + " +
+                                           std::to_string(new_blocks_.size()) + " new of " + std::to_string(sizeof(SemanticMap::Block)) +
+                                           " bytes at voxel_size " + std::to_string(voxel_) + " m): raise the budget or the voxel size");
+    for (auto& [key, nb] : new_blocks_) nb.block = &map.allocate(key);
+    for (const Pending& pd : pending)
+      partition_.groups[pd.group].nb.blocks[static_cast<std::size_t>(pd.slot)] = new_blocks_[pd.key].block;
+    return pending;
+  }
+
+  // Phase 6, one hit block: bands, then the label votes of its voxels.
+  void castGroup(HitBlockGroup& g) {
+    g.nb.touched = 0;
+    g.nb.updates = 0;
+    g.instances_count = 0;
+    g.instances_overflow = false;
+    const std::uint32_t* idx = partition_.order.data() + g.begin;
+    const std::uint32_t n = g.end - g.begin;
+    for (std::uint32_t k = 0; k < n; ++k) {
+      const PreparedPoint& P = prepared_[idx[k]];
+      if (P.cast) castBand(g.nb, voxel_, P.p, P.dir, P.mu, P.weight, rules_);
+    }
+    if (!semantics_) return;
+    thread_local VoxelVote vote;
+    for (std::uint32_t s = 0; s < n;) {
+      std::uint32_t e = s;
+      const std::uint16_t local = prepared_[idx[s]].local;
+      vote.clear();
+      for (; e < n && prepared_[idx[e]].local == local; ++e) {
+        const PreparedPoint& P = prepared_[idx[e]];
+        if (P.label != kNoLabel) vote.add(P.label, P.range, P.score, P.instance);
+      }
+      if (!vote.empty()) fuseVote(g, local, vote.winner());
+      s = e;
     }
   }
 
-  static void addToHistogram(SemanticVoxel& v, std::uint16_t label, float inc) {
-    const auto units = static_cast<std::uint32_t>(std::lround(inc * SemanticVoxel::kHistScale));
-    if (units == 0) return;
-    int slot = -1, weakest = 0;
-    for (int k = 0; k < kLabelSlots; ++k) {
-      if (v.hist_label[static_cast<std::size_t>(k)] == label) slot = k;
-      if (v.hist_count[static_cast<std::size_t>(k)] < v.hist_count[static_cast<std::size_t>(weakest)]) weakest = k;
-    }
-    if (slot < 0) {
-      // Top-K: a new label takes the weakest slot if it outweighs it.
-      if (v.hist_label[static_cast<std::size_t>(weakest)] != kNoLabel && v.hist_count[static_cast<std::size_t>(weakest)] >= units) return;
-      slot = weakest;
-      v.hist_label[static_cast<std::size_t>(slot)] = label;
-      v.hist_count[static_cast<std::size_t>(slot)] = 0;
-    }
-    auto& c = v.hist_count[static_cast<std::size_t>(slot)];
-    while (static_cast<std::uint32_t>(c) + units > 0xFFFF)  // halve all: the ratios stay
-      for (auto& h : v.hist_count) h = static_cast<std::uint16_t>(h / 2);
-    c = static_cast<std::uint16_t>(std::min<std::uint32_t>(0xFFFF, static_cast<std::uint32_t>(c) + units));
-    int top = 0;
-    for (int k = 1; k < kLabelSlots; ++k)
-      if (v.hist_count[static_cast<std::size_t>(k)] > v.hist_count[static_cast<std::size_t>(top)]) top = k;
-    // Unlabelled points never vote, so a label is never overwritten by "no label".
-    v.label = v.hist_label[static_cast<std::size_t>(top)];
+  /// eq. 2: one increment eta(r) (times the mean mask score with use_scores) to the
+  /// voxel's winning label.
+  void fuseVote(HitBlockGroup& g, std::uint16_t local, const VoxelVote::Result& win) {
+    double inc = lognormalIncrement(win.mean_range, r0_, lmu_, lsigma_);
+    if (use_scores_) inc *= win.mean_score;
+    if (!(inc > 0)) return;
+    SemanticVoxel& v = g.nb.blocks[13]->voxels[local];
+    const std::uint16_t before = v.label;
+    addToHistogram(v, win.label, static_cast<float>(inc));
+    // Instances are sticky: a voxel keeps its map instance while its class stays, so that
+    // segments covering two instances keep providing co-occurrence evidence until the
+    // consolidation merges them; a class change resets it.
+    const std::uint16_t had = v.instance;
+    if (v.label != before) v.instance = win.instance;
+    else if (v.instance == 0 && v.label == win.label) v.instance = win.instance;
+    if (v.instance != had && v.instance != 0) g.noteInstance(v.instance);
+    g.nb.touched |= 1u << 13;
   }
+
+  // Phase 7.
+  void finishScan(SemanticMap& map, BlockIndexSet& changed, const std::vector<Pending>& pending) {
+    std::uint64_t updates = 0, skipped = 0;
+    for (const HitBlockGroup& g : partition_.groups) {
+      updates += g.nb.updates;
+      skipped += g.skipped_rays;
+      for (int slot = 0; slot < 27; ++slot)
+        if (g.nb.touched >> slot & 1u) changed.insert(g.index + BlockIndex(slot % 3 - 1, slot / 3 % 3 - 1, slot / 9 - 1));
+    }
+    for (const Pending& pd : pending)
+      if (partition_.groups[pd.group].nb.touched >> pd.slot & 1u) new_blocks_[pd.key].used = true;
+    for (const HitBlockGroup& g : partition_.groups) {
+      if (g.instances_overflow) {
+        std::set<std::uint16_t> ids;
+        for (const SemanticVoxel& v : g.nb.blocks[13]->voxels)
+          if (v.instance) ids.insert(v.instance);
+        for (std::uint16_t id : ids) noteInstanceBlock(id, g.index);
+      } else {
+        for (int i = 0; i < g.instances_count; ++i) noteInstanceBlock(g.instances_set[static_cast<std::size_t>(i)], g.index);
+      }
+    }
+    std::int64_t freed = 0;
+    for (const auto& [key, nb] : new_blocks_)
+      if (!nb.used) {
+        map.erase(key);  // allocated for a band's bounding box, never written
+        ++freed;
+      }
+    if (!report_) return;
+    report_->count("integrator.voxel_updates", static_cast<std::int64_t>(updates));
+    report_->count("integrator.points_integrated", static_cast<std::int64_t>(partition_.order.size()));
+    report_->count("integrator.blocks_allocated", static_cast<std::int64_t>(new_blocks_.size()) - freed);
+    if (skipped) report_->count("integrator.rays_skipped_fast", static_cast<std::int64_t>(skipped));
+  }
+
+  /// The instance -> blocks index: every block that holds voxels of an instance.
+  void noteInstanceBlock(std::uint16_t id, const BlockIndex& b) {
+    const std::uint64_t key = static_cast<std::uint64_t>(id) << 48 | (FlatBlockTable<SemanticMap::Block>::pack(b) & ((1ull << 48) - 1));
+    if (instance_block_seen_.insert(key).second) blocks_of_instance_[id].push_back(b);
+  }
+
+  /// Temporal consolidation: voxels of a merged instance take the survivor's id in place,
+  /// in the blocks the instance -> blocks index names (not the whole map).
+  void applyMerges(SemanticMap& map, BlockIndexSet& changed) {
+    const auto merges = tracker_.takeMerges();
+    if (merges.empty()) return;
+    if (report_) report_->count("integrator.instance_merges", static_cast<std::int64_t>(merges.size()));
+    for (const auto& [from, to] : merges) {
+      auto it = blocks_of_instance_.find(from);
+      if (it == blocks_of_instance_.end()) continue;
+      const std::vector<BlockIndex> blocks = std::move(it->second);
+      blocks_of_instance_.erase(it);
+      const std::uint16_t survivor = tracker_.resolve(to);
+      for (const BlockIndex& bi : blocks) {
+        SemanticMap::Block* b = map.find(bi);
+        if (!b) continue;
+        bool touched = false;
+        for (SemanticVoxel& v : b->voxels)
+          if (v.instance == from) {
+            v.instance = survivor;
+            touched = true;
+          }
+        if (touched) {
+          changed.insert(bi);
+          noteInstanceBlock(survivor, bi);
+        }
+      }
+    }
+  }
+
+  /// Optional space carving: the free space from the sensor to the start of each band
+  /// (one ray per hit voxel) is fused as +mu into blocks that already exist; it clears
+  /// surfaces that have moved away. Serial, in scan order, so deterministic.
+  void carve(SemanticMap& map, BlockIndexSet& changed) {
+    if (origin_inside_) return;
+    const double inv = 1.0 / voxel_;
+    SemanticMap::Block* block = nullptr;
+    BlockIndex block_index(INT32_MIN, INT32_MIN, INT32_MIN);
+    std::int64_t updates = 0;
+    for (const PreparedPoint& P : prepared_) {
+      if (!P.valid || !P.carve) continue;
+      const double len = (P.p - origin_).norm() - P.mu;
+      if (!(len > 0)) continue;
+      Eigen::Vector3i v = (origin_ * inv).array().floor().cast<int>();
+      const Eigen::Vector3i last = ((origin_ + len * P.dir) * inv).array().floor().cast<int>();
+      int step[3];
+      double t_max[3], t_delta[3];
+      for (int k = 0; k < 3; ++k) {
+        const double d = P.dir[k];
+        step[k] = d > 0 ? 1 : (d < 0 ? -1 : 0);
+        t_max[k] = d != 0 ? ((v[k] + (d > 0 ? 1 : 0)) * voxel_ - origin_[k]) / d : INFINITY;
+        t_delta[k] = d != 0 ? voxel_ / std::abs(d) : INFINITY;
+      }
+      for (int s = 0; s < 1000000; ++s) {
+        const Eigen::Vector3d c = map.voxelCenter(v);
+        const double phi = (P.p - c).dot(P.dir);
+        if (phi > P.mu) {
+          const BlockIndex bi = SemanticMap::blockOf(v);
+          if (bi != block_index) {
+            block = map.find(bi);
+            block_index = bi;
+            if (block) changed.insert(bi);
+          }
+          if (block) {
+            const Eigen::Vector3i l = SemanticMap::localOf(v);
+            SemanticVoxel& vox = block->at(l.x(), l.y(), l.z());
+            fuse(vox.sdf, vox.weight, P.mu, P.weight, P.mu, rules_);
+            ++updates;
+          }
+        }
+        if (v == last) break;
+        const int k = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
+        if (t_max[k] > len) break;
+        v[k] += step[k];
+        t_max[k] += t_delta[k];
+      }
+    }
+    if (report_) report_->count("integrator.carving_updates", updates);
+  }
+
+  struct NewBlock {
+    SemanticMap::Block* block = nullptr;
+    bool used = false;
+  };
 
   const ClassTable& classes_;
-  double voxel_, mu0_, mu_min_, mu_max_, min_range_, max_range_, r0_, lmu_, lsigma_;
-  bool semantics_, use_scores_;
-  std::string weighting_;
-  FusionParams fusion_;
+  double voxel_, mu0_, mu_min_, mu_max_, min_range_, max_range_, r0_, lmu_, lsigma_, instance_band_;
+  bool semantics_, dynamic_, use_scores_, carving_, origin_inside_ = false;
+  int weighting_ = 0, fast_rays_ = 1;
+  Strategy strategy_ = Strategy::Simple;
+  FusionParams rules_;
   std::vector<double> edges_, mults_;
-  std::unordered_map<VoxelIndex, Vote, VoxelHash> votes_;
-  std::unordered_map<VoxelIndex, Bundle, VoxelHash> bundles_;
-  bool merged_ = false;
+  std::vector<float> f_label_;
+  std::vector<std::uint8_t> known_;
   std::size_t budget_blocks_ = 0;
+  std::unique_ptr<tbb::task_arena> arena_;
+  InstanceTracker tracker_;
+
+  // Per-scan scratch, kept to reuse its memory.
+  Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
+  std::vector<PreparedPoint> prepared_;
+  std::vector<std::uint32_t> input_instance_;
+  ScanPartition partition_;
+  std::unordered_map<BlockIndex, NewBlock, BlockHash> new_blocks_;
+  std::unordered_map<std::uint64_t, std::uint32_t> segment_ids_;
+  std::vector<SegmentObservation> segments_;
+  std::unordered_map<std::uint16_t, std::vector<BlockIndex>> blocks_of_instance_;
+  std::unordered_set<std::uint64_t> instance_block_seen_;
 };
 
 std::vector<ParamSpec> schema() {
   return {ParamSpec::real("voxel_size", 0.1, "voxel edge length [m]").range(0.005, 5),
           ParamSpec::boolean("semantics", true, "label-aware fusion; false: the geometry-only baseline"),
-          ParamSpec::real("truncation_voxels", 3.0, "mu0, the base truncation, in voxels").range(0.5, 50),
-          ParamSpec::real("truncation_min_voxels", 1.0, "mu_min in voxels").range(0.1, 50),
-          ParamSpec::real("truncation_max_voxels", 6.0, "mu_max in voxels").range(0.1, 100),
+          ParamSpec::boolean("dynamic_truncation", true, "eq. 3 (with semantics): class and range multipliers; false: always mu0"),
+          ParamSpec::real("truncation_voxels", 3.0, "mu0, the base truncation, in voxels").range(0.5, 7),
+          ParamSpec::real("truncation_min_voxels", 1.0, "mu_min in voxels").range(0.1, 7),
+          ParamSpec::real("truncation_max_voxels", 6.0, "mu_max in voxels (below a block edge of 8)").range(0.1, 7),
           ParamSpec::realList("range_buckets", {10.0, 30.0}, "f_range bucket edges [m]").range(0, 10000),
           ParamSpec::realList("range_multipliers", {1.0, 1.2, 1.5}, "f_range per bucket (one more than edges)").range(0.01, 100),
           ParamSpec::text("weighting", "constant", "base weight: constant, inv_z2 (1/z^2 of the sensor z) or inv_r2 (1/range^2)")
@@ -258,8 +525,19 @@ std::vector<ParamSpec> schema() {
           ParamSpec::real("confidence_mu", 1.5, "eq. 2: log-normal mu").range(-10, 10),
           ParamSpec::real("confidence_sigma", 1.0, "eq. 2: log-normal sigma").range(0.01, 10),
           ParamSpec::boolean("use_scores", true, "scale label increments by the mask scores"),
-          ParamSpec::text("strategy", "simple", "simple: every point casts its band; merged: one band per voxel of points (Voxblox)")
-              .oneOf({"simple", "merged"}),
+          ParamSpec::text("strategy", "simple",
+                          "simple: every point casts its band; merged: one band per voxel of points, from their mean (Voxblox); "
+                          "fast: at most fast_rays_per_voxel bands per hit voxel, the rest skipped")
+              .oneOf({"simple", "merged", "fast"}),
+          ParamSpec::integer("fast_rays_per_voxel", 1, "fast: bands cast per hit voxel and scan").range(1, 1000),
+          ParamSpec::boolean("space_carving", false, "fuse the free space from the sensor up to each band into existing blocks"),
+          ParamSpec::boolean("instances", true, "greedy assignment of mask segments to map instances"),
+          ParamSpec::boolean("consolidation", true, "merge map instances that segments keep covering together"),
+          ParamSpec::real("instance_min_overlap", 0.2, "share of a segment's points that must hit a map instance to match it").range(0.0, 1.0),
+          ParamSpec::integer("instance_min_points", 10, "unmatched segments with fewer points get no new instance").range(1, 1000000),
+          ParamSpec::integer("instance_merge_after", 3, "frames of co-occurrence before two instances merge").range(1, 100000),
+          ParamSpec::real("instance_band_voxels", 1.0, "a hit overlaps a voxel's instance when |phi| is within this many voxels").range(0, 7),
+          ParamSpec::integer("threads", 0, "worker threads (0: all cores); results do not depend on it").range(0, 1024),
           ParamSpec::real("memory_budget_mb", 8192, "the map may not grow beyond this; the run stops with an error and exports what exists [MiB]")
               .range(1, 1e7)};
 }
@@ -267,4 +545,5 @@ std::vector<ParamSpec> schema() {
 }  // namespace
 
 SEMESH_PLUGIN(SemanticTsdf, "semantic_tsdf", semesh::StageKind::Integrator,
-              "label-aware TSDF fusion (dynamic truncation, histogram labels); semantics: false = geometry-only baseline", schema)
+              "label-aware TSDF fusion (dynamic truncation, histogram labels, map instances); semantics: false = geometry-only baseline",
+              schema)

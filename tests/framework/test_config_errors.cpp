@@ -148,3 +148,37 @@ TEST(ConfigErrors, OverridesApplyAndTheirErrorsNameTheCommandLine) {
   EXPECT_EQ(buildError(kValid + "exporters: [{plugin: test_exporter}]\n", {"exporters.test_exporter.enabled=false"}), "");
   expectHas(buildError(kValid, {"odometry.plugin=test_odometr"}), "unknown plugin 'test_odometr'");
 }
+
+TEST(ConfigVariants, ABaseWithSetOverridesIsAPipeline) {
+  TempDir dir;
+  writeFile(dir.file("base.yaml"), kValid);
+  writeFile(dir.file("variant.yaml"), "base: base.yaml\ndescription: fewer scans\nset:\n  - source.scans=2\n");
+  const PipelineConfig cfg = loadPipelineConfig(dir.file("variant.yaml"), {});
+  EXPECT_EQ(cfg.name, "variant");
+  EXPECT_EQ(cfg.description, "fewer scans");
+  const auto sources = cfg.stagesOf(StageKind::DataSource);
+  ASSERT_EQ(sources.size(), 1u);
+  EXPECT_EQ(sources[0]->params.at("scans").value.as<int>(), 2);
+  EXPECT_NO_THROW(buildPipeline(cfg, registry(), ""));
+}
+
+TEST(ConfigVariants, MistakesInAVariantNameTheVariantFile) {
+  TempDir dir;
+  writeFile(dir.file("base.yaml"), kValid);
+  writeFile(dir.file("bad_key.yaml"), "base: base.yaml\nsource: {plugin: test_source}\n");
+  writeFile(dir.file("bad_set.yaml"), "base: base.yaml\nset:\n  - sorce.scans=2\n");
+  writeFile(dir.file("no_base.yaml"), "base: missing.yaml\n");
+  auto error = [&](const std::string& f) {
+    try {
+      loadPipelineConfig(dir.file(f), {});
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error("bad_key.yaml").find("bad_key.yaml:2:1"), std::string::npos) << error("bad_key.yaml");
+  EXPECT_NE(error("bad_set.yaml").find("bad_set.yaml:3:5"), std::string::npos) << error("bad_set.yaml");
+  EXPECT_NE(error("bad_set.yaml").find("did you mean 'source'"), std::string::npos) << error("bad_set.yaml");
+  EXPECT_NE(error("no_base.yaml").find("no such file"), std::string::npos) << error("no_base.yaml");
+  EXPECT_NE(buildError("name: x\nset: [source.scans=2]\n").find("add base:"), std::string::npos);
+}

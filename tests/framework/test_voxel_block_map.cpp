@@ -1,3 +1,6 @@
+#include <set>
+#include <tuple>
+
 #include <gtest/gtest.h>
 
 #include "semesh/voxel_block_map.hpp"
@@ -30,4 +33,39 @@ TEST(VoxelBlockMap, AllocatesBlocksOnDemandAndFindsVoxels) {
   std::size_t visited = 0;
   map.forEachBlock([&](const SemanticMap::Block&) { ++visited; });
   EXPECT_EQ(visited, 2u);
+}
+
+TEST(VoxelBlockMap, FlatTableAgreesWithAReferenceSetUnderInsertAndErase) {
+  // Random inserts and erases (with growth and backward-shift deletion) against std::set.
+  SemanticMap map(0.1);
+  std::set<std::tuple<int, int, int>> ref;
+  std::uint64_t state = 12345;
+  auto next = [&] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<int>((state >> 33) % 41) - 20;
+  };
+  for (int step = 0; step < 20000; ++step) {
+    const BlockIndex b(next(), next(), next() / 4);
+    if (step % 3 == 2) {
+      map.erase(b);
+      ref.erase({b.x(), b.y(), b.z()});
+    } else {
+      map.allocate(b).voxels[0].sdf = static_cast<float>(b.x());
+      ref.insert({b.x(), b.y(), b.z()});
+    }
+  }
+  ASSERT_EQ(map.blockCount(), ref.size());
+  for (const auto& [x, y, z] : ref) {
+    const SemanticMap::Block* blk = map.find(BlockIndex(x, y, z));
+    ASSERT_NE(blk, nullptr);
+    EXPECT_EQ(blk->index, BlockIndex(x, y, z));
+    EXPECT_FLOAT_EQ(blk->voxels[0].sdf, static_cast<float>(x));
+  }
+  std::size_t visited = 0;
+  map.forEachBlock([&](const SemanticMap::Block& blk) {
+    ++visited;
+    EXPECT_TRUE(ref.count({blk.index.x(), blk.index.y(), blk.index.z()}));
+  });
+  EXPECT_EQ(visited, ref.size());
+  EXPECT_EQ(map.find(BlockIndex(1000, 1000, 1000)), nullptr);
 }

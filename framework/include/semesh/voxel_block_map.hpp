@@ -64,6 +64,99 @@ struct VoxelBlock {
   const VoxelT& at(int x, int y, int z) const { return voxels[linear(x, y, z)]; }
 };
 
+/// Open-addressing hash table from block index to an owned block: linear probing,
+/// power-of-two capacity, backward-shift deletion. It replaces std::unordered_map because
+/// block lookups are on the integrator's and mesher's critical path and a node-based map
+/// costs a pointer chase (usually a cache miss) per lookup. Keys pack 21 bits per axis
+/// (+-2^20 blocks, over 400 km at 5 cm voxels).
+template <typename BlockT>
+class FlatBlockTable {
+ public:
+  static std::uint64_t pack(const BlockIndex& b) {
+    auto part = [](int v) { return static_cast<std::uint64_t>(static_cast<std::uint32_t>(v + (1 << 20)) & 0x1FFFFFu); };
+    return part(b.x()) | part(b.y()) << 21 | part(b.z()) << 42;
+  }
+  std::size_t size() const { return size_; }
+  BlockT* find(const BlockIndex& b) const {
+    if (slots_.empty()) return nullptr;
+    const std::uint64_t key = pack(b);
+    for (std::size_t i = hash(key) & mask_;; i = (i + 1) & mask_) {
+      const Slot& s = slots_[i];
+      if (!s.block) return nullptr;
+      if (s.key == key) return s.block.get();
+    }
+  }
+  /// The block at b, created (value-initialised, index set) when absent.
+  BlockT& findOrCreate(const BlockIndex& b) {
+    if (BlockT* existing = find(b)) return *existing;
+    if ((size_ + 1) * 4 > slots_.size() * 3) grow();
+    auto block = std::make_unique<BlockT>();
+    block->index = b;
+    BlockT& ref = *block;
+    insert(pack(b), std::move(block));
+    return ref;
+  }
+  void erase(const BlockIndex& b) {
+    if (slots_.empty()) return;
+    const std::uint64_t key = pack(b);
+    std::size_t i = hash(key) & mask_;
+    for (;; i = (i + 1) & mask_) {
+      if (!slots_[i].block) return;
+      if (slots_[i].key == key) break;
+    }
+    slots_[i].block.reset();
+    --size_;
+    // Backward shift: pull later members of the probe run into the hole.
+    for (std::size_t j = (i + 1) & mask_; slots_[j].block; j = (j + 1) & mask_) {
+      const std::size_t home = hash(slots_[j].key) & mask_;
+      const bool movable = i <= j ? (home <= i || home > j) : (home <= i && home > j);
+      if (movable) {
+        slots_[i] = std::move(slots_[j]);
+        i = j;
+      }
+    }
+  }
+  void clear() {
+    slots_.clear();
+    mask_ = 0;
+    size_ = 0;
+  }
+  template <typename Fn>
+  void forEach(Fn&& fn) const {
+    for (const Slot& s : slots_)
+      if (s.block) fn(*s.block);
+  }
+
+ private:
+  struct Slot {
+    std::uint64_t key = 0;
+    std::unique_ptr<BlockT> block;
+  };
+  static std::size_t hash(std::uint64_t k) {
+    k ^= k >> 33;
+    k *= 0xff51afd7ed558ccdULL;
+    k ^= k >> 33;
+    return static_cast<std::size_t>(k);
+  }
+  void insert(std::uint64_t key, std::unique_ptr<BlockT> block) {
+    std::size_t i = hash(key) & mask_;
+    while (slots_[i].block) i = (i + 1) & mask_;
+    slots_[i].key = key;
+    slots_[i].block = std::move(block);
+    ++size_;
+  }
+  void grow() {
+    std::vector<Slot> old = std::move(slots_);
+    slots_ = std::vector<Slot>(old.empty() ? 1024 : old.size() * 2);
+    mask_ = slots_.size() - 1;
+    size_ = 0;
+    for (Slot& s : old)
+      if (s.block) insert(s.key, std::move(s.block));
+  }
+  std::vector<Slot> slots_;
+  std::size_t mask_ = 0, size_ = 0;
+};
+
 template <typename VoxelT, int kEdge = 8>
 class VoxelBlockMap {
  public:
@@ -93,22 +186,9 @@ class VoxelBlockMap {
                            v.z() - floorDiv(v.z()) * kEdge);
   }
 
-  Block* find(const BlockIndex& b) {
-    auto it = blocks_.find(b);
-    return it == blocks_.end() ? nullptr : it->second.get();
-  }
-  const Block* find(const BlockIndex& b) const {
-    auto it = blocks_.find(b);
-    return it == blocks_.end() ? nullptr : it->second.get();
-  }
-  Block& allocate(const BlockIndex& b) {
-    auto& slot = blocks_[b];
-    if (!slot) {
-      slot = std::make_unique<Block>();
-      slot->index = b;
-    }
-    return *slot;
-  }
+  Block* find(const BlockIndex& b) { return blocks_.find(b); }
+  const Block* find(const BlockIndex& b) const { return blocks_.find(b); }
+  Block& allocate(const BlockIndex& b) { return blocks_.findOrCreate(b); }
   /// The voxel at global index v, or nullptr when its block is not allocated.
   const VoxelT* voxel(const VoxelIndex& v) const {
     const Block* blk = find(blockOf(v));
@@ -124,18 +204,20 @@ class VoxelBlockMap {
 
   template <typename Fn>
   void forEachBlock(Fn&& fn) const {
-    for (const auto& kv : blocks_) fn(*kv.second);
+    blocks_.forEach([&](const Block& b) { fn(b); });
   }
   template <typename Fn>
   void forEachBlock(Fn&& fn) {
-    for (auto& kv : blocks_) fn(*kv.second);
+    blocks_.forEach([&](const Block& b) { fn(const_cast<Block&>(b)); });
   }
   std::vector<BlockIndex> blockIndices() const {
     std::vector<BlockIndex> out;
     out.reserve(blocks_.size());
-    for (const auto& kv : blocks_) out.push_back(kv.first);
+    blocks_.forEach([&](const Block& b) { out.push_back(b.index); });
     return out;
   }
+  /// Frees a block (no-op when it is not allocated).
+  void erase(const BlockIndex& b) { blocks_.erase(b); }
   void clear() { blocks_.clear(); }
 
  private:
@@ -143,7 +225,7 @@ class VoxelBlockMap {
 
   double voxel_size_;
   double inv_voxel_size_;
-  std::unordered_map<BlockIndex, std::unique_ptr<Block>, BlockIndexHash> blocks_;
+  FlatBlockTable<Block> blocks_;
 };
 
 /// The map type every built-in stage shares.

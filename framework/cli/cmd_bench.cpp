@@ -1,0 +1,143 @@
+// `semesh bench`: throughput and memory of the hot stages on simulator data.
+#include <cstdio>
+#include <fstream>
+#include <map>
+
+#include <nlohmann/json.hpp>
+
+#include "bench_support.hpp"
+#include "commands.hpp"
+#include "semesh/report.hpp"
+#include "semesh/voxel_block_map.hpp"
+
+namespace semesh::cli {
+
+namespace {
+
+const char* kBenchUsage =
+    "usage: semesh bench integrate [options]\n"
+    "  integrates simulator scans of the hall walk and prints ms per scan (median, p95),\n"
+    "  points/s, voxel updates per point, bytes per voxel and memory, per configuration\n"
+    "  --beams LIST         LiDAR beams (default 32,64)\n"
+    "  --columns N          columns per revolution (default 1024)\n"
+    "  --voxel LIST         voxel sizes in metres (default 0.05,0.1)\n"
+    "  --strategies LIST    simple,merged,fast (default all three)\n"
+    "  --semantics LIST     on,off (default both)\n"
+    "  --scans N            scans per configuration (default 30)\n"
+    "  --threads N          integrator threads, 0 = all cores (default 0)\n"
+    "  --set KEY=VALUE      any other semantic_tsdf parameter (repeatable)\n"
+    "  --json FILE          also write the results as JSON\n";
+
+struct IntegrateRow {
+  int beams = 0;
+  double voxel = 0;
+  bool semantics = false;
+  std::string strategy;
+  TimingStats t;
+  double points_per_scan = 0, updates_per_point = 0;
+  std::size_t blocks = 0;
+  double map_mib = 0, peak_rss_mib = 0;
+};
+
+int benchIntegrate(const Args& args) {
+  std::vector<std::string> beams = {"32", "64"}, voxels = {"0.05", "0.1"}, strategies = {"simple", "merged", "fast"},
+                           semantics = {"on", "off"}, extra;
+  int columns = 1024, scans = 30, threads = 0;
+  std::string json_path;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
+      return args[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      std::fputs(kBenchUsage, stdout);
+      return kOk;
+    } else if (a == "--beams") beams = splitList(value());
+    else if (a == "--columns") columns = std::stoi(value());
+    else if (a == "--voxel") voxels = splitList(value());
+    else if (a == "--strategies") strategies = splitList(value());
+    else if (a == "--semantics") semantics = splitList(value());
+    else if (a == "--scans") scans = std::stoi(value());
+    else if (a == "--threads") threads = std::stoi(value());
+    else if (a == "--set") extra.push_back(value());
+    else if (a == "--json") json_path = value();
+    else throw std::invalid_argument("semesh bench integrate: unknown option '" + a + "'\n" + kBenchUsage);
+  }
+  if (scans < 1 || columns < 16) throw std::invalid_argument("--scans must be >= 1 and --columns >= 16");
+  const Calibration calibration;
+  const ClassTable classes = ClassTable::ade20k();
+  std::vector<IntegrateRow> rows;
+  std::printf("%5s %6s %4s %7s %9s %9s %11s %9s %8s %8s %9s\n", "beams", "voxel", "sem", "strategy", "median_ms", "p95_ms",
+              "Mpoints/s", "upd/point", "blocks", "map_MiB", "peak_MiB");
+  for (const std::string& b : beams) {
+    const std::vector<BenchScan> data = simulateBenchScans(std::stoi(b), columns, scans, 7);
+    double points = 0;
+    for (const BenchScan& s : data) points += static_cast<double>(s.points.size());
+    points /= static_cast<double>(data.size());
+    for (const std::string& vs : voxels)
+      for (const std::string& sem : semantics)
+        for (const std::string& strategy : strategies) {
+          std::vector<std::string> set = {"voxel_size=" + vs, "semantics=" + std::string(sem == "on" ? "true" : "false"),
+                                          "strategy=" + strategy, "threads=" + std::to_string(threads)};
+          set.insert(set.end(), extra.begin(), extra.end());
+          std::unique_ptr<Stage> stage = makeBenchStage(StageKind::Integrator, "semantic_tsdf", set, calibration, classes);
+          auto* integrator = dynamic_cast<Integrator*>(stage.get());
+          RunReport report;
+          integrator->start(report);
+          SemanticMap map(integrator->voxelSize());
+          BlockIndexSet changed;
+          std::vector<double> seconds;
+          for (const BenchScan& s : data) {
+            changed.clear();
+            const auto t0 = std::chrono::steady_clock::now();
+            integrator->integrate(s.points, s.T_W_L, map, changed);
+            seconds.push_back(secondsSince(t0));
+          }
+          IntegrateRow row;
+          row.beams = std::stoi(b);
+          row.voxel = std::stod(vs);
+          row.semantics = sem == "on";
+          row.strategy = strategy;
+          row.t = timingStats(seconds);
+          row.points_per_scan = points;
+          row.updates_per_point = static_cast<double>(report.counter("integrator.voxel_updates")) /
+                                  std::max<double>(1.0, static_cast<double>(report.counter("integrator.points_integrated")));
+          row.blocks = map.blockCount();
+          row.map_mib = static_cast<double>(map.blockCount() * sizeof(SemanticMap::Block)) / (1024.0 * 1024.0);
+          row.peak_rss_mib = static_cast<double>(peakRssBytes()) / (1024.0 * 1024.0);
+          std::printf("%5d %6.3f %4s %7s %9.2f %9.2f %11.2f %9.2f %8zu %8.1f %9.1f\n", row.beams, row.voxel, sem.c_str(),
+                      strategy.c_str(), row.t.median_ms, row.t.p95_ms, points / (row.t.median_ms * 1e3), row.updates_per_point,
+                      row.blocks, row.map_mib, row.peak_rss_mib);
+          std::fflush(stdout);
+          rows.push_back(row);
+        }
+  }
+  std::printf("bytes per voxel: %zu (block of %d voxels: %zu bytes)\n", sizeof(SemanticVoxel), SemanticMap::Block::kVoxels,
+              sizeof(SemanticMap::Block));
+  if (!json_path.empty()) {
+    nlohmann::json j = nlohmann::json::array();
+    for (const IntegrateRow& r : rows)
+      j.push_back({{"beams", r.beams}, {"voxel_size", r.voxel}, {"semantics", r.semantics}, {"strategy", r.strategy},
+                   {"median_ms", r.t.median_ms}, {"p95_ms", r.t.p95_ms}, {"max_ms", r.t.max_ms}, {"points_per_scan", r.points_per_scan},
+                   {"voxel_updates_per_point", r.updates_per_point}, {"blocks", r.blocks}, {"map_mib", r.map_mib},
+                   {"bytes_per_voxel", sizeof(SemanticVoxel)}, {"peak_rss_mib", r.peak_rss_mib}});
+    std::ofstream(json_path) << j.dump(2) << "\n";
+  }
+  return kOk;
+}
+
+}  // namespace
+
+int cmdBench(const Args& args) {
+  if (args.empty() || args[0] == "--help" || args[0] == "-h") {
+    std::fputs(kBenchUsage, args.empty() ? stderr : stdout);
+    return args.empty() ? kUsage : kOk;
+  }
+  const Args rest(args.begin() + 1, args.end());
+  if (args[0] == "integrate") return benchIntegrate(rest);
+  std::fprintf(stderr, "semesh bench: unknown benchmark '%s'\n\n%s", args[0].c_str(), kBenchUsage);
+  return kUsage;
+}
+
+}  // namespace semesh::cli

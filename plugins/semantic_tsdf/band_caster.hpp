@@ -1,0 +1,106 @@
+#pragma once
+// The hot loop: one point's truncation band walked voxel by voxel (Amanatides-Woo) inside
+// the 3x3x3 blocks around the block its hit falls in.
+//
+// A band is at most 2 mu_max long with mu_max below one block edge, so every voxel it
+// crosses lies in the 27 blocks around the hit block. The caller resolves those blocks
+// once per hit block (no hash lookup per voxel) and owns them exclusively while casting,
+// which is what lets hit blocks of one colour be cast in parallel.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include "fusion_rules.hpp"
+#include "semesh/voxel_block_map.hpp"
+
+namespace semesh::tsdf {
+
+constexpr int kEdge = SemanticMap::kBlockEdge;
+static_assert(kEdge == 8, "castBand indexes voxels with shifts by 3 and masks of 7");
+
+/// The 27 blocks around a hit block (index (dx+1) + 3 (dy+1) + 9 (dz+1)); nullptr where
+/// none is needed.
+struct BlockNeighbourhood {
+  BlockIndex centre = BlockIndex::Zero();
+  std::array<SemanticMap::Block*, 27> blocks{};
+  std::uint32_t touched = 0;     ///< bit per block: a voxel was written
+  std::uint64_t updates = 0;     ///< voxel updates made
+};
+
+inline int neighbourSlot(int dx, int dy, int dz) { return (dx + 1) + 3 * (dy + 1) + 9 * (dz + 1); }
+
+/// Bits of the neighbourhood slots that the band from voxel va to voxel vb (global
+/// indices) can touch: the blocks of the box spanned by its end voxels, a superset of the
+/// blocks the walk enters.
+inline std::uint32_t bandBlockMask(const Eigen::Vector3i& va, const Eigen::Vector3i& vb, const BlockIndex& centre) {
+  const BlockIndex ba = SemanticMap::blockOf(va) - centre, bb = SemanticMap::blockOf(vb) - centre;
+  const Eigen::Vector3i lo = ba.cwiseMin(bb), hi = ba.cwiseMax(bb);
+  std::uint32_t mask = 0;
+  for (int z = lo.z(); z <= hi.z(); ++z)
+    for (int y = lo.y(); y <= hi.y(); ++y)
+      for (int x = lo.x(); x <= hi.x(); ++x) mask |= 1u << neighbourSlot(x, y, z);
+  return mask;
+}
+
+/// Fuses the band [p - mu dir, p + mu dir] of the point p (world) seen along the unit
+/// direction dir, with base weight w, into every crossed voxel whose centre's projective
+/// distance phi = (p - centre) . dir lies within [-mu, mu] (positive in front).
+inline void castBand(BlockNeighbourhood& nb, double voxel_size, const Eigen::Vector3d& p, const Eigen::Vector3d& dir,
+                     double mu, double w, const FusionParams& rules) {
+  const Eigen::Vector3d a = p - mu * dir;
+  const double inv = 1.0 / voxel_size, len = 2.0 * mu;
+  const Eigen::Vector3i start = (a * inv).array().floor().cast<int>();
+  const Eigen::Vector3i end = ((p + mu * dir) * inv).array().floor().cast<int>();
+  // Voxel coordinates relative to the neighbourhood's corner block: 0..3 kEdge - 1.
+  const Eigen::Vector3i origin = (nb.centre.array() - 1).matrix() * kEdge;
+  Eigen::Vector3i v = start - origin;
+  const Eigen::Vector3i last = end - origin;
+  int step[3];
+  double t_max[3], t_delta[3], dphi[3];
+  for (int k = 0; k < 3; ++k) {
+    const double d = dir[k];
+    step[k] = d > 0 ? 1 : (d < 0 ? -1 : 0);
+    const double boundary = (start[k] + (d > 0 ? 1 : 0)) * voxel_size;
+    t_max[k] = d != 0 ? (boundary - a[k]) / d : INFINITY;
+    t_delta[k] = d != 0 ? voxel_size / std::abs(d) : INFINITY;
+    dphi[k] = voxel_size * std::abs(d);  // phi falls by this per step along axis k
+  }
+  const Eigen::Vector3d centre0 = (start.cast<double>().array() + 0.5).matrix() * voxel_size;
+  double phi = (p - centre0).dot(dir);
+  // Walk first, fuse second: the walk gathers the band's voxels and prefetches them, so
+  // their cache misses (the cost of this loop: most voxels are first touched this scan)
+  // overlap instead of queueing one after another.
+  constexpr int kMaxBand = 96;
+  SemanticVoxel* voxels[kMaxBand];
+  double phis[kMaxBand];
+  int count = 0;
+  int x = v.x(), y = v.y(), z = v.z();
+  const int lx = last.x(), ly = last.y(), lz = last.z();
+  const int max_steps = std::min(kMaxBand - 1, 3 * (static_cast<int>(len * inv) + 2));
+  for (int s = 0; s <= max_steps; ++s) {
+    if (std::abs(phi) <= mu) {
+      const int slot = (x >> 3) + 3 * ((y >> 3) + 3 * (z >> 3));
+      SemanticVoxel* vox = &nb.blocks[static_cast<std::size_t>(slot)]->voxels[static_cast<std::size_t>((x & 7) + kEdge * ((y & 7) + kEdge * (z & 7)))];
+      __builtin_prefetch(vox, 1);
+      voxels[count] = vox;
+      phis[count] = phi;
+      ++count;
+      nb.touched |= 1u << slot;
+    }
+    if (x == lx && y == ly && z == lz) break;
+    const int k = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
+    if (t_max[k] > len + 1e-9) break;
+    if (k == 0) x += step[0];
+    else if (k == 1) y += step[1];
+    else z += step[2];
+    t_max[k] += t_delta[k];
+    phi -= dphi[k];
+  }
+  for (int i = 0; i < count; ++i) fuse(voxels[i]->sdf, voxels[i]->weight, phis[i], w, mu, rules);
+  nb.updates += static_cast<std::uint64_t>(count);
+}
+
+}  // namespace semesh::tsdf

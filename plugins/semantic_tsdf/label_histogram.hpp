@@ -1,0 +1,128 @@
+#pragma once
+// A voxel's top-K label histogram (eq. 2's accumulation) and the per-scan majority vote
+// that feeds it.
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "semesh/point_types.hpp"
+#include "semesh/voxel_block_map.hpp"
+
+namespace semesh::tsdf {
+
+/// Adds `inc` (in confidence units) to `label`'s histogram slot and updates the voxel's
+/// label to the histogram's argmax. A label not in the histogram takes the weakest slot
+/// only if it outweighs it (top-K). Counts are fixed point; on overflow all are halved.
+inline void addToHistogram(SemanticVoxel& v, std::uint16_t label, float inc) {
+  const auto units = static_cast<std::uint32_t>(std::lround(inc * SemanticVoxel::kHistScale));
+  if (units == 0) return;
+  int slot = -1, weakest = 0;
+  for (int k = 0; k < kLabelSlots; ++k) {
+    if (v.hist_label[static_cast<std::size_t>(k)] == label) slot = k;
+    if (v.hist_count[static_cast<std::size_t>(k)] < v.hist_count[static_cast<std::size_t>(weakest)]) weakest = k;
+  }
+  if (slot < 0) {
+    if (v.hist_label[static_cast<std::size_t>(weakest)] != kNoLabel && v.hist_count[static_cast<std::size_t>(weakest)] >= units) return;
+    slot = weakest;
+    v.hist_label[static_cast<std::size_t>(slot)] = label;
+    v.hist_count[static_cast<std::size_t>(slot)] = 0;
+  }
+  auto& c = v.hist_count[static_cast<std::size_t>(slot)];
+  while (static_cast<std::uint32_t>(c) + units > 0xFFFF)  // halve all: the ratios stay
+    for (auto& h : v.hist_count) h = static_cast<std::uint16_t>(h / 2);
+  c = static_cast<std::uint16_t>(std::min<std::uint32_t>(0xFFFF, static_cast<std::uint32_t>(c) + units));
+  int top = 0;
+  for (int k = 1; k < kLabelSlots; ++k)
+    if (v.hist_count[static_cast<std::size_t>(k)] > v.hist_count[static_cast<std::size_t>(top)]) top = k;
+  // Unlabelled points never vote, so a label is never overwritten by "no label".
+  v.label = v.hist_label[static_cast<std::size_t>(top)];
+}
+
+/// The labelled points of one voxel in one scan. The winner is the label with most
+/// points (ties: the smaller id); it brings its mean range and mean mask score, and the
+/// map instance most of its points were assigned to (ties: the smaller id, 0 = none).
+/// Fixed capacity (no allocation in the integrator's inner loop): beyond kLabels distinct
+/// labels or kInstances instances per label in one voxel and scan, further ones are not
+/// counted (dropped() says how many points that affected).
+class VoxelVote {
+ public:
+  static constexpr int kLabels = 8, kInstances = 4;
+  void clear() {
+    used_ = 0;
+    dropped_ = 0;
+  }
+  void add(std::uint16_t label, float range, float score, std::uint16_t instance) {
+    int i = 0;
+    while (i < used_ && entries_[i].label != label) ++i;
+    if (i == used_) {
+      if (used_ == kLabels) {
+        ++dropped_;
+        return;
+      }
+      entries_[used_++] = Entry{label};
+    }
+    entries_[i].add(range, score, instance);
+  }
+  bool empty() const { return used_ == 0; }
+  int dropped() const { return dropped_; }
+
+  struct Result {
+    std::uint16_t label = kNoLabel;
+    int votes = 0;
+    double mean_range = 0, mean_score = 0;
+    std::uint16_t instance = 0;
+  };
+  Result winner() const {
+    const Entry* best = nullptr;
+    for (int i = 0; i < used_; ++i) {
+      const Entry& e = entries_[i];
+      if (!best || e.n > best->n || (e.n == best->n && e.label < best->label)) best = &e;
+    }
+    Result r;
+    if (!best) return r;
+    r.label = best->label;
+    r.votes = best->n;
+    r.mean_range = best->range_sum / best->n;
+    r.mean_score = best->score_sum / best->n;
+    int best_count = 0;
+    for (int k = 0; k < best->used; ++k) {
+      const std::uint16_t inst = best->instances[k];
+      const int n = best->counts[k];
+      if (inst != 0 && (n > best_count || (n == best_count && inst < r.instance))) {
+        r.instance = inst;
+        best_count = n;
+      }
+    }
+    return r;
+  }
+
+ private:
+  struct Entry {
+    std::uint16_t label = 0;
+    int n = 0;
+    double range_sum = 0, score_sum = 0;
+    int used = 0;
+    std::array<std::uint16_t, kInstances> instances{};
+    std::array<int, kInstances> counts{};
+    void add(float range, float score, std::uint16_t instance) {
+      ++n;
+      range_sum += range;
+      score_sum += score;
+      for (int k = 0; k < used; ++k)
+        if (instances[k] == instance) {
+          ++counts[k];
+          return;
+        }
+      if (used < kInstances) {
+        instances[used] = instance;
+        counts[used++] = 1;
+      }
+    }
+  };
+  std::array<Entry, kLabels> entries_{};
+  int used_ = 0, dropped_ = 0;
+};
+
+}  // namespace semesh::tsdf
