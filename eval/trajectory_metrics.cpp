@@ -116,7 +116,12 @@ nlohmann::json TrajectoryMetrics::toJson() const {
   for (const auto& s : rpe)
     rp.push_back({{"segment_m", s.length_m}, {"pairs", s.pairs}, {"trans_rmse_m", s.trans_rmse_m},
                   {"trans_mean_percent", s.trans_mean_percent}, {"rot_mean_deg_per_m", s.rot_mean_deg_per_m}});
-  return {{"matched_poses", matched}, {"ate_rmse_m", ate_rmse}, {"ate_mean_m", ate_mean}, {"ate_median_m", ate_median},
+  // The alignment as a row-major 4x4 (scale folded into the rotation part): maps the
+  // estimate's world frame into the ground truth's, e.g. to compare meshes.
+  nlohmann::json T = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) T.push_back(r < 3 && c < 3 ? scale * alignment.linear()(r, c) : alignment.matrix()(r, c));
+  return {{"T_gt_est", T}, {"matched_poses", matched}, {"ate_rmse_m", ate_rmse}, {"ate_mean_m", ate_mean}, {"ate_median_m", ate_median},
           {"ate_max_m", ate_max}, {"scale", scale}, {"path_length_m", path_length}, {"final_drift_percent", drift_percent}, {"rpe", rp}};
 }
 

@@ -11,6 +11,7 @@ add_library(semesh SHARED
   src/pipeline_build.cpp
   src/pipeline_run.cpp
   src/ply.cpp
+  src/mesh_export.cpp
   src/point_fields.cpp
   src/plugin_registry.cpp
   src/progress.cpp

@@ -7,10 +7,18 @@ packages=(
   libeigen3-dev libboost-dev libboost-filesystem-dev libyaml-cpp-dev nlohmann-json3-dev
   libtbb-dev libopencv-dev libpcl-dev libvtk9-dev libembree-dev
   librosbag-storage-dev libsensor-msgs-dev libstd-msgs-dev
+  libmeshoptimizer-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 missing=()
 for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+# Node.js + npm run the USD test's independent reader (three.js); any Node >= 18 will do,
+# so an existing one (e.g. from NodeSource) is kept.
+command -v node > /dev/null && command -v npm > /dev/null || missing+=(nodejs npm)
+# python3-open3d and python3-numpy are the PLY and distance tests' independent references.
+for p in python3-open3d python3-numpy; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [ ${#missing[@]} -eq 0 ]; then

@@ -77,3 +77,6 @@ add_dependencies(test_transfer semesh_plugin_direct_projection semesh_plugin_mas
 # Integration: the label-aware TSDF.
 semesh_add_test(test_integration integration/test_semantic_tsdf.cpp integration/test_semantic_tsdf_parallel.cpp)
 add_dependencies(test_integration semesh_plugin_semantic_tsdf)
+
+semesh_add_test(test_mesh mesh/test_marching_cubes.cpp mesh/test_exporters.cpp)
+add_dependencies(test_mesh semesh_plugin_marching_cubes semesh_plugin_ply semesh_plugin_obj semesh_plugin_usd)

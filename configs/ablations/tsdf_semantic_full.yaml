@@ -26,3 +26,5 @@ integrator:
   plugin: semantic_tsdf
   voxel_size: 0.1
   semantics: true
+mesher:
+  plugin: marching_cubes

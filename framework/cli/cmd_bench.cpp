@@ -7,6 +7,7 @@
 
 #include "bench_support.hpp"
 #include "commands.hpp"
+#include "semesh/mesh.hpp"
 #include "semesh/report.hpp"
 #include "semesh/voxel_block_map.hpp"
 
@@ -26,6 +27,16 @@ const char* kBenchUsage =
     "  --scans N            scans per configuration (default 30)\n"
     "  --threads N          integrator threads, 0 = all cores (default 0)\n"
     "  --set KEY=VALUE      any other semantic_tsdf parameter (repeatable)\n"
+    "  --json FILE          also write the results as JSON\n"
+    "\n"
+    "usage: semesh bench mesh [options]\n"
+    "  integrates simulator scans and meshes after each one: incremental update ms per scan\n"
+    "  (median, p95) against that scan's integration, then a full extraction of the final map\n"
+    "  --beams N            LiDAR beams (default 64)\n"
+    "  --voxel S            voxel size in metres (default 0.1)\n"
+    "  --scans N            scans (default 60)\n"
+    "  --threads N          threads for both stages, 0 = all cores (default 0)\n"
+    "  --set KEY=VALUE      a marching_cubes parameter (repeatable)\n"
     "  --json FILE          also write the results as JSON\n";
 
 struct IntegrateRow {
@@ -127,6 +138,95 @@ int benchIntegrate(const Args& args) {
   return kOk;
 }
 
+int benchMesh(const Args& args) {
+  int beams = 64, scans = 60, threads = 0;
+  double voxel = 0.1;
+  std::vector<std::string> extra;
+  std::string json_path;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
+      return args[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      std::fputs(kBenchUsage, stdout);
+      return kOk;
+    } else if (a == "--beams") beams = std::stoi(value());
+    else if (a == "--voxel") voxel = std::stod(value());
+    else if (a == "--scans") scans = std::stoi(value());
+    else if (a == "--threads") threads = std::stoi(value());
+    else if (a == "--set") extra.push_back(value());
+    else if (a == "--json") json_path = value();
+    else throw std::invalid_argument("semesh bench mesh: unknown option '" + a + "'\n" + kBenchUsage);
+  }
+  const Calibration calibration;
+  const ClassTable classes = ClassTable::ade20k();
+  const std::vector<BenchScan> data = simulateBenchScans(beams, 1024, scans, 7);
+  auto integrator_stage = makeBenchStage(StageKind::Integrator, "semantic_tsdf",
+                                         {"voxel_size=" + std::to_string(voxel), "threads=" + std::to_string(threads)}, calibration, classes);
+  std::vector<std::string> mesher_set = {"threads=" + std::to_string(threads)};
+  mesher_set.insert(mesher_set.end(), extra.begin(), extra.end());
+  auto mesher_stage = makeBenchStage(StageKind::Mesher, "marching_cubes", mesher_set, calibration, classes);
+  auto* integrator = dynamic_cast<Integrator*>(integrator_stage.get());
+  auto* mesher = dynamic_cast<Mesher*>(mesher_stage.get());
+  RunReport report;
+  integrator->start(report);
+  mesher->start(report);
+  SemanticMap map(integrator->voxelSize());
+  std::vector<double> integrate_s, update_s, ratio;
+  std::size_t changed_total = 0;
+  for (const BenchScan& s : data) {
+    BlockIndexSet changed;
+    auto t0 = std::chrono::steady_clock::now();
+    integrator->integrate(s.points, s.T_W_L, map, changed);
+    integrate_s.push_back(secondsSince(t0));
+    t0 = std::chrono::steady_clock::now();
+    mesher->update(map, changed);
+    update_s.push_back(secondsSince(t0));
+    ratio.push_back(update_s.back() / integrate_s.back());
+    changed_total += changed.size();
+  }
+  auto t0 = std::chrono::steady_clock::now();
+  const std::size_t faces_incremental = mesher->mesh().faces.size();
+  const double weld_s = secondsSince(t0);
+  // A full extraction of the final map with a fresh mesher.
+  auto full_stage = makeBenchStage(StageKind::Mesher, "marching_cubes", mesher_set, calibration, classes);
+  auto* full = dynamic_cast<Mesher*>(full_stage.get());
+  full->start(report);
+  BlockIndexSet all;
+  for (const BlockIndex& b : map.blockIndices()) all.insert(b);
+  t0 = std::chrono::steady_clock::now();
+  full->update(map, all);
+  const std::size_t faces = full->mesh().faces.size();
+  const double full_s = secondsSince(t0);
+  const TimingStats ti = timingStats(integrate_s), tu = timingStats(update_s), tr = timingStats(ratio);
+  std::printf("map: %zu blocks (%zu voxels), %d scans of %d beams at %.3f m, %.0f changed blocks per scan\n", map.blockCount(),
+              map.voxelCount(), scans, beams, voxel, static_cast<double>(changed_total) / scans);
+  std::printf("integration per scan:        median %.2f ms, p95 %.2f ms\n", ti.median_ms, ti.p95_ms);
+  double sum_i = 0, sum_u = 0;
+  for (double x : integrate_s) sum_i += x;
+  for (double x : update_s) sum_u += x;
+  std::printf("incremental mesh per scan:   median %.2f ms, p95 %.2f ms, mean %.2f ms; %.0f %% of the integration time "
+              "(sum over scans; median per scan %.0f %%)\n",
+              tu.median_ms, tu.p95_ms, tu.mean_ms, 100 * sum_u / sum_i, 100 * tr.median_ms / 1e3);
+  std::printf("welding the mesh at the end: %.1f ms (%zu triangles)\n", 1e3 * weld_s, faces_incremental);
+  std::printf("full extraction:             %.1f ms for %zu triangles (%.2f M triangles/s)\n", 1e3 * full_s, faces, faces / full_s / 1e6);
+  std::printf("blocks meshed per scan: %.0f, changed but within the remesh tolerance: %.0f\n",
+              static_cast<double>(report.counter("mesher.blocks_meshed") - static_cast<std::int64_t>(map.blockCount())) / scans,
+              static_cast<double>(report.counter("mesher.blocks_within_tolerance")) / scans);
+  std::printf("peak RSS: %.1f MiB\n", static_cast<double>(peakRssBytes()) / (1024.0 * 1024.0));
+  if (!json_path.empty()) {
+    const nlohmann::json j = {{"beams", beams}, {"voxel_size", voxel}, {"scans", scans}, {"blocks", map.blockCount()},
+                              {"voxels", map.voxelCount()}, {"integrate_median_ms", ti.median_ms}, {"update_median_ms", tu.median_ms},
+                              {"update_p95_ms", tu.p95_ms}, {"update_over_integration_median", tr.median_ms / 1e3},
+                              {"update_mean_ms", tu.mean_ms}, {"update_over_integration_total", sum_u / sum_i},
+                              {"weld_ms", 1e3 * weld_s}, {"full_ms", 1e3 * full_s}, {"triangles", faces}};
+    std::ofstream(json_path) << j.dump(2) << "\n";
+  }
+  return kOk;
+}
+
 }  // namespace
 
 int cmdBench(const Args& args) {
@@ -136,6 +236,7 @@ int cmdBench(const Args& args) {
   }
   const Args rest(args.begin() + 1, args.end());
   if (args[0] == "integrate") return benchIntegrate(rest);
+  if (args[0] == "mesh") return benchMesh(rest);
   std::fprintf(stderr, "semesh bench: unknown benchmark '%s'\n\n%s", args[0].c_str(), kBenchUsage);
   return kUsage;
 }

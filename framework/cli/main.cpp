@@ -22,7 +22,8 @@ const char* kUsageText =
     "                        write a simulated recording with exact ground truth (--help)\n"
     "  eval traj --est A.tum --gt B.tum [--align se3|sim3|none] [--json OUT]\n"
     "                        ATE and RPE of a trajectory against ground truth\n"
-    "  bench integrate [...] throughput and memory of the integrator on simulator scans (--help)\n"
+    "  bench integrate|mesh [...]\n"
+    "                        throughput and memory of the integrator / the mesher on simulator scans\n"
     "\n"
     "exit codes: 0 ok, 1 run failed (bad data, I/O), 2 bad command line or config, 130 interrupted\n";
 

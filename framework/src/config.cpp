@@ -338,6 +338,21 @@ void applyOverride(const std::string& text, PipelineConfig& cfg, const SourceLoc
 
 PipelineConfig loadPipelineConfig(const std::string& file, const std::vector<std::string>& overrides) {
   PipelineConfig cfg = ConfigReader(file).read();
+  // A pipeline that meshes and names no exporters writes DIR/mesh.ply and DIR/mesh.usda.
+  bool mesher = false, exporters = false;
+  for (const auto& s : cfg.stages) {
+    mesher |= s.kind == StageKind::Mesher;
+    exporters |= s.kind == StageKind::Exporter;
+  }
+  if (mesher && !exporters)
+    for (const char* plugin : {"ply", "usd"}) {
+      StageConfig sc;
+      sc.kind = StageKind::Exporter;
+      sc.path = std::string("exporters[") + (plugin[0] == 'p' ? "0" : "1") + "]";
+      sc.plugin = plugin;
+      sc.where = SourceLocation{file, -1, -1, "default exporter (the pipeline meshes and names no exporters)"};
+      cfg.stages.push_back(sc);
+    }
   for (const auto& o : overrides) applyOverride(o, cfg);
   for (const auto& s : cfg.stages)
     if (s.plugin.empty())

@@ -259,7 +259,9 @@ SemanticMesh readSemanticMeshPly(const std::string& path) {
     std::string list_name = f->list_counts.count("vertex_indices") ? "vertex_indices" : (f->list_counts.count("vertex_index") ? "vertex_index" : "");
     if (list_name.empty()) throw DataError(path, "faces have no 'vertex_indices' list");
     const auto& counts = f->list_counts.at(list_name);
-    const auto& vals = f->list_values.at(list_name);
+    static const std::vector<std::int64_t> kNone;
+    const auto values_it = f->list_values.find(list_name);  // absent when there are no faces
+    const auto& vals = values_it == f->list_values.end() ? kNone : values_it->second;
     auto fl = f->scalars.find("label");
     auto fi = f->scalars.find("instance");
     std::size_t at = 0;

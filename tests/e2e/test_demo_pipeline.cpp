@@ -1,6 +1,12 @@
 // End to end: the shipped demo pipeline, run by the semesh command on a simulated
 // recording, with some masks missing (those frames go on geometry-only, counted).
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+
 #include <gtest/gtest.h>
+
+#include "semesh/ply.hpp"
 #include <nlohmann/json.hpp>
 
 #include "semesh/trajectory.hpp"
@@ -76,4 +82,64 @@ TEST(DemoPipeline, ShippedPipelineWithLioAndLabelTransferOnASimulatedRecording) 
                                rec.file("gt_trajectory.tum") + " --json " + d.file("traj.json"));
   ASSERT_EQ(traj.exit_code, 0) << traj.output;
   EXPECT_LT(nlohmann::json::parse(readFile(d.file("traj.json")))["ate_rmse_m"].get<double>(), 0.05) << traj.output;
+
+  // The mesh: written by default (PLY and USD), near the ground-truth surface, labelled.
+  SemanticMesh mesh = readSemanticMeshPly(d.file("out/mesh.ply"));
+  // Into the ground truth's frame: the odometry's world frame is its own; both
+  // trajectories are the IMU's, so T_gt_est = T_gt_I(t) T_est_I(t)^-1 at the first pose.
+  const auto est_poses = readTumTrajectory(d.file("out/trajectory.tum"));
+  const PoseTrack gt_track(readTumTrajectory(rec.file("gt_trajectory.tum")));
+  ASSERT_FALSE(est_poses.empty());
+  const auto gt_first = gt_track.at(est_poses.front().stamp);
+  ASSERT_TRUE(gt_first.has_value());
+  const Eigen::Isometry3d T = *gt_first * est_poses.front().T_W_I.inverse();
+  for (MeshVertex& v : mesh.vertices) v.getVector3fMap() = (T * v.getVector3fMap().cast<double>()).cast<float>();
+  EXPECT_TRUE(boost::filesystem::exists(d.file("out/mesh.usda")));
+  ASSERT_GT(mesh.faces.size(), 5000u);
+  const PlyData gt = readPly(rec.file("gt_points.ply"));
+  const PlyElement* gv = gt.find("vertex");
+  ASSERT_NE(gv, nullptr);
+  // Nearest ground-truth sample of each mesh vertex through a 0.1 m hash grid.
+  std::unordered_map<std::uint64_t, std::vector<std::size_t>> grid;
+  auto cell = [](double x, double y, double z) {
+    auto c = [](double v) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / 0.1)) + (1 << 20)) & 0x1FFFFF; };
+    return c(x) | c(y) << 21 | c(z) << 42;
+  };
+  const auto &gx = gv->scalars.at("x"), &gy = gv->scalars.at("y"), &gz = gv->scalars.at("z"), &gl = gv->scalars.at("label");
+  for (std::size_t i = 0; i < gv->count; ++i) grid[cell(gx[i], gy[i], gz[i])].push_back(i);
+  std::vector<double> dist;
+  std::size_t labelled = 0, agree = 0;
+  for (const MeshVertex& v : mesh.vertices) {
+    double best = 1e9;
+    std::size_t best_i = 0;
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          auto it = grid.find(cell(v.x + 0.1 * dx, v.y + 0.1 * dy, v.z + 0.1 * dz));
+          if (it == grid.end()) continue;
+          for (std::size_t i : it->second) {
+            const double dd = std::hypot(gx[i] - v.x, gy[i] - v.y, gz[i] - v.z);
+            if (dd < best) {
+              best = dd;
+              best_i = i;
+            }
+          }
+        }
+    dist.push_back(best);
+    if (best < 0.1 && v.label != kNoLabel) {
+      ++labelled;
+      agree += static_cast<std::uint16_t>(gl[best_i]) == v.label;
+    }
+  }
+  std::sort(dist.begin(), dist.end());
+  const double median = dist[dist.size() / 2], p90 = dist[dist.size() * 9 / 10];
+  // 16 beams, 0.1 m voxels, odometry poses: a few centimetres (the full demo with
+  // ground-truth poses: median 2.6 cm, p90 4.7 cm, docs/benchmarks.md).
+  EXPECT_LT(median, 0.05) << "p90 " << p90;
+  EXPECT_LT(p90, 0.10);
+  // One small camera against a 360-degree LiDAR: a sixth of the surface gets labels.
+  ASSERT_GT(labelled, mesh.vertices.size() / 10);
+  EXPECT_GT(static_cast<double>(agree) / labelled, 0.85) << agree << " of " << labelled;
+  std::printf("e2e mesh: %zu faces, vertex-to-ground-truth median %.4f m, p90 %.4f m, labels %.1f %% right\n", mesh.faces.size(), median,
+              p90, 100.0 * agree / labelled);
 }

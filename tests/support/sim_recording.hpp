@@ -27,7 +27,7 @@ inline sim::SimOptions smallSimOptions(const std::string& out) {
   o.camera.cx = 160;
   o.camera.cy = 120;
   o.image_format = "raw";
-  o.gt_points_per_m2 = 20;
+  o.gt_points_per_m2 = 400;  // dense enough for nearest-sample distances in the mesh check
   return o;
 }
 

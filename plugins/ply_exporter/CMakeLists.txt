@@ -1,0 +1,1 @@
+semesh_add_plugin(ply SOURCES ply_exporter.cpp)

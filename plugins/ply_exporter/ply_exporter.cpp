@@ -1,0 +1,54 @@
+// Exporter `ply`: the mesh as binary little-endian PLY with semesh's per-vertex and
+// per-face properties (what MeshLab, CloudCompare, Blender and Open3D read).
+#include "semesh/class_table.hpp"
+#include "semesh/mesh_export.hpp"
+#include "semesh/ply.hpp"
+#include "semesh/plugin.hpp"
+
+namespace {
+
+using namespace semesh;
+
+class PlyExporter : public Exporter {
+ public:
+  explicit PlyExporter(const StageInit& init)
+      : file_(init.params.getString("file")), colour_(init.params.getString("colour")) {}
+
+  void prepare(const std::string& out_dir) override { path_ = prepareOutputFile(out_dir, file_); }
+
+  void write(const ExportInput& in) override {
+    if (path_.empty()) prepare(in.out_dir);
+    if (!in.mesh) {
+      if (report_) report_->warnOnce("ply.no_mesher", "exporter 'ply': the pipeline has no mesher, nothing to write");
+      return;
+    }
+    if (in.mesh->empty() && report_)
+      report_->warnOnce("ply.empty", "the mesh is empty (no surface was observed): " + path_ + " is a valid PLY with no faces");
+    if (colour_ == "class") {
+      writeSemanticMeshPly(path_, *in.mesh);
+    } else {
+      SemanticMesh recoloured = *in.mesh;
+      for (MeshVertex& v : recoloured.vertices) {
+        const auto c = v.instance ? distinctColour(v.instance) : std::array<std::uint8_t, 3>{{180, 180, 180}};
+        v.r = c[0];
+        v.g = c[1];
+        v.b = c[2];
+      }
+      writeSemanticMeshPly(path_, recoloured);
+    }
+    if (report_) report_->set("exported.ply", path_);
+  }
+
+ private:
+  std::string file_, colour_, path_;
+};
+
+std::vector<ParamSpec> schema() {
+  return {ParamSpec::text("file", "mesh.ply", "output file, relative to the run's output folder"),
+          ParamSpec::text("colour", "class", "vertex colours: class (class table colours) or instance").oneOf({"class", "instance"})};
+}
+
+}  // namespace
+
+SEMESH_PLUGIN(PlyExporter, "ply", semesh::StageKind::Exporter,
+              "binary PLY with per-vertex normals, colours, label, instance, s_sem, s_geom and per-face label, instance", schema)
