@@ -191,7 +191,9 @@ int benchMesh(const Args& args) {
   const std::size_t faces_incremental = mesher->mesh().faces.size();
   const double weld_s = secondsSince(t0);
   // A full extraction of the final map with a fresh mesher.
-  auto full_stage = makeBenchStage(StageKind::Mesher, "marching_cubes", mesher_set, calibration, classes);
+  std::vector<std::string> full_set = mesher_set;
+  full_set.push_back("update_every=1");  // mesh at once, whatever the incremental settings
+  auto full_stage = makeBenchStage(StageKind::Mesher, "marching_cubes", full_set, calibration, classes);
   auto* full = dynamic_cast<Mesher*>(full_stage.get());
   full->start(report);
   BlockIndexSet all;
