@@ -7,6 +7,7 @@ add_executable(semesh_cli
   cmd_plugins.cpp
   cmd_run.cpp
   cmd_bench.cpp
+  cmd_eval_mesh.cpp
   bench_support.cpp
 )
 set_target_properties(semesh_cli PROPERTIES OUTPUT_NAME semesh)

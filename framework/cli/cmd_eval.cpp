@@ -18,7 +18,9 @@ const char* kEvalUsage =
     "  ATE (RMSE of positions after alignment) and RPE over 1, 5 and 10 m of path, with\n"
     "  poses associated by timestamp (nearest within --max-diff, default 0.01 s, as evo).\n"
     "       semesh eval labels --labelled OUT/labelled --gt REC/gt_labels [--classes T] [--json OUT]\n"
-    "  label-transfer precision and coverage per class, with the confusion matrix.\n";
+    "  label-transfer precision and coverage per class, with the confusion matrix.\n"
+    "       semesh eval mesh --mesh M.ply --gt G.ply|G.pcd [...]\n"
+    "  mesh accuracy, completeness and F1, per threshold and class (semesh eval mesh --help).\n";
 
 int evalTraj(const Args& args) {
   std::string est, gt, json;
@@ -96,6 +98,7 @@ int evalLabels(const Args& args) {
 int cmdEval(const Args& args) {
   if (!args.empty() && args[0] == "traj") return evalTraj(Args(args.begin() + 1, args.end()));
   if (!args.empty() && args[0] == "labels") return evalLabels(Args(args.begin() + 1, args.end()));
+  if (!args.empty() && args[0] == "mesh") return evalMesh(Args(args.begin() + 1, args.end()));
   std::fputs(kEvalUsage, stderr);
   return kUsage;
 }

@@ -19,6 +19,7 @@ int cmdValidate(const Args& args);
 int cmdPlugins(const Args& args);
 int cmdSim(const Args& args);
 int cmdEval(const Args& args);
+int evalMesh(const Args& args);
 int cmdBench(const Args& args);
 
 }  // namespace semesh::cli

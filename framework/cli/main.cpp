@@ -22,6 +22,8 @@ const char* kUsageText =
     "                        write a simulated recording with exact ground truth (--help)\n"
     "  eval traj --est A.tum --gt B.tum [--align se3|sim3|none] [--json OUT]\n"
     "                        ATE and RPE of a trajectory against ground truth\n"
+    "  eval mesh --mesh M.ply --gt G.ply|G.pcd [...]\n"
+    "                        mesh accuracy, completeness and F1 (per threshold, per class)\n"
     "  bench integrate|mesh [...]\n"
     "                        throughput and memory of the integrator / the mesher on simulator scans\n"
     "\n"

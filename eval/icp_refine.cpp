@@ -1,0 +1,41 @@
+// ICP refinement for `semesh eval mesh`, in its own file because PCL's ICP templates trip
+// GCC 12's -Warray-bounds on Eigen's SSE loads when instantiated (a false positive inside
+// PCL's code); the warning is silenced for this file only.
+#pragma GCC diagnostic ignored "-Warray-bounds"
+
+#include <pcl/point_types.h>
+#include <pcl/registration/icp.h>
+
+#include "mesh_metrics.hpp"
+#include "semesh/errors.hpp"
+
+namespace semesh::eval {
+
+namespace {
+
+pcl::PointCloud<pcl::PointXYZ>::Ptr toCloud(const std::vector<SamplePoint>& pts) {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr c(new pcl::PointCloud<pcl::PointXYZ>);
+  c->points.reserve(pts.size());
+  for (const SamplePoint& s : pts) c->points.emplace_back(s.p.x(), s.p.y(), s.p.z());
+  c->width = static_cast<std::uint32_t>(c->points.size());
+  c->height = 1;
+  return c;
+}
+
+}  // namespace
+
+Eigen::Matrix4d refineWithIcp(const std::vector<SamplePoint>& reconstruction, const std::vector<SamplePoint>& gt,
+                              const Eigen::Matrix4d& initial, double max_correspondence) {
+  pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
+  icp.setInputSource(toCloud(voxelDownsample(reconstruction, 0.05)));
+  icp.setInputTarget(toCloud(voxelDownsample(gt, 0.05)));
+  icp.setMaxCorrespondenceDistance(max_correspondence);
+  icp.setMaximumIterations(50);
+  icp.setTransformationEpsilon(1e-8);
+  pcl::PointCloud<pcl::PointXYZ> aligned;
+  icp.align(aligned, initial.cast<float>());
+  if (!icp.hasConverged()) throw Error("ICP did not converge; give a better initial alignment (--align FILE)");
+  return icp.getFinalTransformation().cast<double>();
+}
+
+}  // namespace semesh::eval
