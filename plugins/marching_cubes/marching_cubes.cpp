@@ -57,6 +57,10 @@ class MarchingCubes : public Mesher {
     scans_since_update_ = 0;
     std::vector<BlockIndex> candidates(stale_.begin(), stale_.end());
     std::sort(candidates.begin(), candidates.end(), blockLess);
+    if (!(tolerance_ > 0)) {  // no tolerance: every change is meshed, nothing to compare
+      remesh(map, candidates);
+      return;
+    }
     std::vector<char> exceeded(candidates.size(), 0);
     arena_->execute([&] {
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, candidates.size(), 16), [&](const auto& range) {
@@ -167,9 +171,11 @@ class MarchingCubes : public Mesher {
       stale_.erase(todo[i]);
       if (blocks[i]) {
         slots[i] = &meshes_[todo[i]];
-        auto& snap = snapshots_[todo[i]];
-        if (!snap) snap = std::make_unique<Snapshot>();
-        snaps[i] = snap.get();
+        if (tolerance_ > 0) {
+          auto& snap = snapshots_[todo[i]];
+          if (!snap) snap = std::make_unique<Snapshot>();
+          snaps[i] = snap.get();
+        }
       } else {
         meshes_.erase(todo[i]);
         snapshots_.erase(todo[i]);
@@ -180,7 +186,7 @@ class MarchingCubes : public Mesher {
         for (std::size_t i = range.begin(); i != range.end(); ++i)
           if (slots[i]) {
             meshBlock(map, todo[i], colours_, params_, *slots[i]);
-            takeSnapshot(*blocks[i], *snaps[i]);
+            if (snaps[i]) takeSnapshot(*blocks[i], *snaps[i]);
           }
       });
     });
@@ -208,12 +214,12 @@ class MarchingCubes : public Mesher {
 
 std::vector<ParamSpec> schema() {
   return {ParamSpec::real("min_weight", 1e-3, "cells with a corner voxel below this weight are not meshed (unobserved)").range(0, 1e9),
-          ParamSpec::real("remesh_tolerance_voxels", 0.1,
+          ParamSpec::real("remesh_tolerance_voxels", 0.0,
                           "a changed block is meshed again once a voxel near the surface moved more than this since it was last "
                           "meshed, or changed observation, class or instance (in voxels; 0: every change); the end of a run "
                           "meshes every change").range(0, 100),
           ParamSpec::integer("update_every", 10, "mesh every N scans (10: 1 Hz for a 10 Hz LiDAR, as Voxblox publishes) (changes accumulate; the end of a run meshes them all)").range(1, 100000),
-          ParamSpec::real("remesh_score_tolerance", 0.05, "the same for the uncertainty scores").range(0, 1),
+          ParamSpec::real("remesh_score_tolerance", 0.05, "with remesh_tolerance_voxels > 0: the same for the uncertainty scores").range(0, 1),
           ParamSpec::integer("min_component_triangles", 0, "drop connected components with fewer triangles (0: keep all)").range(0, 100000000),
           ParamSpec::real("decimate", 1.0, "keep about this share of each class/instance part's triangles (meshoptimizer; 1: off)").range(0.01, 1.0),
           ParamSpec::real("decimate_error", 0.01, "meshoptimizer's error bound, relative to the mesh extent").range(1e-6, 1.0),

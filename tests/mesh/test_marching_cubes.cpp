@@ -187,11 +187,11 @@ TEST(MarchingCubes, SmallComponentsAreDroppedAndDecimationKeepsLabels) {
 }
 
 TEST(MarchingCubes, WithToleranceAndUpdatePeriodTheEndOfARunStillMeshesEveryChange) {
-  // Mesh every 2nd scan; changes under the default tolerance wait. After finish() the mesh
+  // Mesh every 2nd scan; changes under a tenth of a voxel wait. After finish() the mesh
   // must be exactly a full extraction of the final map.
   const double vs = 0.1;
   SemanticMap map(vs);
-  auto lazy = makeMesher("{update_every: 2}");
+  auto lazy = makeMesher("{update_every: 2, remesh_tolerance_voxels: 0.1}");
   RunReport report;
   lazy->start(report);
   for (int k = 0; k < 7; ++k) {
