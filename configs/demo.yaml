@@ -30,6 +30,8 @@ transfer:
 integrator:
   plugin: semantic_tsdf
   voxel_size: 0.1
+uncertainty:
+  plugin: uncertainty
 mesher:
   plugin: marching_cubes
 # No exporters given: the run writes mesh.ply and mesh.usda (+ mesh.usdz) into --out.

@@ -84,3 +84,6 @@ add_dependencies(test_mesh semesh_plugin_marching_cubes semesh_plugin_ply semesh
 # Mesh evaluation (semesh eval mesh), against Open3D.
 semesh_add_test(test_eval eval/test_mesh_metrics.cpp LIBS semesh_eval)
 add_dependencies(test_eval semesh_cli semesh_plugin_marching_cubes)
+
+semesh_add_test(test_uncertainty uncertainty/test_uncertainty.cpp)
+add_dependencies(test_uncertainty semesh_plugin_uncertainty)

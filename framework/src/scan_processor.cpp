@@ -31,13 +31,14 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
   }
 
   BlockIndexSet changed;
+  const Eigen::Isometry3d T_W_L = odo.T_W_I * p_.calibration->T_I_L;
   if (p_.integrator) {
     StageTimer t(report_, "integrator", true);
-    const Eigen::Isometry3d T_W_L = odo.T_W_I * p_.calibration->T_I_L;
     p_.integrator->integrate(labelled, T_W_L, *map_, changed);
   }
   if (p_.uncertainty) {
     StageTimer t(report_, "uncertainty", true);
+    p_.uncertainty->observe(labelled, T_W_L);
     p_.uncertainty->update(*map_, changed);
   }
   if (p_.mesher) {

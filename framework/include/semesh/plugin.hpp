@@ -16,7 +16,7 @@
 namespace semesh {
 
 /// Bumped whenever a stage interface or the descriptor changes layout.
-constexpr int kPluginAbiVersion = 1;
+constexpr int kPluginAbiVersion = 2;  // 2: Uncertainty::observe
 
 struct PluginDescriptor {
   int abi_version;

@@ -142,6 +142,10 @@ class SEMESH_API Integrator : public Stage {
 class SEMESH_API Uncertainty : public Stage {
  public:
   ~Uncertainty() override;
+  /// The scan just integrated (points in frame L, T_W_L its pose), for evidence that
+  /// needs the points themselves (e.g. their local covariance); called before update().
+  virtual void observe(const LabelledCloud& /*points_L*/, const Eigen::Isometry3d& /*T_W_L*/) {}
+  /// Updates the scores of the voxels in (and next to) the changed blocks.
   virtual void update(SemanticMap& map, const BlockIndexSet& changed) = 0;
 };
 

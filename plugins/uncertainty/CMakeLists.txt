@@ -1,0 +1,1 @@
+semesh_add_plugin(uncertainty SOURCES uncertainty.cpp LIBRARIES TBB::tbb)

@@ -1,0 +1,142 @@
+#pragma once
+// The per-voxel uncertainty evidence of the paper's section 4 (METHOD.md §5), as pure
+// functions of a voxel's histogram, its neighbours' labels, the signed distances around
+// it and the points near it, so that each can be checked on hand-made neighbourhoods.
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include <Eigen/Core>
+
+#include "semesh/point_types.hpp"
+#include "semesh/voxel_block_map.hpp"
+
+namespace semesh::unc {
+
+/// e_conc = 1 - M_v / S_v over the labelled histogram entries (1 - consensus; 0 when the
+/// histogram is empty, where consensus is defined as 1).
+inline double labelDispersion(const SemanticVoxel& v) {
+  double sum = 0, top = 0;
+  for (int k = 0; k < kLabelSlots; ++k) {
+    if (v.hist_label[static_cast<std::size_t>(k)] == kNoLabel) continue;
+    const double c = v.count(k);
+    sum += c;
+    top = std::max(top, c);
+  }
+  return sum > 0 ? 1.0 - top / sum : 0.0;
+}
+
+/// e_neigh: 1 when a 6-neighbour carries another label (neighbours without a label do not
+/// count; a voxel without a label has none).
+inline double neighbourDisagreement(std::uint16_t own, const std::array<std::uint16_t, 6>& neighbours) {
+  if (own == kNoLabel) return 0.0;
+  for (std::uint16_t n : neighbours)
+    if (n != kNoLabel && n != own) return 1.0;
+  return 0.0;
+}
+
+/// e_grad = clip((|grad phi| - 1) / tau_grad, 0, 1).
+inline double gradientExcess(double gradient_norm, double tau_grad) { return std::clamp((gradient_norm - 1.0) / tau_grad, 0.0, 1.0); }
+
+/// Sufficient statistics of the points that fell in a voxel, relative to its centre.
+struct PointStats {
+  float n = 0;
+  Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+  std::array<float, 6> outer{};  ///< xx xy xz yy yz zz
+  void add(const Eigen::Vector3f& q) {
+    n += 1;
+    sum += q;
+    outer[0] += q.x() * q.x();
+    outer[1] += q.x() * q.y();
+    outer[2] += q.x() * q.z();
+    outer[3] += q.y() * q.y();
+    outer[4] += q.y() * q.z();
+    outer[5] += q.z() * q.z();
+  }
+  /// Halves everything (a forgetting step that keeps the covariance's shape).
+  void halve() {
+    n *= 0.5f;
+    sum *= 0.5f;
+    for (float& o : outer) o *= 0.5f;
+  }
+};
+
+/// Accumulates `s` (relative to a centre c_u) into sums relative to c_v = c_u - offset.
+inline void accumulateShifted(const PointStats& s, const Eigen::Vector3d& offset, double& n, Eigen::Vector3d& sum, Eigen::Matrix3d& outer) {
+  const Eigen::Vector3d sq = s.sum.cast<double>();
+  Eigen::Matrix3d S;
+  S << s.outer[0], s.outer[1], s.outer[2], s.outer[1], s.outer[3], s.outer[4], s.outer[2], s.outer[4], s.outer[5];
+  n += s.n;
+  sum += sq + s.n * offset;
+  outer += S + sq * offset.transpose() + offset * sq.transpose() + s.n * offset * offset.transpose();
+}
+
+/// e_curv = lambda_min(C) / tr(C) of the covariance of n points with these sums (0 for
+/// fewer than 3 points or no spread). Its maximum, for isotropic points, is 1/3.
+inline double curvatureRatio(double n, const Eigen::Vector3d& sum, const Eigen::Matrix3d& outer) {
+  if (n < 3) return 0.0;
+  const Eigen::Vector3d mean = sum / n;
+  const Eigen::Matrix3d C = outer / n - mean * mean.transpose();
+  const double tr = C.trace();
+  if (!(tr > 1e-12)) return 0.0;
+  // Smallest eigenvalue of a symmetric 3x3 in closed form (the trigonometric solution).
+  const double q = tr / 3;
+  const Eigen::Matrix3d K = C - q * Eigen::Matrix3d::Identity();
+  const double p2 = (K.array() * K.array()).sum() / 6;
+  if (!(p2 > 1e-30)) return 1.0 / 3.0;
+  const double p = std::sqrt(p2);
+  const double r = std::clamp((K / p).determinant() / 2, -1.0, 1.0);
+  const double phi = std::acos(r) / 3;
+  const double lambda_min = q + 2 * p * std::cos(phi + 2 * M_PI / 3);
+  return std::clamp(lambda_min / tr, 0.0, 1.0);
+}
+
+/// e_nchg: mean over the neighbours' unit normals of min(1, angle / (pi/2)), the angle
+/// between unoriented normals (|dot|). 0 without neighbours.
+template <typename It>
+double normalChange(const Eigen::Vector3d& n, It begin, It end) {
+  double sum = 0;
+  int count = 0;
+  for (It it = begin; it != end; ++it) {
+    const Eigen::Vector3d& u = *it;
+    const double c = std::clamp(std::abs(n.dot(u)), 0.0, 1.0);
+    sum += std::min(1.0, std::acos(c) / (M_PI / 2));
+    ++count;
+  }
+  return count ? sum / count : 0.0;
+}
+template <typename Range>
+double normalChange(const Eigen::Vector3d& n, const Range& neighbours) {
+  return normalChange(n, std::begin(neighbours), std::end(neighbours));
+}
+
+/// Surface-band gating: soft g(d) = clip(1 - d/b, alpha, 1); hard: 1 within b, else 0.
+inline double bandGate(double d, double b, double alpha, bool soft) {
+  if (!soft) return d <= b ? 1.0 : 0.0;
+  return std::clamp(1.0 - d / b, alpha, 1.0);
+}
+
+struct Weights {
+  double conc = 1, neigh = 1, grad = 1, curv = 1, nchg = 1;
+};
+
+/// e_sem: the weighted mean of e_conc and e_neigh.
+inline double semanticEvidence(double conc, double neigh, const Weights& w) { return (w.conc * conc + w.neigh * neigh) / (w.conc + w.neigh); }
+
+/// e_geom: e_grad masked by max(e_curv, e_nchg), then the weighted mean of the three.
+inline double geometricEvidence(double grad, double curv, double nchg, const Weights& w) {
+  const double masked = grad * std::max(curv, nchg);
+  return (w.grad * masked + w.curv * curv + w.nchg * nchg) / (w.grad + w.curv + w.nchg);
+}
+
+/// EMA: s <- (1 - beta) s + beta e.
+inline double ema(double s, double e, double beta) { return (1 - beta) * s + beta * e; }
+
+/// The four-way category of a voxel's scores (paper's table 2).
+enum class Category { Certain = 0, SemanticOnly = 1, GeometricOnly = 2, Both = 3 };
+inline Category categoryOf(double s_sem, double s_geom, double tau_sem, double tau_geom) {
+  const bool sem = s_sem >= tau_sem, geom = s_geom >= tau_geom;
+  return sem ? (geom ? Category::Both : Category::SemanticOnly) : (geom ? Category::GeometricOnly : Category::Certain);
+}
+
+}  // namespace semesh::unc

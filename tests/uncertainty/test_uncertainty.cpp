@@ -1,0 +1,145 @@
+// Uncertainty evidence on hand-made neighbourhoods with known answers, and the stage on a
+// map with a crease and a class boundary.
+#include <gtest/gtest.h>
+
+#include "../../plugins/uncertainty/evidence.hpp"
+#include "stage_factory.hpp"
+
+using namespace semesh;
+using namespace semesh::unc;
+
+TEST(UncertaintyEvidence, HistogramDispersionAndNeighbourDisagreement) {
+  SemanticVoxel v;
+  EXPECT_DOUBLE_EQ(labelDispersion(v), 0.0);  // no evidence: consensus 1
+  v.hist_label = {{7, 9, kNoLabel, kNoLabel}};
+  v.hist_count = {{3 * 1024, 1 * 1024, 0, 0}};
+  EXPECT_NEAR(labelDispersion(v), 0.25, 1e-9);  // {a: 3, b: 1}
+  EXPECT_DOUBLE_EQ(neighbourDisagreement(7, {{7, 7, kNoLabel, 7, 7, 7}}), 0.0);
+  EXPECT_DOUBLE_EQ(neighbourDisagreement(7, {{7, 7, 9, 7, 7, 7}}), 1.0);
+  EXPECT_DOUBLE_EQ(neighbourDisagreement(kNoLabel, {{9, 9, 9, 9, 9, 9}}), 0.0);
+}
+
+TEST(UncertaintyEvidence, CurvatureOfPlanesLinesAndBlobs) {
+  auto ratio = [](const std::vector<Eigen::Vector3d>& pts) {
+    double n = 0;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+    for (const auto& p : pts) {
+      n += 1;
+      sum += p;
+      outer += p * p.transpose();
+    }
+    return curvatureRatio(n, sum, outer);
+  };
+  std::vector<Eigen::Vector3d> plane, blob, corner;
+  for (int i = 0; i < 10; ++i)
+    for (int j = 0; j < 10; ++j) {
+      plane.emplace_back(0.01 * i, 0.01 * j, 0.3);
+      corner.emplace_back(0.01 * i, 0.01 * j, 0.0);
+      corner.emplace_back(0.0, 0.01 * i, 0.01 * j);
+    }
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j)
+      for (int k = 0; k < 2; ++k) blob.emplace_back(i, j, k);
+  EXPECT_NEAR(ratio(plane), 0.0, 1e-9);
+  EXPECT_NEAR(ratio(blob), 1.0 / 3.0, 1e-9);  // isotropic: the maximum
+  EXPECT_GT(ratio(corner), 0.1);
+  // Statistics kept relative to another centre give the same covariance.
+  PointStats s;
+  for (const auto& p : plane) s.add((p - Eigen::Vector3d(0.05, 0.05, 0.25)).cast<float>());
+  double n = 0;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+  accumulateShifted(s, Eigen::Vector3d(1.0, -2.0, 0.5), n, sum, outer);
+  EXPECT_NEAR(curvatureRatio(n, sum, outer), 0.0, 1e-6);
+}
+
+TEST(UncertaintyEvidence, NormalChangeGradientGatingAndEma) {
+  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+  EXPECT_NEAR(normalChange(z, std::vector<Eigen::Vector3d>{z, -z, z}), 0.0, 1e-9);  // unoriented
+  EXPECT_NEAR(normalChange(z, std::vector<Eigen::Vector3d>{Eigen::Vector3d::UnitX(), z}), 0.5, 1e-9);
+  EXPECT_DOUBLE_EQ(gradientExcess(1.0, 0.5), 0.0);
+  EXPECT_DOUBLE_EQ(gradientExcess(1.25, 0.5), 0.5);
+  EXPECT_DOUBLE_EQ(gradientExcess(3.0, 0.5), 1.0);
+  const double b = 0.3;
+  EXPECT_DOUBLE_EQ(bandGate(0.0, b, 0.1, true), 1.0);
+  EXPECT_DOUBLE_EQ(bandGate(b / 2, b, 0.1, true), 0.5);
+  EXPECT_DOUBLE_EQ(bandGate(b, b, 0.1, true), 0.1);
+  EXPECT_DOUBLE_EQ(bandGate(2 * b, b, 0.1, true), 0.1);
+  EXPECT_DOUBLE_EQ(bandGate(b, b, 0.1, false), 1.0);
+  EXPECT_DOUBLE_EQ(bandGate(1.01 * b, b, 0.1, false), 0.0);
+  double s = 0;
+  for (int i = 0; i < 200; ++i) s = ema(s, 0.7, 0.2);
+  EXPECT_NEAR(s, 0.7, 1e-9);
+  // e_grad only counts where curvature or normal change say the geometry is interesting.
+  Weights w;
+  EXPECT_DOUBLE_EQ(geometricEvidence(1.0, 0.0, 0.0, w), 0.0);
+  EXPECT_NEAR(geometricEvidence(1.0, 0.3, 0.6, w), (0.6 + 0.3 + 0.6) / 3, 1e-12);
+  EXPECT_EQ(categoryOf(0.6, 0.1, 0.5, 0.5), Category::SemanticOnly);
+  EXPECT_EQ(categoryOf(0.6, 0.6, 0.5, 0.5), Category::Both);
+}
+
+namespace {
+
+/// A map whose field is the distance to an L-shaped wall (planes x = 0 and y = 0 meeting
+/// at a right-angle crease along z), classes 1 (x < 0.5) and 2, and points on the wall.
+struct CornerScene {
+  SemanticMap map{0.05};
+  LabelledCloud points;
+  CornerScene() {
+    for (int bz = 0; bz < 2; ++bz)
+      for (int by = -1; by < 3; ++by)
+        for (int bx = -1; bx < 3; ++bx) {
+          SemanticMap::Block& b = map.allocate(BlockIndex(bx, by, bz));
+          for (int i = 0; i < 512; ++i) {
+            const Eigen::Vector3d c = map.voxelCenter(b.index * 8 + Eigen::Vector3i(i & 7, (i >> 3) & 7, i >> 6));
+            // Free space is the quadrant x > 0, y > 0; the walls x = 0 and y = 0 bound it.
+            const double d = c.x() >= 0 && c.y() >= 0 ? std::min(c.x(), c.y())
+                                                      : -std::hypot(std::max(-c.x(), 0.0), std::max(-c.y(), 0.0));
+            SemanticVoxel& v = b.voxels[static_cast<std::size_t>(i)];
+            v.sdf = static_cast<float>(std::clamp(d, -0.15, 0.15));
+            v.weight = 10;
+            v.label = c.x() < 0.5 ? 1 : 2;
+            v.hist_label = {{v.label, kNoLabel, kNoLabel, kNoLabel}};
+            v.hist_count = {{1024, 0, 0, 0}};
+          }
+        }
+    for (int i = 0; i < 60; ++i)
+      for (int k = 0; k < 16; ++k) {
+        LabelledPoint p;
+        p.x = static_cast<float>(0.013 * i + 0.001);
+        p.y = 0.0005f;
+        p.z = static_cast<float>(0.013 * k + 0.02);
+        points.push_back(p);
+        p.x = 0.0005f;
+        p.y = static_cast<float>(0.013 * i + 0.001);
+        points.push_back(p);
+      }
+  }
+};
+
+}  // namespace
+
+TEST(UncertaintyStage, FlagsTheCreaseAndTheClassBoundaryNotTheFlatWall) {
+  CornerScene scene;
+  auto stage = test::makeStage<Uncertainty>(StageKind::Uncertainty, "uncertainty", "{update_every: 1}");
+  RunReport report;
+  stage->start(report);
+  for (int k = 0; k < 30; ++k) {
+    stage->observe(scene.points, Eigen::Isometry3d::Identity());
+    stage->update(scene.map, {});
+  }
+  EXPECT_GT(report.counter("uncertainty.voxel_updates"), 0);
+  auto at = [&](double x, double y, double z) { return scene.map.voxel(scene.map.voxelIndexOf(Eigen::Vector3d(x, y, z))); };
+  const SemanticVoxel* crease = at(0.01, 0.01, 0.1);
+  const SemanticVoxel* flat = at(0.3, 0.01, 0.1);
+  const SemanticVoxel* boundary = at(0.49, 0.01, 0.1);
+  ASSERT_TRUE(crease && flat && boundary);
+  EXPECT_GT(crease->geometricScore(), 3 * flat->geometricScore()) << crease->geometricScore() << " vs " << flat->geometricScore();
+  EXPECT_GT(crease->geometricScore(), 0.1);
+  std::printf("s_geom crease %.3f flat %.3f; s_sem boundary %.3f flat %.3f\n", crease->geometricScore(), flat->geometricScore(),
+              boundary->semanticScore(), flat->semanticScore());
+  EXPECT_LT(flat->semanticScore(), 0.05);
+  EXPECT_GT(boundary->semanticScore(), 0.45);  // e_neigh = 1, e_conc = 0: e_sem = 0.5
+  stage->finish();
+}
