@@ -26,5 +26,7 @@ integrator:
   plugin: semantic_tsdf
   voxel_size: 0.1
   semantics: true
+uncertainty:
+  plugin: uncertainty
 mesher:
   plugin: marching_cubes

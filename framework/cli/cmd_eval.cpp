@@ -20,7 +20,9 @@ const char* kEvalUsage =
     "       semesh eval labels --labelled OUT/labelled --gt REC/gt_labels [--classes T] [--json OUT]\n"
     "  label-transfer precision and coverage per class, with the confusion matrix.\n"
     "       semesh eval mesh --mesh M.ply --gt G.ply|G.pcd [...]\n"
-    "  mesh accuracy, completeness and F1, per threshold and class (semesh eval mesh --help).\n";
+    "  mesh accuracy, completeness and F1, per threshold and class (semesh eval mesh --help).\n"
+    "       semesh eval uncertainty --mesh M.ply --gt-mesh G.ply [...]\n"
+    "  where uncertainty flags land against ground-truth creases and class boundaries.\n";
 
 int evalTraj(const Args& args) {
   std::string est, gt, json;
@@ -99,6 +101,7 @@ int cmdEval(const Args& args) {
   if (!args.empty() && args[0] == "traj") return evalTraj(Args(args.begin() + 1, args.end()));
   if (!args.empty() && args[0] == "labels") return evalLabels(Args(args.begin() + 1, args.end()));
   if (!args.empty() && args[0] == "mesh") return evalMesh(Args(args.begin() + 1, args.end()));
+  if (!args.empty() && args[0] == "uncertainty") return evalUncertainty(Args(args.begin() + 1, args.end()));
   std::fputs(kEvalUsage, stderr);
   return kUsage;
 }

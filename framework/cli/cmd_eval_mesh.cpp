@@ -10,6 +10,7 @@
 #include "bench_support.hpp"
 #include "commands.hpp"
 #include "mesh_metrics.hpp"
+#include "uncertainty_metrics.hpp"
 #include "semesh/class_table.hpp"
 #include "semesh/errors.hpp"
 #include "semesh/ply.hpp"
@@ -146,6 +147,52 @@ int evalMesh(const Args& args) {
     boost::filesystem::create_directories(samples_out);
     writeSamples(samples_out + "/reconstruction.ply", r.rec);
     writeSamples(samples_out + "/ground_truth.ply", r.gt);
+  }
+  return kOk;
+}
+
+int evalUncertainty(const Args& args) {
+  std::string mesh_path, gt_path, json, md;
+  eval::UncertaintyEvalOptions o;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= args.size()) throw std::invalid_argument("semesh eval uncertainty: " + a + " needs a value");
+      return args[++i];
+    };
+    if (a == "--mesh") mesh_path = value();
+    else if (a == "--gt-mesh") gt_path = value();
+    else if (a == "--radius") o.radius = std::stod(value());
+    else if (a == "--tau-sem") o.tau_sem = std::stod(value());
+    else if (a == "--tau-geom") o.tau_geom = std::stod(value());
+    else if (a == "--top") o.top_share = std::stod(value());
+    else if (a == "--crease-deg") o.crease_deg = std::stod(value());
+    else if (a == "--json") json = value();
+    else if (a == "--md") md = value();
+    else {
+      std::fprintf(stderr,
+                   "usage: semesh eval uncertainty --mesh M.ply --gt-mesh G.ply [--radius 0.2] [--tau-sem 0.5] [--tau-geom 0.5]\n"
+                   "         [--top 0.05] [--crease-deg 30] [--json OUT] [--md OUT]\n"
+                   "  where the mesh's uncertainty lands: the share of flagged (and of the top-scored) vertices within\n"
+                   "  --radius of ground-truth creases / open edges and class boundaries, against the share of all vertices\n");
+      return a == "--help" || a == "-h" ? kOk : kUsage;
+    }
+  }
+  if (mesh_path.empty() || gt_path.empty()) throw std::invalid_argument("semesh eval uncertainty needs --mesh and --gt-mesh");
+  eval::FeatureEdges edges;
+  const auto rows = eval::evaluateFlagLocations(readSemanticMeshPly(mesh_path), readSemanticMeshPly(gt_path), o, &edges);
+  const std::string table = eval::toMarkdown(rows);
+  std::printf("ground truth: %zu crease, %zu open and %zu class edges; near = within %.2f m\n\n%s", edges.creases, edges.open_edges,
+              edges.class_edges, o.radius, table.c_str());
+  if (!json.empty()) {
+    std::ofstream out(json);
+    out << eval::toJson(rows, edges, o).dump(2) << "\n";
+    if (!out) throw DataError(json, "cannot write");
+  }
+  if (!md.empty()) {
+    std::ofstream out(md);
+    out << table;
+    if (!out) throw DataError(md, "cannot write");
   }
   return kOk;
 }

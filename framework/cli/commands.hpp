@@ -20,6 +20,7 @@ int cmdPlugins(const Args& args);
 int cmdSim(const Args& args);
 int cmdEval(const Args& args);
 int evalMesh(const Args& args);
+int evalUncertainty(const Args& args);
 int cmdBench(const Args& args);
 
 }  // namespace semesh::cli

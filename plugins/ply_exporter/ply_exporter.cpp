@@ -1,5 +1,8 @@
 // Exporter `ply`: the mesh as binary little-endian PLY with semesh's per-vertex and
 // per-face properties (what MeshLab, CloudCompare, Blender and Open3D read).
+#include <algorithm>
+#include <cmath>
+
 #include "semesh/class_table.hpp"
 #include "semesh/mesh_export.hpp"
 #include "semesh/ply.hpp"
@@ -12,7 +15,10 @@ using namespace semesh;
 class PlyExporter : public Exporter {
  public:
   explicit PlyExporter(const StageInit& init)
-      : file_(init.params.getString("file")), colour_(init.params.getString("colour")) {}
+      : file_(init.params.getString("file")),
+        colour_(init.params.getString("colour")),
+        tau_sem_(init.params.getDouble("tau_sem")),
+        tau_geom_(init.params.getDouble("tau_geom")) {}
 
   void prepare(const std::string& out_dir) override { path_ = prepareOutputFile(out_dir, file_); }
 
@@ -29,7 +35,7 @@ class PlyExporter : public Exporter {
     } else {
       SemanticMesh recoloured = *in.mesh;
       for (MeshVertex& v : recoloured.vertices) {
-        const auto c = v.instance ? distinctColour(v.instance) : std::array<std::uint8_t, 3>{{180, 180, 180}};
+        const auto c = colourOf(v);
         v.r = c[0];
         v.g = c[1];
         v.b = c[2];
@@ -40,12 +46,35 @@ class PlyExporter : public Exporter {
   }
 
  private:
+  std::array<std::uint8_t, 3> colourOf(const MeshVertex& v) const {
+    auto ramp = [](double t) {  // blue (0) -> green -> red (1)
+      t = std::clamp(t, 0.0, 1.0);
+      return std::array<std::uint8_t, 3>{{static_cast<std::uint8_t>(255 * t), static_cast<std::uint8_t>(255 * (1 - std::abs(2 * t - 1))),
+                                          static_cast<std::uint8_t>(255 * (1 - t))}};
+    };
+    if (colour_ == "instance") return v.instance ? distinctColour(v.instance) : std::array<std::uint8_t, 3>{{180, 180, 180}};
+    if (colour_ == "s_sem") return ramp(v.s_sem);
+    if (colour_ == "s_geom") return ramp(v.s_geom);
+    // category: certain grey, semantic only blue, geometric only orange, both red.
+    const bool sem = v.s_sem >= tau_sem_, geom = v.s_geom >= tau_geom_;
+    if (sem && geom) return {{220, 30, 30}};
+    if (sem) return {{40, 90, 230}};
+    if (geom) return {{240, 150, 20}};
+    return {{190, 190, 190}};
+  }
+
   std::string file_, colour_, path_;
+  double tau_sem_ = 0.5, tau_geom_ = 0.5;
 };
 
 std::vector<ParamSpec> schema() {
   return {ParamSpec::text("file", "mesh.ply", "output file, relative to the run's output folder"),
-          ParamSpec::text("colour", "class", "vertex colours: class (class table colours) or instance").oneOf({"class", "instance"})};
+          ParamSpec::text("colour", "class",
+                          "vertex colours: class (class table colours), instance, s_sem or s_geom (blue 0 -> red 1), or category "
+                          "(certain grey, semantic only blue, geometric only orange, both red)")
+              .oneOf({"class", "instance", "s_sem", "s_geom", "category"}),
+          ParamSpec::real("tau_sem", 0.5, "colour: category: the semantic flag threshold").range(0, 1),
+          ParamSpec::real("tau_geom", 0.5, "colour: category: the geometric flag threshold").range(0, 1)};
 }
 
 }  // namespace

@@ -4,7 +4,8 @@
 // Scores are updated for the voxels this scan's points fell in (the surface the scan
 // saw): each gets the evidence of eqs. e_conc, e_neigh, e_grad, e_curv, e_nchg (see
 // evidence.hpp) and one EMA step. The points themselves are kept only as per-voxel
-// sufficient statistics (count, sum, sum of outer products) for e_curv.
+// sufficient statistics (count, sum, sum of outer products) for e_curv, in a table of
+// the voxels points fell in (voxel_stats_table.hpp).
 #include <cstdio>
 #include <memory>
 #include <sstream>
@@ -15,6 +16,7 @@
 #include <tbb/task_arena.h>
 
 #include "evidence.hpp"
+#include "voxel_stats_table.hpp"
 #include "semesh/log.hpp"
 #include "semesh/plugin.hpp"
 
@@ -27,10 +29,14 @@ struct BlockHash {
   std::size_t operator()(const BlockIndex& b) const noexcept { return BlockIndexHash{}(b); }
 };
 
-/// Point statistics of one block's voxels, and which voxels this scan hit.
-struct StatsBlock {
-  std::array<PointStats, SemanticMap::Block::kVoxels> voxels;
-  std::array<std::uint64_t, SemanticMap::Block::kVoxels / 64> hit{};
+/// Which voxels of a block points fell in since the last scoring.
+struct HitMask {
+  std::array<std::uint64_t, SemanticMap::Block::kVoxels / 64> bits{};
+  bool any() const {
+    for (std::uint64_t w : bits)
+      if (w) return true;
+    return false;
+  }
 };
 
 class UncertaintyStage : public Uncertainty {
@@ -81,35 +87,23 @@ class UncertaintyStage : public Uncertainty {
  private:
   /// The scan's points into the per-voxel statistics; marks the voxels they hit.
   void accumulate(const SemanticMap& map) {
-    // Serially, one statistics-block lookup per block change.
-    StatsBlock* current = nullptr;
+    HitMask* current = nullptr;
     BlockIndex current_index(INT32_MIN, INT32_MIN, INT32_MIN);
     for (const Eigen::Vector3f& p : points_W_) {
       const VoxelIndex v = map.voxelIndexOf(p.cast<double>());
+      PointStats& s = stats_.at(v);
+      s.add(p - map.voxelCenter(v).cast<float>());
+      if (s.n > max_points_) s.halve();
       const BlockIndex b = SemanticMap::blockOf(v);
       if (b != current_index) {
-        // A small direct-mapped cache in front of the hash map: scans revisit a few
-        // hundred blocks in runs.
-        auto& cached = cache_[BlockIndexHash{}(b) & (cache_.size() - 1)];
-        if (cached.second && cached.first == b) {
-          current = cached.second;
-        } else {
-          auto& slot = stats_[b];
-          if (!slot) slot = std::make_unique<StatsBlock>();
-          current = slot.get();
-          cached = {b, current};
-        }
+        auto& slot = hits_[b];
+        if (!slot.any()) hit_blocks_.push_back(b);
+        current = &slot;
         current_index = b;
       }
       const Eigen::Vector3i l = SemanticMap::localOf(v);
       const int i = l.x() + 8 * (l.y() + 8 * l.z());
-      PointStats& s = current->voxels[static_cast<std::size_t>(i)];
-      s.add(p - map.voxelCenter(v).cast<float>());
-      if (s.n > max_points_) s.halve();
-      auto& word = current->hit[static_cast<std::size_t>(i / 64)];
-      if (word == 0 && std::all_of(current->hit.begin(), current->hit.end(), [](std::uint64_t w) { return w == 0; }))
-        hit_blocks_.push_back(b);
-      word |= 1ull << (i % 64);
+      current->bits[static_cast<std::size_t>(i / 64)] |= 1ull << (i % 64);
     }
   }
 
@@ -161,54 +155,54 @@ class UncertaintyStage : public Uncertainty {
 
  private:
   std::int64_t updateBlock(SemanticMap& map, const BlockIndex& index, double vs) {
-    StatsBlock& sb = *stats_.at(index);
+    HitMask& hits = hits_.at(index);
     SemanticMap::Block* blocks[27];
-    const StatsBlock* stats[27];
-    for (int s = 0; s < 27; ++s) {
-      const BlockIndex n = index + BlockIndex(s % 3 - 1, s / 3 % 3 - 1, s / 9 - 1);
-      blocks[s] = map.find(n);
-      auto it = stats_.find(n);
-      stats[s] = it == stats_.end() ? nullptr : it->second.get();
-    }
+    for (int s = 0; s < 27; ++s) blocks[s] = map.find(index + BlockIndex(s % 3 - 1, s / 3 % 3 - 1, s / 9 - 1));
     if (!blocks[13]) {
-      sb.hit.fill(0);
+      hits.bits.fill(0);
       return 0;
     }
     // Coordinates relative to the 3x3x3 neighbourhood's corner: 0..23.
     auto voxel = [&](int x, int y, int z) -> const SemanticVoxel* {
-      if (x < 0 || y < 0 || z < 0 || x >= 24 || y >= 24 || z >= 24) return nullptr;
       const SemanticMap::Block* b = blocks[(x >> 3) + 3 * ((y >> 3) + 3 * (z >> 3))];
       return b ? &b->voxels[static_cast<std::size_t>((x & 7) + 8 * ((y & 7) + 8 * (z & 7)))] : nullptr;
     };
-    auto sdf = [&](int x, int y, int z, float& out) {
-      const SemanticVoxel* v = voxel(x, y, z);
-      if (!v || !(v->weight > 0)) return false;
-      out = v->sdf;
-      return true;
-    };
-    // Central differences (one-sided where a neighbour is unobserved).
-    auto gradient = [&](int x, int y, int z, Eigen::Vector3d& g) {
-      float c;
-      if (!sdf(x, y, z, c)) return false;
-      const int d[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-      for (int k = 0; k < 3; ++k) {
-        float a, b;
-        const bool ha = sdf(x + d[k][0], y + d[k][1], z + d[k][2], a), hb = sdf(x - d[k][0], y - d[k][1], z - d[k][2], b);
-        if (ha && hb) g[k] = (a - b) / (2 * vs);
-        else if (ha) g[k] = (a - c) / vs;
-        else if (hb) g[k] = (c - b) / vs;
-        else return false;
-      }
-      return true;
-    };
     const int six[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
     const double band = kappa_ * vs;
+    const Eigen::Vector3i origin = (index.array() - 1).matrix() * 8;
     std::int64_t updated = 0;
+    // The signed distances within L1 distance 2 of the voxel: all its and its
+    // 6-neighbours' central differences need. NaN = unobserved.
+    float stencil[5][5][5];
     for (int i = 0; i < SemanticMap::Block::kVoxels; ++i) {
-      if (!((sb.hit[static_cast<std::size_t>(i / 64)] >> (i % 64)) & 1u)) continue;
+      if (!((hits.bits[static_cast<std::size_t>(i / 64)] >> (i % 64)) & 1u)) continue;
       const int x = 8 + (i & 7), y = 8 + ((i >> 3) & 7), z = 8 + (i >> 6);
       SemanticVoxel& v = blocks[13]->voxels[static_cast<std::size_t>(i)];
       if (!(v.weight > 0)) continue;
+      for (int dz = -2; dz <= 2; ++dz)
+        for (int dy = -2; dy <= 2; ++dy)
+          for (int dx = -2; dx <= 2; ++dx) {
+            float& out = stencil[dz + 2][dy + 2][dx + 2];
+            out = NAN;
+            if (std::abs(dx) + std::abs(dy) + std::abs(dz) > 2) continue;
+            const SemanticVoxel* u = voxel(x + dx, y + dy, z + dz);
+            if (u && u->weight > 0) out = u->sdf;
+          }
+      auto at = [&](int dx, int dy, int dz) { return stencil[dz + 2][dy + 2][dx + 2]; };
+      // Central differences at offset o (|o|_1 <= 1), one-sided next to unobserved voxels.
+      auto gradient = [&](int ox, int oy, int oz, Eigen::Vector3d& g) {
+        const float c = at(ox, oy, oz);
+        if (std::isnan(c)) return false;
+        const int d[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+        for (int k = 0; k < 3; ++k) {
+          const float a = at(ox + d[k][0], oy + d[k][1], oz + d[k][2]), b = at(ox - d[k][0], oy - d[k][1], oz - d[k][2]);
+          if (!std::isnan(a) && !std::isnan(b)) g[k] = (a - b) / (2 * vs);
+          else if (!std::isnan(a)) g[k] = (a - c) / vs;
+          else if (!std::isnan(b)) g[k] = (c - b) / vs;
+          else return false;
+        }
+        return true;
+      };
       // Semantic evidence.
       std::array<std::uint16_t, 6> labels;
       for (int k = 0; k < 6; ++k) {
@@ -219,7 +213,7 @@ class UncertaintyStage : public Uncertainty {
       // Geometric evidence.
       Eigen::Vector3d g;
       double e_grad = 0, e_nchg = 0;
-      if (gradient(x, y, z, g)) {
+      if (gradient(0, 0, 0, g)) {
         const double norm = g.norm();
         e_grad = gradientExcess(norm, tau_grad_);
         if (norm > 1e-9) {
@@ -227,22 +221,19 @@ class UncertaintyStage : public Uncertainty {
           int count = 0;
           Eigen::Vector3d gu;
           for (const auto& o : six)
-            if (gradient(x + o[0], y + o[1], z + o[2], gu) && gu.norm() > 1e-9) normals[static_cast<std::size_t>(count++)] = gu.normalized();
+            if (gradient(o[0], o[1], o[2], gu) && gu.norm() > 1e-9) normals[static_cast<std::size_t>(count++)] = gu.normalized();
           e_nchg = normalChange(g / norm, normals.begin(), normals.begin() + count);
         }
       }
+      // The points in the voxel and its 6-neighbours.
       double n = 0;
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
       Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int ux = x + dx, uy = y + dy, uz = z + dz;
-            const StatsBlock* s = stats[(ux >> 3) + 3 * ((uy >> 3) + 3 * (uz >> 3))];
-            if (!s) continue;
-            const PointStats& ps = s->voxels[static_cast<std::size_t>((ux & 7) + 8 * ((uy & 7) + 8 * (uz & 7)))];
-            if (ps.n > 0) accumulateShifted(ps, Eigen::Vector3d(dx, dy, dz) * vs, n, sum, outer);
-          }
+      const Eigen::Vector3i gv = origin + Eigen::Vector3i(x, y, z);
+      if (const PointStats* ps = stats_.find(gv)) accumulateShifted(*ps, Eigen::Vector3d::Zero(), n, sum, outer);
+      for (const auto& o : six)
+        if (const PointStats* ps = stats_.find(gv + Eigen::Vector3i(o[0], o[1], o[2])))
+          accumulateShifted(*ps, Eigen::Vector3d(o[0], o[1], o[2]) * vs, n, sum, outer);
       const double gate = bandGate(std::abs(v.sdf), band, alpha_, soft_);
       const double e_curv = gate * std::min(1.0, curvature_scale_ * curvatureRatio(n, sum, outer));
       e_nchg *= gate;
@@ -252,7 +243,7 @@ class UncertaintyStage : public Uncertainty {
       v.s_geom = toScore(ema(v.geometricScore(), e_geom, beta_));
       ++updated;
     }
-    sb.hit.fill(0);
+    hits.bits.fill(0);
     return updated;
   }
 
@@ -267,9 +258,9 @@ class UncertaintyStage : public Uncertainty {
   int update_every_ = 1, scans_since_update_ = 0;
   std::unique_ptr<tbb::task_arena> arena_;
   std::vector<Eigen::Vector3f> points_W_;
-  std::unordered_map<BlockIndex, std::unique_ptr<StatsBlock>, BlockHash> stats_;
+  VoxelStatsTable stats_;
+  std::unordered_map<BlockIndex, HitMask, BlockHash> hits_;
   std::vector<BlockIndex> hit_blocks_;
-  std::array<std::pair<BlockIndex, StatsBlock*>, 256> cache_{};  ///< stats blocks are never freed, so entries stay valid
   SemanticMap* map_ = nullptr;
 };
 

@@ -140,3 +140,63 @@ TEST(EvalMesh, BadInputIsAClearError) {
   const auto usage = runCommand(std::string("'") + SEMESH_CLI + "' eval mesh --mesh a.ply");
   EXPECT_EQ(usage.exit_code, 2) << usage.output;
 }
+
+#include "uncertainty_metrics.hpp"
+
+namespace {
+
+/// An L of two quads meeting at a crease along z at x = y = 0 (triangle soup: unwelded),
+/// classes 1 (the x wall) and 2 (the y wall).
+SemanticMesh lShape() {
+  SemanticMesh m;
+  auto v = [&](float x, float y, float z) {
+    MeshVertex p;
+    p.x = x;
+    p.y = y;
+    p.z = z;
+    m.vertices.push_back(p);
+    return static_cast<std::uint32_t>(m.vertices.size() - 1);
+  };
+  auto quad = [&](Eigen::Vector3f a, Eigen::Vector3f b, Eigen::Vector3f c, Eigen::Vector3f d, std::uint16_t label) {
+    m.faces.push_back({v(a.x(), a.y(), a.z()), v(b.x(), b.y(), b.z()), v(c.x(), c.y(), c.z())});
+    m.faces.push_back({v(a.x(), a.y(), a.z()), v(c.x(), c.y(), c.z()), v(d.x(), d.y(), d.z())});
+    m.face_label.insert(m.face_label.end(), {label, label});
+    m.face_instance.insert(m.face_instance.end(), {0u, 0u});
+  };
+  quad({0, 0, 0}, {2, 0, 0}, {2, 0, 1}, {0, 0, 1}, 1);
+  quad({0, 0, 0}, {0, 2, 0}, {0, 2, 1}, {0, 0, 1}, 2);
+  return m;
+}
+
+}  // namespace
+
+TEST(EvalUncertainty, FindsCreasesAndClassEdgesAndMeasuresTheLift) {
+  const SemanticMesh gt = lShape();
+  const eval::FeatureEdges e = eval::featureEdges(gt, 30, 0.01);
+  EXPECT_EQ(e.creases, 1u);      // the shared edge at x = y = 0
+  EXPECT_EQ(e.class_edges, 1u);  // the same edge separates the classes
+  EXPECT_EQ(e.open_edges, 6u);   // the L's outline
+  // A "reconstruction": 100 vertices along the x wall, far from the outline (z = 0.5),
+  // the 10 nearest the crease flagged geometric.
+  SemanticMesh rec;
+  for (int i = 0; i < 100; ++i) {
+    MeshVertex p;
+    p.x = 0.005f + 0.019f * i;
+    p.y = 0.0f;
+    p.z = 0.5f;
+    p.s_geom = i < 10 ? 0.9f : 0.0f;
+    p.s_sem = 0.0f;
+    rec.vertices.push_back(p);
+  }
+  eval::UncertaintyEvalOptions o;
+  o.radius = 0.2;
+  o.top_share = 0.1;
+  const auto rows = eval::evaluateFlagLocations(rec, gt, o);
+  ASSERT_EQ(rows.size(), 4u);
+  // Within 0.2 m of the crease or the outline: x <= 0.2 (i <= 10: 11 of 100) and x >= 1.8
+  // (i >= 95: 5; the last vertex is at x = 1.886).
+  EXPECT_NEAR(rows[0].share_all_near, 0.16, 1e-9);
+  EXPECT_EQ(rows[0].selected, 10u);
+  EXPECT_DOUBLE_EQ(rows[0].share_selected_near, 1.0);
+  EXPECT_NEAR(rows[0].lift, 1.0 / 0.16, 1e-9);
+}
