@@ -82,8 +82,9 @@ semesh_add_test(test_mesh mesh/test_marching_cubes.cpp mesh/test_exporters.cpp)
 add_dependencies(test_mesh semesh_plugin_marching_cubes semesh_plugin_ply semesh_plugin_obj semesh_plugin_usd)
 
 # Mesh evaluation (semesh eval mesh), against Open3D.
-semesh_add_test(test_eval eval/test_mesh_metrics.cpp LIBS semesh_eval)
-add_dependencies(test_eval semesh_cli semesh_plugin_marching_cubes)
+semesh_add_test(test_eval eval/test_mesh_metrics.cpp eval/test_ablate.cpp LIBS semesh_eval semesh_sim)
+add_dependencies(test_eval semesh_cli semesh_plugin_marching_cubes semesh_plugin_semantic_tsdf semesh_plugin_ply semesh_plugin_usd
+  semesh_plugin_rosbag semesh_plugin_trajectory_file)
 
 semesh_add_test(test_uncertainty uncertainty/test_uncertainty.cpp)
 add_dependencies(test_uncertainty semesh_plugin_uncertainty)

@@ -8,6 +8,8 @@ add_executable(semesh_cli
   cmd_run.cpp
   cmd_bench.cpp
   cmd_eval_mesh.cpp
+  cmd_ablate.cpp
+  ablation_plots.cpp
   bench_support.cpp
 )
 set_target_properties(semesh_cli PROPERTIES OUTPUT_NAME semesh)

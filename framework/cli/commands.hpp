@@ -22,5 +22,6 @@ int cmdEval(const Args& args);
 int evalMesh(const Args& args);
 int evalUncertainty(const Args& args);
 int cmdBench(const Args& args);
+int cmdAblate(const Args& args);
 
 }  // namespace semesh::cli

@@ -24,6 +24,8 @@ const char* kUsageText =
     "                        ATE and RPE of a trajectory against ground truth\n"
     "  eval mesh --mesh M.ply --gt G.ply|G.pcd [...]\n"
     "                        mesh accuracy, completeness and F1 (per threshold, per class)\n"
+    "  ablate GRID.yaml [--out DIR] [--jobs N]\n"
+    "                        every variant of a pipeline on every recording, evaluated; table, CSV, plots\n"
     "  bench integrate|mesh [...]\n"
     "                        throughput and memory of the integrator / the mesher on simulator scans\n"
     "\n"
@@ -46,6 +48,7 @@ int main(int argc, char** argv) {
     if (cmd == "sim") return cmdSim(args);
     if (cmd == "eval") return cmdEval(args);
     if (cmd == "bench") return cmdBench(args);
+    if (cmd == "ablate") return cmdAblate(args);
     if (cmd == "--help" || cmd == "-h" || cmd == "help") {
       std::fputs(kUsageText, stdout);
       return kOk;

@@ -334,26 +334,31 @@ void applyOverride(const std::string& text, PipelineConfig& cfg, const SourceLoc
   }
 }
 
-}  // namespace
-
-PipelineConfig loadPipelineConfig(const std::string& file, const std::vector<std::string>& overrides) {
-  PipelineConfig cfg = ConfigReader(file).read();
-  // A pipeline that meshes and names no exporters writes DIR/mesh.ply and DIR/mesh.usda.
+/// A pipeline that meshes and names no exporters writes DIR/mesh.ply and DIR/mesh.usda.
+void addDefaultExporters(PipelineConfig& cfg, const std::string& file) {
   bool mesher = false, exporters = false;
   for (const auto& s : cfg.stages) {
     mesher |= s.kind == StageKind::Mesher;
     exporters |= s.kind == StageKind::Exporter;
   }
-  if (mesher && !exporters)
-    for (const char* plugin : {"ply", "usd"}) {
-      StageConfig sc;
-      sc.kind = StageKind::Exporter;
-      sc.path = std::string("exporters[") + (plugin[0] == 'p' ? "0" : "1") + "]";
-      sc.plugin = plugin;
-      sc.where = SourceLocation{file, -1, -1, "default exporter (the pipeline meshes and names no exporters)"};
-      cfg.stages.push_back(sc);
-    }
+  if (!mesher || exporters) return;
+  for (const char* plugin : {"ply", "usd"}) {
+    StageConfig sc;
+    sc.kind = StageKind::Exporter;
+    sc.path = std::string("exporters[") + (plugin[0] == 'p' ? "0" : "1") + "]";
+    sc.plugin = plugin;
+    sc.where = SourceLocation{file, -1, -1, "default exporter (the pipeline meshes and names no exporters)"};
+    cfg.stages.push_back(sc);
+  }
+}
+
+}  // namespace
+
+PipelineConfig loadPipelineConfig(const std::string& file, const std::vector<std::string>& overrides) {
+  PipelineConfig cfg = ConfigReader(file).read();
+  addDefaultExporters(cfg, file);  // before overrides, so that --set can address them
   for (const auto& o : overrides) applyOverride(o, cfg);
+  addDefaultExporters(cfg, file);  // and after, for a mesher the overrides added
   for (const auto& s : cfg.stages)
     if (s.plugin.empty())
       throw ConfigError(s.where, "stage '" + s.path + "' has no plugin: add " + s.path + ".plugin=<name>");

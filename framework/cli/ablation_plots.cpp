@@ -1,0 +1,103 @@
+#include "ablation_plots.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "semesh/class_table.hpp"
+#include "semesh/errors.hpp"
+
+namespace semesh::cli {
+
+namespace {
+
+constexpr int kW = 900, kH = 560, kLeft = 80, kRight = 220, kTop = 50, kBottom = 70;
+
+cv::Scalar colour(std::size_t i) {
+  const auto c = distinctColour(static_cast<std::uint32_t>(i + 1));
+  return cv::Scalar(c[2], c[1], c[0]);
+}
+
+std::string fmt(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, std::abs(v) >= 10 ? "%.0f" : "%.2f", v);
+  return b;
+}
+
+void frame(cv::Mat& img, const std::string& title, const std::string& x_label, const std::string& y_label, double y_lo, double y_hi) {
+  cv::rectangle(img, {kLeft, kTop}, {kW - kRight, kH - kBottom}, cv::Scalar(0, 0, 0), 1);
+  cv::putText(img, title, {kLeft, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.7, cv::Scalar(0, 0, 0), 2, cv::LINE_AA);
+  cv::putText(img, x_label, {(kW - kRight) / 2, kH - 20}, cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  cv::putText(img, y_label, {5, kTop - 10}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  for (int k = 0; k <= 5; ++k) {
+    const double v = y_lo + (y_hi - y_lo) * k / 5;
+    const int y = kH - kBottom - (kH - kBottom - kTop) * k / 5;
+    cv::line(img, {kLeft - 5, y}, {kW - kRight, y}, cv::Scalar(225, 225, 225), 1);
+    cv::putText(img, fmt(v), {5, y + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
+}
+
+void save(const std::string& path, const cv::Mat& img) {
+  if (!cv::imwrite(path, img)) throw DataError(path, "cannot write the PNG");
+}
+
+}  // namespace
+
+void plotLines(const std::string& path, const std::string& title, const std::string& x_label, const std::string& y_label,
+               const std::vector<double>& x, const std::vector<Series>& series) {
+  cv::Mat img(kH, kW, CV_8UC3, cv::Scalar(255, 255, 255));
+  double lo = 1e300, hi = -1e300;
+  for (const Series& s : series)
+    for (double v : s.y) {
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  if (!(hi > lo)) {
+    lo -= 1;
+    hi += 1;
+  }
+  const double pad = 0.05 * (hi - lo);
+  lo -= pad;
+  hi += pad;
+  frame(img, title, x_label, y_label, lo, hi);
+  const double x0 = x.empty() ? 0 : x.front(), x1 = x.empty() ? 1 : x.back();
+  auto px = [&](double v) { return kLeft + static_cast<int>((kW - kRight - kLeft) * (x1 > x0 ? (v - x0) / (x1 - x0) : 0.5)); };
+  auto py = [&](double v) { return kH - kBottom - static_cast<int>((kH - kBottom - kTop) * (v - lo) / (hi - lo)); };
+  for (double v : x) cv::putText(img, fmt(v), {px(v) - 12, kH - kBottom + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  for (std::size_t s = 0; s < series.size(); ++s) {
+    for (std::size_t i = 0; i + 1 < series[s].y.size() && i + 1 < x.size(); ++i)
+      cv::line(img, {px(x[i]), py(series[s].y[i])}, {px(x[i + 1]), py(series[s].y[i + 1])}, colour(s), 2, cv::LINE_AA);
+    for (std::size_t i = 0; i < series[s].y.size() && i < x.size(); ++i) cv::circle(img, {px(x[i]), py(series[s].y[i])}, 4, colour(s), -1, cv::LINE_AA);
+    const int ly = kTop + 20 + 22 * static_cast<int>(s);
+    cv::line(img, {kW - kRight + 15, ly - 5}, {kW - kRight + 40, ly - 5}, colour(s), 3);
+    cv::putText(img, series[s].name, {kW - kRight + 45, ly}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
+  save(path, img);
+}
+
+void plotBars(const std::string& path, const std::string& title, const std::string& y_label, const std::vector<std::string>& labels,
+              const std::vector<double>& values) {
+  cv::Mat img(kH, kW, CV_8UC3, cv::Scalar(255, 255, 255));
+  double lo = values.empty() ? 0 : *std::min_element(values.begin(), values.end());
+  double hi = values.empty() ? 1 : *std::max_element(values.begin(), values.end());
+  // Bars start below the smallest value so that differences of a few tenths show.
+  const double span = std::max(hi - lo, 1e-6);
+  lo = std::max(0.0, lo - span);
+  hi += 0.1 * span;
+  frame(img, title, "", y_label, lo, hi);
+  const int n = static_cast<int>(values.size()), width = n ? (kW - kRight - kLeft) / n : 0;
+  for (int i = 0; i < n; ++i) {
+    const int x = kLeft + i * width + width / 6, y = kH - kBottom - static_cast<int>((kH - kBottom - kTop) * (values[static_cast<std::size_t>(i)] - lo) / (hi - lo));
+    cv::rectangle(img, {x, y}, {x + width * 2 / 3, kH - kBottom}, colour(static_cast<std::size_t>(i)), -1);
+    cv::putText(img, fmt(values[static_cast<std::size_t>(i)]), {x, y - 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    const int ly = kTop + 20 + 22 * i;
+    cv::rectangle(img, {kW - kRight + 15, ly - 12}, {kW - kRight + 35, ly + 2}, colour(static_cast<std::size_t>(i)), -1);
+    cv::putText(img, labels[static_cast<std::size_t>(i)], {kW - kRight + 42, ly}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
+  save(path, img);
+}
+
+}  // namespace semesh::cli

@@ -1,0 +1,57 @@
+// `semesh ablate` end to end on a small simulated recording: runs, tables, plots, reuse.
+#include <gtest/gtest.h>
+
+#include "sim_recording.hpp"
+#include "test_support.hpp"
+
+using namespace semesh;
+using semesh::test::readFile;
+using semesh::test::runCommand;
+using semesh::test::TempDir;
+using semesh::test::writeFile;
+
+TEST(Ablate, RunsAGridWritesTablesAndPlotsAndReusesFinishedRuns) {
+  const auto& rec = test::smallRecording();
+  TempDir d;
+  writeFile(d.file("base.yaml"),
+            "calibration: {camchain: " + rec.file("camchain.yaml") + ", lidar_imu: " + rec.file("lidar_imu.yaml") + "}\n"
+            "source: {plugin: rosbag, path: " + rec.file("recording.bag") +
+                ", topics: {lidar: /os_cloud_node/points, imu: /imu/data, cameras: []}}\n"
+            "odometry: {plugin: trajectory_file, path: " + rec.file("gt_trajectory.tum") + "}\n"
+            "integrator: {plugin: semantic_tsdf, voxel_size: 0.1}\n"
+            "mesher: {plugin: marching_cubes}\n");
+  auto grid = [&](const std::string& second_voxel) {
+    writeFile(d.file("grid.yaml"),
+              "base: base.yaml\n"
+              "recordings:\n"
+              "  - {name: small, set: [], gt: " + rec.file("gt_points.ply") + ", gt_trajectory: " + rec.file("gt_trajectory.tum") + "}\n"
+              "variants:\n"
+              "  - {name: geometry_only, set: [integrator.semantics=false]}\n"
+              "  - {name: coarse, set: [integrator.voxel_size=" + second_voxel + "]}\n"
+              "eval: {samples: 20000, thresholds: [0.05, 0.1, 0.3]}\n");
+  };
+  grid("0.2");
+  const std::string cmd = std::string("'") + SEMESH_CLI + "' ablate " + d.file("grid.yaml") + " --out " + d.file("out") + " --jobs 2";
+  const auto first = runCommand(cmd);
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  EXPECT_NE(first.output.find("ran 2, reused 0, failed 0"), std::string::npos) << first.output;
+  const std::string csv = readFile(d.file("out/results.csv"));
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3) << csv;  // header + 2 runs
+  EXPECT_NE(csv.find("small,geometry_only,"), std::string::npos);
+  const std::string md = readFile(d.file("out/results.md"));
+  EXPECT_NE(md.find("| Method | Acc. (cm) | Comp. (%) | F1 (%) |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| coarse |"), std::string::npos);
+  for (const char* png : {"out/f1_vs_threshold_small.png", "out/f1_bars_small.png"})
+    EXPECT_GT(boost::filesystem::file_size(d.file(png)), 1000u) << png;
+  // The same grid again: nothing runs. Then one variant changes: only it runs.
+  const auto again = runCommand(cmd);
+  EXPECT_NE(again.output.find("ran 0, reused 2, failed 0"), std::string::npos) << again.output;
+  grid("0.15");
+  const auto changed = runCommand(cmd);
+  EXPECT_NE(changed.output.find("ran 1, reused 1, failed 0"), std::string::npos) << changed.output;
+  // A grid naming a missing base is a clear error with the file named.
+  writeFile(d.file("bad.yaml"), "base: nowhere.yaml\nrecordings: []\nvariants: []\n");
+  const auto bad = runCommand(std::string("'") + SEMESH_CLI + "' ablate " + d.file("bad.yaml") + " --out " + d.file("bad_out"));
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("nowhere.yaml"), std::string::npos) << bad.output;
+}
