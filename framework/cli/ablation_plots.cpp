@@ -21,11 +21,14 @@ cv::Scalar colour(std::size_t i) {
   return cv::Scalar(c[2], c[1], c[0]);
 }
 
-std::string fmt(double v) {
+std::string fmt(double v, int decimals = 2) {
   char b[32];
-  std::snprintf(b, sizeof b, std::abs(v) >= 10 ? "%.0f" : "%.2f", v);
+  std::snprintf(b, sizeof b, "%.*f", decimals, v);
   return b;
 }
+
+/// Enough decimals for ticks `step` apart to read differently.
+int decimalsFor(double step) { return step >= 5 ? 0 : step >= 0.5 ? 1 : step >= 0.05 ? 2 : 3; }
 
 void frame(cv::Mat& img, const std::string& title, const std::string& x_label, const std::string& y_label, double y_lo, double y_hi) {
   cv::rectangle(img, {kLeft, kTop}, {kW - kRight, kH - kBottom}, cv::Scalar(0, 0, 0), 1);
@@ -36,7 +39,7 @@ void frame(cv::Mat& img, const std::string& title, const std::string& x_label, c
     const double v = y_lo + (y_hi - y_lo) * k / 5;
     const int y = kH - kBottom - (kH - kBottom - kTop) * k / 5;
     cv::line(img, {kLeft - 5, y}, {kW - kRight, y}, cv::Scalar(225, 225, 225), 1);
-    cv::putText(img, fmt(v), {5, y + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    cv::putText(img, fmt(v, decimalsFor((y_hi - y_lo) / 5)), {5, y + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   }
 }
 
