@@ -16,6 +16,8 @@
 #include "ablation_plots.hpp"
 #include "commands.hpp"
 #include "mesh_metrics.hpp"
+#include "semesh/class_table.hpp"
+#include "semesh/config.hpp"
 #include "semesh/errors.hpp"
 #include "semesh/ply.hpp"
 #include "semesh/trajectory.hpp"
@@ -94,7 +96,8 @@ Grid readGrid(const std::string& file) {
     throw ConfigError(SourceLocation{file, e.mark.line + 1, e.mark.column + 1, ""}, "not valid YAML: " + e.msg);
   }
   if (!root.IsMap() || !root["base"]) throw ConfigError(SourceLocation{file, 1, 1, ""}, "a grid needs 'base', 'recordings' and 'variants'");
-  g.base = (fs::path(g.dir) / root["base"].as<std::string>()).lexically_normal().string();
+  const fs::path base(root["base"].as<std::string>());
+  g.base = (base.is_absolute() ? base : fs::path(g.dir) / base).lexically_normal().string();
   if (!fs::exists(g.base)) throw ConfigError(SourceLocation{file, root["base"].Mark().line + 1, root["base"].Mark().column + 1, ""}, "'base': no such file " + g.base);
   g.recordings = readNamed(root["recordings"], "recordings", g);
   g.variants = readNamed(root["variants"], "variants", g);
@@ -131,7 +134,10 @@ std::string readAll(const std::string& path) {
 std::string fingerprint(const Grid& g, const Named& rec, const Named& var) {
   std::string text = readAll(g.base);
   const YAML::Node b = YAML::LoadFile(g.base);
-  if (b["base"]) text += readAll((fs::path(g.base).parent_path() / b["base"].as<std::string>()).string());
+  if (b["base"]) {
+    const fs::path inner(b["base"].as<std::string>());
+    text += readAll((inner.is_absolute() ? inner : fs::path(g.base).parent_path() / inner).string());
+  }
   for (const auto& s : rec.set) text += "\nR " + s;
   for (const auto& s : var.set) text += "\nV " + s;
   std::ostringstream e;
@@ -145,7 +151,8 @@ std::string fingerprint(const Grid& g, const Named& rec, const Named& var) {
   return hex;
 }
 
-nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const std::string& out_dir, const std::vector<eval::SamplePoint>& gt) {
+nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const std::string& out_dir, const std::vector<eval::SamplePoint>& gt,
+                      const std::map<std::uint16_t, std::string>& class_names) {
   const std::string self = fs::read_symlink("/proc/self/exe").string();
   std::string cmd = "cd " + quote(g.dir) + " && " + quote(self) + " run " + quote(g.base) + " --quiet --out " + quote(out_dir);
   for (const auto& s : rec.set) cmd += " --set " + quote(s);
@@ -169,7 +176,7 @@ nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const s
     return r;
   }
   const eval::MeshEvalResult m = evaluateMesh(readSemanticMeshPly(mesh), gt, g.eval);
-  r["mesh"] = m.toJson({});
+  r["mesh"] = m.toJson(class_names);
   if (!rec.gt_trajectory.empty()) {
     const auto t = eval::evaluateTrajectory(readTumTrajectory(out_dir + "/trajectory.tum"), readTumTrajectory(rec.gt_trajectory), {});
     r["ate_rmse_m"] = t.ate_rmse;
@@ -270,6 +277,9 @@ int cmdAblate(const Args& args) {
   out = fs::absolute(out).lexically_normal().string();
   fs::create_directories(out);
   if (jobs <= 0) jobs = g.jobs > 0 ? g.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  // Class names from the base pipeline's class table (for the per-class metrics).
+  std::map<std::uint16_t, std::string> class_names;
+  for (const ClassInfo& c : ClassTable::fromSpec(loadPipelineConfig(g.base, {}).classes).all()) class_names[c.id] = c.name;
   // Ground truths once, shared read-only by the workers.
   std::map<std::string, std::vector<eval::SamplePoint>> gts;
   for (const Named& r : g.recordings) gts[r.name] = eval::loadGroundTruth(r.gt, g.eval.samples, g.eval.seed);
@@ -302,7 +312,7 @@ int cmdAblate(const Args& args) {
       }
       nlohmann::json r;
       try {
-        r = runOne(g, *t.rec, *t.var, dir, gts.at(t.rec->name));
+        r = runOne(g, *t.rec, *t.var, dir, gts.at(t.rec->name), class_names);
       } catch (const std::exception& e) {
         r = {{"recording", t.rec->name}, {"variant", t.var->name}, {"error", e.what()}};
       }

@@ -82,7 +82,13 @@ class ScanPartition {
       const BlockIndex b = SemanticMap::blockOf(pts[i].voxel);
       if (b != last) {
         const std::uint64_t key = FlatBlockTable<SemanticMap::Block>::pack(b);
-        std::size_t h = (key * 0x9E3779B97F4A7C15ULL >> 20) & mask;
+        std::uint64_t mixed = key;  // MurmurHash3's finaliser: all of x, y, z reach the low bits
+        mixed ^= mixed >> 33;
+        mixed *= 0xff51afd7ed558ccdULL;
+        mixed ^= mixed >> 33;
+        mixed *= 0xc4ceb9fe1a85ec53ULL;
+        mixed ^= mixed >> 33;
+        std::size_t h = static_cast<std::size_t>(mixed) & mask;
         while (keys_[h] != kEmpty && keys_[h] != key) h = (h + 1) & mask;
         if (keys_[h] == kEmpty) {
           if (groups.size() * 2 >= cap) throw std::logic_error("scan partition table full");

@@ -89,9 +89,18 @@ class UncertaintyStage : public Uncertainty {
   void accumulate(const SemanticMap& map) {
     HitMask* current = nullptr;
     BlockIndex current_index(INT32_MIN, INT32_MIN, INT32_MIN);
+    PointStats* last_stats = nullptr;
+    VoxelIndex last_voxel(INT32_MIN, INT32_MIN, INT32_MIN);
     for (const Eigen::Vector3f& p : points_W_) {
       const VoxelIndex v = map.voxelIndexOf(p.cast<double>());
-      PointStats& s = stats_.at(v);
+      // Neighbouring returns of a ring often share a voxel: skip the table lookup then.
+      // (The table only grows between scans' lookups of one voxel, never within a run of
+      // one voxel, so the pointer stays valid until the next lookup.)
+      if (v != last_voxel || !last_stats) {
+        last_stats = &stats_.at(v);
+        last_voxel = v;
+      }
+      PointStats& s = *last_stats;
       s.add(p - map.voxelCenter(v).cast<float>());
       if (s.n > max_points_) s.halve();
       const BlockIndex b = SemanticMap::blockOf(v);
