@@ -7,22 +7,11 @@
 #include <pcl/registration/icp.h>
 
 #include "mesh_metrics.hpp"
+#include "pcl_cloud.hpp"
 #include "semesh/errors.hpp"
 
 namespace semesh::eval {
 
-namespace {
-
-pcl::PointCloud<pcl::PointXYZ>::Ptr toCloud(const std::vector<SamplePoint>& pts) {
-  pcl::PointCloud<pcl::PointXYZ>::Ptr c(new pcl::PointCloud<pcl::PointXYZ>);
-  c->points.reserve(pts.size());
-  for (const SamplePoint& s : pts) c->points.emplace_back(s.p.x(), s.p.y(), s.p.z());
-  c->width = static_cast<std::uint32_t>(c->points.size());
-  c->height = 1;
-  return c;
-}
-
-}  // namespace
 
 Eigen::Matrix4d refineWithIcp(const std::vector<SamplePoint>& reconstruction, const std::vector<SamplePoint>& gt,
                               const Eigen::Matrix4d& initial, double max_correspondence) {

@@ -1,4 +1,5 @@
 #include "mesh_metrics.hpp"
+#include "pcl_cloud.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -132,18 +133,6 @@ std::vector<SamplePoint> cropToBox(const std::vector<SamplePoint>& pts, const st
   return out;
 }
 
-namespace {
-
-pcl::PointCloud<pcl::PointXYZ>::Ptr toCloud(const std::vector<SamplePoint>& pts) {
-  pcl::PointCloud<pcl::PointXYZ>::Ptr c(new pcl::PointCloud<pcl::PointXYZ>);
-  c->points.reserve(pts.size());
-  for (const SamplePoint& s : pts) c->points.emplace_back(s.p.x(), s.p.y(), s.p.z());
-  c->width = static_cast<std::uint32_t>(c->points.size());
-  c->height = 1;
-  return c;
-}
-
-}  // namespace
 
 void nearestNeighbours(const std::vector<SamplePoint>& query, const std::vector<SamplePoint>& target, std::vector<float>& distance,
                        std::vector<std::uint32_t>& index) {

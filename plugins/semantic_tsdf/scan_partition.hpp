@@ -82,13 +82,7 @@ class ScanPartition {
       const BlockIndex b = SemanticMap::blockOf(pts[i].voxel);
       if (b != last) {
         const std::uint64_t key = FlatBlockTable<SemanticMap::Block>::pack(b);
-        std::uint64_t mixed = key;  // MurmurHash3's finaliser: all of x, y, z reach the low bits
-        mixed ^= mixed >> 33;
-        mixed *= 0xff51afd7ed558ccdULL;
-        mixed ^= mixed >> 33;
-        mixed *= 0xc4ceb9fe1a85ec53ULL;
-        mixed ^= mixed >> 33;
-        std::size_t h = static_cast<std::size_t>(mixed) & mask;
+        std::size_t h = static_cast<std::size_t>(mixBits(key)) & mask;
         while (keys_[h] != kEmpty && keys_[h] != key) h = (h + 1) & mask;
         if (keys_[h] == kEmpty) {
           if (groups.size() * 2 >= cap) throw std::logic_error("scan partition table full");

@@ -45,16 +45,7 @@ class VoxelStatsTable {
     PointStats stats;
     bool used = false;
   };
-  static std::size_t hash(std::uint64_t k) {
-    // MurmurHash3's finaliser: every key bit reaches the low bits the mask keeps (one
-    // round is not enough: y and z would hardly move them, and probes would cluster).
-    k ^= k >> 33;
-    k *= 0xff51afd7ed558ccdULL;
-    k ^= k >> 33;
-    k *= 0xc4ceb9fe1a85ec53ULL;
-    k ^= k >> 33;
-    return static_cast<std::size_t>(k);
-  }
+  static std::size_t hash(std::uint64_t k) { return static_cast<std::size_t>(mixBits(k)); }
   void grow() {
     std::vector<Slot> old = std::move(slots_);
     slots_ = std::vector<Slot>(old.empty() ? 1 << 14 : old.size() * 2);

@@ -64,6 +64,17 @@ struct VoxelBlock {
   const VoxelT& at(int x, int y, int z) const { return voxels[linear(x, y, z)]; }
 };
 
+/// MurmurHash3's 64-bit finaliser: every key bit reaches the low bits a power-of-two table
+/// keeps (one multiply is not enough for packed x/y/z keys: y and z would hardly move them).
+inline std::uint64_t mixBits(std::uint64_t k) {
+  k ^= k >> 33;
+  k *= 0xff51afd7ed558ccdULL;
+  k ^= k >> 33;
+  k *= 0xc4ceb9fe1a85ec53ULL;
+  k ^= k >> 33;
+  return k;
+}
+
 /// Open-addressing hash table from block index to an owned block: linear probing,
 /// power-of-two capacity, backward-shift deletion. It replaces std::unordered_map because
 /// block lookups are on the integrator's and mesher's critical path and a node-based map
@@ -132,16 +143,7 @@ class FlatBlockTable {
     std::uint64_t key = 0;
     std::unique_ptr<BlockT> block;
   };
-  static std::size_t hash(std::uint64_t k) {
-    // MurmurHash3's finaliser: every key bit reaches the low bits the mask keeps (one
-    // round is not enough: y and z would hardly move them, and probes would cluster).
-    k ^= k >> 33;
-    k *= 0xff51afd7ed558ccdULL;
-    k ^= k >> 33;
-    k *= 0xc4ceb9fe1a85ec53ULL;
-    k ^= k >> 33;
-    return static_cast<std::size_t>(k);
-  }
+  static std::size_t hash(std::uint64_t k) { return static_cast<std::size_t>(mixBits(k)); }
   void insert(std::uint64_t key, std::unique_ptr<BlockT> block) {
     std::size_t i = hash(key) & mask_;
     while (slots_[i].block) i = (i + 1) & mask_;
