@@ -15,6 +15,7 @@ namespace semesh {
 std::string prepareOutputFile(const std::string& out_dir, const std::string& file) {
   fs::path p(file);
   if (!p.is_absolute()) p = fs::path(out_dir.empty() ? "." : out_dir) / p;
+  p = fs::absolute(p).lexically_normal();  // so that paths derived from it stay put
   boost::system::error_code ec;
   fs::create_directories(p.parent_path(), ec);
   if (ec) throw DataError(p.string(), "cannot create the output folder " + p.parent_path().string() + ": " + ec.message());

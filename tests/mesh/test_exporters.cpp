@@ -192,3 +192,17 @@ TEST(MeshExport, IdentifiersAreValidAndUnique) {
   EXPECT_EQ(ids.at("a b"), "a_b");
   EXPECT_EQ(ids.at("a-b"), "a_b_2");
 }
+
+TEST(Exporters, ARelativeOutputFolderKeepsEveryFileInIt) {
+  // The USDZ and MTL paths derive from the main file's: with a relative folder they must
+  // not land in folder/folder/.
+  const SemanticMesh mesh = twoClassSphere();
+  const std::string rel = "semesh_relative_export_test";
+  boost::filesystem::remove_all(rel);
+  exportWith("usd", "", mesh, rel);
+  exportWith("obj", "", mesh, rel);
+  EXPECT_TRUE(boost::filesystem::exists(rel + "/mesh.usdz"));
+  EXPECT_TRUE(boost::filesystem::exists(rel + "/mesh.mtl"));
+  EXPECT_FALSE(boost::filesystem::exists(rel + "/" + rel));
+  boost::filesystem::remove_all(rel);
+}
