@@ -154,46 +154,46 @@ class MarchingCubes : public Mesher {
   /// Meshes `dirty` blocks and the blocks whose border cells read them (-x/-y/-z), and
   /// records what each was meshed from.
   void remesh(const SemanticMap& map, const std::vector<BlockIndex>& dirty) {
-    std::vector<BlockIndex> todo;
-    todo.reserve(dirty.size() * 3);
+    std::vector<BlockIndex> to_mesh;
+    to_mesh.reserve(dirty.size() * 3);
     BlockIndexSet seen;
     for (const BlockIndex& b : dirty)
       for (int d = 0; d < 8; ++d) {
         const BlockIndex n = b - BlockIndex(d & 1, (d >> 1) & 1, (d >> 2) & 1);
-        if (seen.insert(n).second) todo.push_back(n);
+        if (seen.insert(n).second) to_mesh.push_back(n);
       }
-    std::sort(todo.begin(), todo.end(), blockLess);
-    std::vector<BlockMesh*> slots(todo.size(), nullptr);
-    std::vector<Snapshot*> snaps(todo.size(), nullptr);
-    std::vector<const SemanticMap::Block*> blocks(todo.size(), nullptr);
-    for (std::size_t i = 0; i < todo.size(); ++i) {
-      blocks[i] = map.find(todo[i]);
-      stale_.erase(todo[i]);
+    std::sort(to_mesh.begin(), to_mesh.end(), blockLess);
+    std::vector<BlockMesh*> slots(to_mesh.size(), nullptr);
+    std::vector<Snapshot*> snaps(to_mesh.size(), nullptr);
+    std::vector<const SemanticMap::Block*> blocks(to_mesh.size(), nullptr);
+    for (std::size_t i = 0; i < to_mesh.size(); ++i) {
+      blocks[i] = map.find(to_mesh[i]);
+      stale_.erase(to_mesh[i]);
       if (blocks[i]) {
-        slots[i] = &meshes_[todo[i]];
+        slots[i] = &meshes_[to_mesh[i]];
         if (tolerance_ > 0) {
-          auto& snap = snapshots_[todo[i]];
+          auto& snap = snapshots_[to_mesh[i]];
           if (!snap) snap = std::make_unique<Snapshot>();
           snaps[i] = snap.get();
         }
       } else {
-        meshes_.erase(todo[i]);
-        snapshots_.erase(todo[i]);
+        meshes_.erase(to_mesh[i]);
+        snapshots_.erase(to_mesh[i]);
       }
     }
     arena_->execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, todo.size(), 4), [&](const auto& range) {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, to_mesh.size(), 4), [&](const auto& range) {
         for (std::size_t i = range.begin(); i != range.end(); ++i)
           if (slots[i]) {
-            meshBlock(map, todo[i], colours_, params_, *slots[i]);
+            meshBlock(map, to_mesh[i], colours_, params_, *slots[i]);
             if (snaps[i]) takeSnapshot(*blocks[i], *snaps[i]);
           }
       });
     });
-    for (std::size_t i = 0; i < todo.size(); ++i)
-      if (slots[i] && slots[i]->triangles.empty()) meshes_.erase(todo[i]);
-    if (report_) report_->count("mesher.blocks_meshed", static_cast<std::int64_t>(todo.size()));
-    if (!todo.empty()) dirty_ = true;
+    for (std::size_t i = 0; i < to_mesh.size(); ++i)
+      if (slots[i] && slots[i]->triangles.empty()) meshes_.erase(to_mesh[i]);
+    if (report_) report_->count("mesher.blocks_meshed", static_cast<std::int64_t>(to_mesh.size()));
+    if (!to_mesh.empty()) dirty_ = true;
   }
 
   const SemanticMap* map_ = nullptr;
