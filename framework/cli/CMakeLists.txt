@@ -9,11 +9,12 @@ add_executable(semesh_cli
   cmd_bench.cpp
   cmd_eval_mesh.cpp
   cmd_ablate.cpp
+  cmd_view.cpp
   ablation_plots.cpp
   bench_support.cpp
 )
 set_target_properties(semesh_cli PROPERTIES OUTPUT_NAME semesh)
-target_link_libraries(semesh_cli PRIVATE semesh semesh_sim semesh_eval)
+target_link_libraries(semesh_cli PRIVATE semesh semesh_sim semesh_eval semesh_view)
 target_compile_definitions(semesh_cli PRIVATE SEMESH_VERSION_STRING="${PROJECT_VERSION}")
 semesh_set_warnings(semesh_cli)
 

@@ -23,5 +23,6 @@ int evalMesh(const Args& args);
 int evalUncertainty(const Args& args);
 int cmdBench(const Args& args);
 int cmdAblate(const Args& args);
+int cmdView(const Args& args);
 
 }  // namespace semesh::cli

@@ -26,6 +26,8 @@ const char* kUsageText =
     "                        mesh accuracy, completeness and F1 (per threshold, per class)\n"
     "  ablate GRID.yaml [--out DIR] [--jobs N]\n"
     "                        every variant of a pipeline on every recording, evaluated; table, CSV, plots\n"
+    "  view FILE... [--color MODE] [--screenshot PNG] [--camera top|iso|fit]\n"
+    "                        show meshes and clouds coloured by class, instance, uncertainty, error...\n"
     "  bench integrate|mesh [...]\n"
     "                        throughput and memory of the integrator / the mesher on simulator scans\n"
     "\n"
@@ -49,6 +51,7 @@ int main(int argc, char** argv) {
     if (cmd == "eval") return cmdEval(args);
     if (cmd == "bench") return cmdBench(args);
     if (cmd == "ablate") return cmdAblate(args);
+    if (cmd == "view") return cmdView(args);
     if (cmd == "--help" || cmd == "-h" || cmd == "help") {
       std::fputs(kUsageText, stdout);
       return kOk;

@@ -55,7 +55,7 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
     u.T_W_I = odo.T_W_I;
     u.points_L = &labelled;
     u.frames = &frames;
-    u.mesh = p_.mesher ? &p_.mesher->mesh() : nullptr;
+    u.mesher = p_.mesher.get();
     u.changed_blocks = &changed;
     for (auto& o : p_.observers) o->onScan(u);
   }

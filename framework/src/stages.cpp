@@ -13,6 +13,14 @@ LabelTransfer::~LabelTransfer() = default;
 Integrator::~Integrator() = default;
 Uncertainty::~Uncertainty() = default;
 Mesher::~Mesher() = default;
+const std::vector<BlockIndex>& Mesher::lastRemeshed() const {
+  static const std::vector<BlockIndex> kNone;
+  return kNone;
+}
+bool Mesher::blockMesh(const BlockIndex&, SemanticMesh& out) const {
+  out.clear();
+  return false;
+}
 Exporter::~Exporter() = default;
 Observer::~Observer() = default;
 

@@ -52,6 +52,7 @@ class MarchingCubes : public Mesher {
     map_ = &map;
     // Candidates: blocks changed now, and blocks changed earlier by less than the
     // tolerance (still waiting). Each is compared with the voxels it was last meshed from.
+    last_remeshed_.clear();
     for (const BlockIndex& b : changed) stale_.insert(b);
     if (++scans_since_update_ < update_every_) return;  // changes accumulate until then
     scans_since_update_ = 0;
@@ -76,6 +77,7 @@ class MarchingCubes : public Mesher {
 
   /// The last scan's changes within the tolerance are meshed exactly before export.
   void finish() override {
+    last_remeshed_.clear();
     if (!map_ || stale_.empty()) return;
     std::vector<BlockIndex> all(stale_.begin(), stale_.end());
     std::sort(all.begin(), all.end(), blockLess);
@@ -194,7 +196,26 @@ class MarchingCubes : public Mesher {
       if (slots[i] && slots[i]->triangles.empty()) meshes_.erase(to_mesh[i]);
     if (report_) report_->count("mesher.blocks_meshed", static_cast<std::int64_t>(to_mesh.size()));
     if (!to_mesh.empty()) dirty_ = true;
+    last_remeshed_.insert(last_remeshed_.end(), to_mesh.begin(), to_mesh.end());
   }
+
+ public:
+  const std::vector<BlockIndex>& lastRemeshed() const override { return last_remeshed_; }
+
+  bool blockMesh(const BlockIndex& block, SemanticMesh& out) const override {
+    out.clear();
+    auto it = meshes_.find(block);
+    if (it == meshes_.end() || it->second.triangles.empty()) return false;
+    const BlockMesh& m = it->second;
+    out.vertices.assign(m.vertices.begin(), m.vertices.end());
+    out.faces.assign(m.triangles.begin(), m.triangles.end());
+    out.face_label.assign(m.triangle_label.begin(), m.triangle_label.end());
+    out.face_instance.assign(m.triangle_instance.begin(), m.triangle_instance.end());
+    computeVertexNormals(out);
+    return true;
+  }
+
+ private:
 
   const SemanticMap* map_ = nullptr;
   int update_every_ = 1, scans_since_update_ = 0;
@@ -208,6 +229,7 @@ class MarchingCubes : public Mesher {
   double decimate_ = 1.0, decimate_error_ = 0.01;
   std::unique_ptr<tbb::task_arena> arena_;
   std::unordered_map<BlockIndex, BlockMesh, BlockHash> meshes_;
+  std::vector<BlockIndex> last_remeshed_;
   mutable SemanticMesh mesh_;
   mutable bool dirty_ = false;
 };

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "semesh/class_table.hpp"
+#include "semesh/colour_maps.hpp"
 #include "semesh/mesh_export.hpp"
 #include "semesh/ply.hpp"
 #include "semesh/plugin.hpp"
@@ -46,21 +47,11 @@ class PlyExporter : public Exporter {
   }
 
  private:
-  std::array<std::uint8_t, 3> colourOf(const MeshVertex& v) const {
-    auto ramp = [](double t) {  // blue (0) -> green -> red (1)
-      t = std::clamp(t, 0.0, 1.0);
-      return std::array<std::uint8_t, 3>{{static_cast<std::uint8_t>(255 * t), static_cast<std::uint8_t>(255 * (1 - std::abs(2 * t - 1))),
-                                          static_cast<std::uint8_t>(255 * (1 - t))}};
-    };
-    if (colour_ == "instance") return v.instance ? distinctColour(v.instance) : std::array<std::uint8_t, 3>{{180, 180, 180}};
-    if (colour_ == "s_sem") return ramp(v.s_sem);
-    if (colour_ == "s_geom") return ramp(v.s_geom);
-    // category: certain grey, semantic only blue, geometric only orange, both red.
-    const bool sem = v.s_sem >= tau_sem_, geom = v.s_geom >= tau_geom_;
-    if (sem && geom) return {{220, 30, 30}};
-    if (sem) return {{40, 90, 230}};
-    if (geom) return {{240, 150, 20}};
-    return {{190, 190, 190}};
+  Rgb colourOf(const MeshVertex& v) const {
+    if (colour_ == "instance") return v.instance ? distinctColour(v.instance) : kNoValueGrey;
+    if (colour_ == "s_sem") return scalarRamp(v.s_sem);
+    if (colour_ == "s_geom") return scalarRamp(v.s_geom);
+    return categoryColour(categoryOf(v.s_sem, v.s_geom, tau_sem_, tau_geom_));
   }
 
   std::string file_, colour_, path_;

@@ -209,3 +209,31 @@ TEST(MarchingCubes, WithToleranceAndUpdatePeriodTheEndOfARunStillMeshesEveryChan
   EXPECT_EQ(lazy->mesh().faces, full->mesh().faces);
   EXPECT_EQ(positions(lazy->mesh()), positions(full->mesh()));
 }
+
+TEST(MarchingCubes, BlockMeshesAddUpToTheWholeMeshAndNameWhatChanged) {
+  SemanticMap map(0.1);
+  auto mc = makeMesher("{update_every: 2}");
+  RunReport report;
+  mc->start(report);
+  const auto ball = [&](const Eigen::Vector3d& p) { return sphere(p, Eigen::Vector3d(0.05, 0.0, 0.0), 0.6); };
+  mc->update(map, fill(map, ball, Eigen::Vector3d::Constant(-1.0), Eigen::Vector3d::Constant(1.0), 0.3));
+  EXPECT_TRUE(mc->lastRemeshed().empty()) << "the first of two scans meshes nothing";
+  mc->update(map, {});
+  const std::vector<BlockIndex> remeshed = mc->lastRemeshed();
+  ASSERT_FALSE(remeshed.empty());
+  std::size_t triangles = 0, blocks_with_triangles = 0;
+  SemanticMesh part;
+  for (const BlockIndex& b : map.blockIndices())
+    if (mc->blockMesh(b, part)) {
+      ++blocks_with_triangles;
+      triangles += part.faces.size();
+      EXPECT_EQ(part.face_label.size(), part.faces.size());
+      for (const auto& f : part.faces)
+        for (std::uint32_t i : f) ASSERT_LT(i, part.vertices.size());
+      EXPECT_NE(std::find(remeshed.begin(), remeshed.end(), b), remeshed.end()) << "a meshed block not named as changed";
+    }
+  EXPECT_GE(blocks_with_triangles, 8u);
+  EXPECT_EQ(triangles, mc->mesh().faces.size());
+  EXPECT_FALSE(mc->blockMesh(BlockIndex(40, 40, 40), part));
+  EXPECT_TRUE(part.faces.empty());
+}

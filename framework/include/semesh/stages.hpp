@@ -154,8 +154,15 @@ class SEMESH_API Mesher : public Stage {
   ~Mesher() override;
   /// Re-meshes the changed blocks (incremental).
   virtual void update(const SemanticMap& map, const BlockIndexSet& changed) = 0;
-  /// The current whole mesh.
+  /// The current whole mesh, welded across blocks (costly on a large map: the exporters
+  /// ask for it once at the end; a live view should follow blocks instead).
   virtual const SemanticMesh& mesh() const = 0;
+  /// The blocks whose triangles the last update() (or finish()) replaced, possibly with
+  /// none; empty when that call meshed nothing (e.g. between `update_every` scans).
+  virtual const std::vector<BlockIndex>& lastRemeshed() const;
+  /// One block's current triangles, not welded to its neighbours' (vertices on a border
+  /// appear in both blocks). False, with `out` cleared, when the block has none.
+  virtual bool blockMesh(const BlockIndex& block, SemanticMesh& out) const;
 };
 
 struct ExportInput {
@@ -180,8 +187,10 @@ struct ScanUpdate {
   Eigen::Isometry3d T_W_I = Eigen::Isometry3d::Identity();
   const LabelledCloud* points_L = nullptr;
   const std::vector<LabelledFrame>* frames = nullptr;
-  const SemanticMesh* mesh = nullptr;
-  const BlockIndexSet* changed_blocks = nullptr;
+  /// The mesher (null without one): lastRemeshed() / blockMesh() for what changed this
+  /// scan, mesh() for the whole.
+  const Mesher* mesher = nullptr;
+  const BlockIndexSet* changed_blocks = nullptr;  ///< map blocks this scan's integration touched
 };
 
 class SEMESH_API Observer : public Stage {
