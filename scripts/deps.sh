@@ -8,6 +8,7 @@ packages=(
   libtbb-dev libopencv-dev libpcl-dev libvtk9-dev libembree-dev
   librosbag-storage-dev libsensor-msgs-dev libstd-msgs-dev
   libmeshoptimizer-dev
+  xvfb libgl1-mesa-dri
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 missing=()

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <functional>
 #include <map>
 #include <tuple>
 
@@ -20,21 +19,6 @@ namespace {
 constexpr float kNoLabel = 65535.0f;
 constexpr std::size_t kLegendRows = 24;
 
-/// Categories by id, most frequent first, into the legend.
-void buildLegend(const std::map<std::int64_t, std::size_t>& counts, const std::function<std::pair<std::string, Rgb>(std::int64_t)>& entry,
-                 Colouring& c) {
-  std::vector<std::pair<std::size_t, std::int64_t>> order;
-  for (const auto& [id, n] : counts) order.emplace_back(n, id);
-  std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
-  for (const auto& [n, id] : order) {
-    if (c.legend.size() == kLegendRows) {
-      ++c.more;
-      continue;
-    }
-    c.legend.push_back(entry(id));
-  }
-}
-
 void rampOver(const std::vector<float>& values, const ColourRequest& req, double lo, double hi, Colouring& c) {
   if (req.range) std::tie(lo, hi) = *req.range;
   c.scalar = true;
@@ -43,6 +27,11 @@ void rampOver(const std::vector<float>& values, const ColourRequest& req, double
   const double span = hi > lo ? hi - lo : 1.0;
   c.colours.resize(values.size());
   for (std::size_t i = 0; i < values.size(); ++i) c.colours[i] = std::isfinite(values[i]) ? scalarRamp((values[i] - lo) / span) : kNoValueGrey;
+}
+
+const ClassTable& tableOf(const ColourRequest& req) {
+  static const ClassTable ade = ClassTable::ade20k();
+  return req.classes ? *req.classes : ade;
 }
 
 std::pair<double, double> finiteRange(const std::vector<float>& values) {
@@ -62,37 +51,25 @@ Colouring colourVertices(const ViewData& data, const ColourRequest& req) {
   Colouring c;
   c.title = req.mode;
   const std::size_t n = data.points.size();
-  static const ClassTable ade = ClassTable::ade20k();
-  const ClassTable& classes = req.classes ? *req.classes : ade;
+  const ClassTable& classes = tableOf(req);
   if (req.mode == "label") {
     const auto& labels = data.property("label", "--color label");
     c.title = "class";
     c.colours.resize(n);
-    std::map<std::int64_t, std::size_t> counts;
     for (std::size_t i = 0; i < n; ++i) {
       const float l = labels[i];
       const bool none = !(l >= 0 && l < kNoLabel);
       c.colours[i] = none ? kNoValueGrey : classes.colourOf(static_cast<std::uint16_t>(l));
-      ++counts[none ? -1 : static_cast<std::int64_t>(l)];
+      ++c.counts[none ? -1 : static_cast<std::int64_t>(l)];
     }
-    buildLegend(counts, [&](std::int64_t id) {
-      if (id < 0) return std::make_pair(std::string("unlabelled"), kNoValueGrey);
-      const auto u = static_cast<std::uint16_t>(id);
-      return std::make_pair(classes.nameOf(u), classes.colourOf(u));
-    }, c);
   } else if (req.mode == "instance") {
     const auto& inst = data.property("instance", "--color instance");
     c.colours.resize(n);
-    std::map<std::int64_t, std::size_t> counts;
     for (std::size_t i = 0; i < n; ++i) {
       const auto id = static_cast<std::int64_t>(inst[i]);
       c.colours[i] = id > 0 ? distinctColour(static_cast<std::uint32_t>(id)) : kNoValueGrey;
-      ++counts[id > 0 ? id : 0];
+      ++c.counts[id > 0 ? id : 0];
     }
-    buildLegend(counts, [&](std::int64_t id) {
-      if (id == 0) return std::make_pair(std::string("no instance"), kNoValueGrey);
-      return std::make_pair("instance " + std::to_string(id), distinctColour(static_cast<std::uint32_t>(id)));
-    }, c);
   } else if (req.mode == "s_sem" || req.mode == "s_geom") {
     rampOver(data.property(req.mode, "--color " + req.mode), req, 0.0, 1.0, c);
   } else if (req.mode == "category") {
@@ -100,16 +77,11 @@ Colouring colourVertices(const ViewData& data, const ColourRequest& req) {
     const auto& geom = data.property("s_geom", "--color category");
     c.title = "uncertainty";
     c.colours.resize(n);
-    std::map<std::int64_t, std::size_t> counts;
     for (std::size_t i = 0; i < n; ++i) {
       const UncertaintyCategory k = categoryOf(sem[i], geom[i], req.tau_sem, req.tau_geom);
       c.colours[i] = categoryColour(k);
-      ++counts[static_cast<std::int64_t>(k)];
+      ++c.counts[static_cast<std::int64_t>(k)];
     }
-    buildLegend(counts, [&](std::int64_t id) {
-      const auto k = static_cast<UncertaintyCategory>(id);
-      return std::make_pair(std::string(categoryName(k)), categoryColour(k));
-    }, c);
   } else if (req.mode == "height") {
     std::vector<float> z(n);
     for (std::size_t i = 0; i < n; ++i) z[i] = data.points[i].z();
@@ -128,7 +100,36 @@ Colouring colourVertices(const ViewData& data, const ColourRequest& req) {
     const auto [lo, hi] = finiteRange(values);
     rampOver(values, req, lo, hi, c);
   }
+  if (!c.scalar) fillLegend(req, c);
   return c;
+}
+
+void fillLegend(const ColourRequest& req, Colouring& c) {
+  c.legend.clear();
+  c.more = 0;
+  if (req.mode == "rgb") return;
+  const ClassTable& classes = tableOf(req);
+  auto entry = [&](std::int64_t id) -> std::pair<std::string, Rgb> {
+    if (req.mode == "label") {
+      if (id < 0) return {"unlabelled", kNoValueGrey};
+      const auto u = static_cast<std::uint16_t>(id);
+      return {classes.nameOf(u), classes.colourOf(u)};
+    }
+    if (req.mode == "instance") {
+      if (id == 0) return {"no instance", kNoValueGrey};
+      return {"instance " + std::to_string(id), distinctColour(static_cast<std::uint32_t>(id))};
+    }
+    const auto k = static_cast<UncertaintyCategory>(id);
+    return {categoryName(k), categoryColour(k)};
+  };
+  std::vector<std::pair<std::size_t, std::int64_t>> order;
+  for (const auto& [id, n] : c.counts)
+    if (n > 0) order.emplace_back(n, id);
+  std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
+  for (const auto& [n, id] : order) {
+    if (c.legend.size() == kLegendRows) ++c.more;
+    else c.legend.push_back(entry(id));
+  }
 }
 
 }  // namespace semesh::view

@@ -1,6 +1,8 @@
 #pragma once
 // Per-vertex colours for the viewers' colouring modes, with what a legend needs. Pure
 // (no VTK), so the modes are tested without a display.
+#include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <utility>
@@ -37,10 +39,16 @@ struct Colouring {
   /// Categories present, most frequent first (at most 24; the rest counted in `more`).
   std::vector<std::pair<std::string, Rgb>> legend;
   std::size_t more = 0;
+  /// Categorical modes: vertices per category id (class id, -1 = unlabelled; instance id;
+  /// UncertaintyCategory), so that legends of several pieces can be summed.
+  std::map<std::int64_t, std::size_t> counts;
 };
 
 /// Throws DataError (naming the file and the property) when the data lacks what the mode
 /// needs.
 Colouring colourVertices(const ViewData& data, const ColourRequest& request);
+
+/// Rebuilds `c.legend` / `c.more` from `c.counts` for a categorical mode.
+void fillLegend(const ColourRequest& request, Colouring& c);
 
 }  // namespace semesh::view

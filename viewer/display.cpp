@@ -22,6 +22,11 @@ bool displayOpens() {
   return true;
 }
 
+void enableXThreads() {
+  static const int once = XInitThreads();
+  (void)once;
+}
+
 namespace {
 
 /// The Xvfb executable on PATH, or "".

@@ -31,4 +31,8 @@ class Display {
 /// True when $DISPLAY is set and an X connection to it opens.
 bool displayOpens();
 
+/// Makes Xlib safe to use from a thread other than the main one (XInitThreads), once,
+/// before the first connection that thread opens.
+void enableXThreads();
+
 }  // namespace semesh::view

@@ -172,6 +172,13 @@ void placeCamera(vtkRenderer& renderer, const double bounds[6], CameraPreset pre
   cam->SetViewUp(up);
   cam->SetParallelProjection(preset == CameraPreset::Top);
   renderer.ResetCamera(const_cast<double*>(bounds));
+  if (preset == CameraPreset::Top) {
+    // ResetCamera fits the bounding sphere; straight down the box itself fits tighter.
+    const double aspect = std::max(1e-3, renderer.GetTiledAspectRatio());
+    const double half_w = (bounds[1] - bounds[0]) / 2, half_h = (bounds[3] - bounds[2]) / 2;
+    const double scale = 1.05 * std::max(half_h, half_w / aspect);
+    if (scale > 0) cam->SetParallelScale(scale);
+  }
   renderer.ResetCameraClippingRange(const_cast<double*>(bounds));
 }
 

@@ -15,6 +15,8 @@
 
 #include "ablation_plots.hpp"
 #include "commands.hpp"
+#include "display.hpp"
+#include "eval_pictures.hpp"
 #include "mesh_metrics.hpp"
 #include "semesh/class_table.hpp"
 #include "semesh/config.hpp"
@@ -42,6 +44,8 @@ const char* kAblateUsage =
     "      - {name: geometry_only, set: [integrator.semantics=false]}\n"
     "      - {name: semantic_full, set: []}\n"
     "    eval: {samples: 500000, dmax: 1.0, tau: 0.30, thresholds: [0.03, 0.05, 0.10, 0.20, 0.30], observed_voxel: 0}\n"
+    "    pictures: false                     # true: each run's mesh and error map as PNGs in results.md\n"
+    "    pictures_camera: iso                # top, iso or fit\n"
     "  Relative paths in `set` and `gt` resolve against the grid file's folder.\n";
 
 struct Named {
@@ -55,7 +59,12 @@ struct Grid {
   std::vector<Named> recordings, variants;
   eval::MeshEvalOptions eval;
   int jobs = 0;
+  bool pictures = false;              ///< per run: mesh / error pictures beside the numbers
+  std::string pictures_camera = "iso";
 };
+
+/// Off-screen rendering is serialised: one VTK window at a time in this process.
+std::mutex g_render_mutex;
 
 std::string at(const YAML::Node& n, const std::string& file) {
   return file + ":" + std::to_string(n.Mark().line + 1) + ":" + std::to_string(n.Mark().column + 1);
@@ -112,6 +121,8 @@ Grid readGrid(const std::string& file) {
     if (e["gt_voxel"]) g.eval.gt_voxel = e["gt_voxel"].as<double>();
   }
   if (root["jobs"]) g.jobs = root["jobs"].as<int>();
+  if (root["pictures"]) g.pictures = root["pictures"].as<bool>();
+  if (root["pictures_camera"]) g.pictures_camera = root["pictures_camera"].as<std::string>();
   (void)at;
   return g;
 }
@@ -143,6 +154,7 @@ std::string fingerprint(const Grid& g, const Named& rec, const Named& var) {
   std::ostringstream e;
   e << g.eval.samples << ' ' << g.eval.d_max << ' ' << g.eval.tau << ' ' << g.eval.observed_voxel << ' ' << g.eval.gt_voxel;
   for (double t : g.eval.thresholds) e << ' ' << t;
+  if (g.pictures) e << " pictures " << g.pictures_camera;
   text += "\nE " + e.str() + "\n" + rec.gt + "\n" + SEMESH_VERSION_STRING;
   boost::crc_32_type crc;
   crc.process_bytes(text.data(), text.size());
@@ -152,7 +164,7 @@ std::string fingerprint(const Grid& g, const Named& rec, const Named& var) {
 }
 
 nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const std::string& out_dir, const std::vector<eval::SamplePoint>& gt,
-                      const std::map<std::uint16_t, std::string>& class_names) {
+                      const std::map<std::uint16_t, std::string>& class_names, const ClassTable& classes) {
   const std::string self = fs::read_symlink("/proc/self/exe").string();
   std::string cmd = "cd " + quote(g.dir) + " && " + quote(self) + " run " + quote(g.base) + " --quiet --out " + quote(out_dir);
   for (const auto& s : rec.set) cmd += " --set " + quote(s);
@@ -175,8 +187,13 @@ nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const s
     r["error"] = "the run wrote no mesh.ply (does the base pipeline have a mesher and a ply exporter?)";
     return r;
   }
-  const eval::MeshEvalResult m = evaluateMesh(readSemanticMeshPly(mesh), gt, g.eval);
+  const SemanticMesh reconstruction = readSemanticMeshPly(mesh);
+  const eval::MeshEvalResult m = evaluateMesh(reconstruction, gt, g.eval);
   r["mesh"] = m.toJson(class_names);
+  if (g.pictures) {
+    std::lock_guard<std::mutex> lock(g_render_mutex);
+    r["pictures"] = writeEvalPictures(reconstruction, m, g.eval.tau, classes, out_dir + "/eval", g.pictures_camera);
+  }
   if (!rec.gt_trajectory.empty()) {
     const auto t = eval::evaluateTrajectory(readTumTrajectory(out_dir + "/trajectory.tum"), readTumTrajectory(rec.gt_trajectory), {});
     r["ate_rmse_m"] = t.ate_rmse;
@@ -248,6 +265,14 @@ void writeOutputs(const Grid& g, const std::string& out, const std::vector<nlohm
       plotBars(out + "/f1_bars_" + rec.name + ".png", title, "F1 [%]", bar_labels, bar_values);
       md << "\n![F1 against the threshold](f1_vs_threshold_" << rec.name << ".png)\n![F1 per variant](f1_bars_" << rec.name << ".png)\n";
     }
+    if (g.pictures) {
+      md << "\n| " << rec.name << " | mesh by class | accuracy error (0 .. " << g.eval.tau << " m) |\n|---|---|---|\n";
+      for (const auto& r : results) {
+        if (r["recording"] != rec.name || !r.contains("pictures")) continue;
+        const std::string v = r["variant"].get<std::string>(), at = rec.name + "/" + v + "/eval";
+        md << "| " << v << " | ![" << v << " mesh](" << at << "_mesh.png) | ![" << v << " accuracy](" << at << "_accuracy.png) |\n";
+      }
+    }
   }
   std::ofstream(out + "/results.md") << md.str();
 }
@@ -279,7 +304,12 @@ int cmdAblate(const Args& args) {
   if (jobs <= 0) jobs = g.jobs > 0 ? g.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   // Class names from the base pipeline's class table (for the per-class metrics).
   std::map<std::uint16_t, std::string> class_names;
-  for (const ClassInfo& c : ClassTable::fromSpec(loadPipelineConfig(g.base, {}).classes).all()) class_names[c.id] = c.name;
+  const ClassTable classes = ClassTable::fromSpec(loadPipelineConfig(g.base, {}).classes);
+  for (const ClassInfo& c : classes.all()) class_names[c.id] = c.name;
+  // One display for all pictures (a private Xvfb on a headless machine), set up before
+  // the workers start.
+  std::unique_ptr<view::Display> display;
+  if (g.pictures) display = view::Display::acquire("ablate pictures", true);
   // Ground truths once, shared read-only by the workers.
   std::map<std::string, std::vector<eval::SamplePoint>> gts;
   for (const Named& r : g.recordings) gts[r.name] = eval::loadGroundTruth(r.gt, g.eval.samples, g.eval.seed);
@@ -312,7 +342,7 @@ int cmdAblate(const Args& args) {
       }
       nlohmann::json r;
       try {
-        r = runOne(g, *t.rec, *t.var, dir, gts.at(t.rec->name), class_names);
+        r = runOne(g, *t.rec, *t.var, dir, gts.at(t.rec->name), class_names, classes);
       } catch (const std::exception& e) {
         r = {{"recording", t.rec->name}, {"variant", t.var->name}, {"error", e.what()}};
       }

@@ -9,6 +9,7 @@
 
 #include "bench_support.hpp"
 #include "commands.hpp"
+#include "eval_pictures.hpp"
 #include "mesh_metrics.hpp"
 #include "uncertainty_metrics.hpp"
 #include "semesh/class_table.hpp"
@@ -16,6 +17,8 @@
 #include "semesh/ply.hpp"
 
 namespace semesh::cli {
+
+namespace fs = boost::filesystem;
 
 namespace {
 
@@ -37,7 +40,10 @@ const char* kEvalMeshUsage =
     "  --classes SPEC       class table for names (default ade20k)\n"
     "  --json OUT  --md OUT write the metrics as JSON / a Markdown table\n"
     "  --error-ply PREFIX   PREFIX_accuracy.ply and PREFIX_completeness.ply, coloured by distance\n"
-    "  --samples-out DIR    the evaluated samples (reconstruction.ply, ground_truth.ply)\n";
+    "  --samples-out DIR    the evaluated samples (reconstruction.ply, ground_truth.ply)\n"
+    "  --pictures PREFIX    PREFIX_mesh.png (by class), PREFIX_accuracy.png and PREFIX_completeness.png\n"
+    "                       (distances, 0 .. tau), linked from --md; off screen (Xvfb when no display)\n"
+    "  --pictures-camera P  top, iso (default) or fit\n";
 
 Eigen::Matrix4d readAlignment(const std::string& path) {
   std::ifstream in(path);
@@ -79,7 +85,7 @@ void writeSamples(const std::string& path, const std::vector<eval::SamplePoint>&
 }  // namespace
 
 int evalMesh(const Args& args) {
-  std::string mesh_path, gt_path, json, md, error_prefix, samples_out, classes = "ade20k";
+  std::string mesh_path, gt_path, json, md, error_prefix, samples_out, pictures, pictures_camera = "iso", classes = "ade20k";
   eval::MeshEvalOptions o;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -111,6 +117,8 @@ int evalMesh(const Args& args) {
     else if (a == "--md") md = value();
     else if (a == "--error-ply") error_prefix = value();
     else if (a == "--samples-out") samples_out = value();
+    else if (a == "--pictures") pictures = value();
+    else if (a == "--pictures-camera") pictures_camera = value();
     else {
       std::fprintf(stderr, "semesh eval mesh: unexpected '%s'\n%s", a.c_str(), kEvalMeshUsage);
       return kUsage;
@@ -134,9 +142,14 @@ int evalMesh(const Args& args) {
     out << r.toJson(names).dump(2) << "\n";
     if (!out) throw DataError(json, "cannot write");
   }
+  std::vector<std::string> picture_files;
+  if (!pictures.empty()) picture_files = writeEvalPictures(mesh, r, o.tau, table, pictures, pictures_camera);
   if (!md.empty()) {
     std::ofstream out(md);
     out << "# Mesh evaluation\n\n`" << mesh_path << "` against `" << gt_path << "`\n\n" << table_md;
+    const fs::path md_dir = fs::absolute(md).parent_path();
+    for (const std::string& f : picture_files)
+      out << "\n![" << fs::path(f).stem().string() << "](" << fs::absolute(f).lexically_relative(md_dir).string() << ")\n";
     if (!out) throw DataError(md, "cannot write");
   }
   if (!error_prefix.empty()) {

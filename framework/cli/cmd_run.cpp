@@ -19,7 +19,26 @@ struct RunArgs {
   std::string out_dir = "semesh_out";
   bool quiet = false;
   bool progress = true;
+  bool view = false;
 };
+
+/// --view: the pipeline's observers plus a live viewer (unless it already has one).
+void addViewer(PipelineConfig& cfg) {
+  std::size_t observers = 0;
+  for (const StageConfig& s : cfg.stages)
+    if (s.kind == StageKind::Observer) {
+      if (s.plugin == "vtk_viewer" && s.enabled) return;
+      ++observers;
+    }
+  StageConfig viewer;
+  viewer.kind = StageKind::Observer;
+  viewer.path = "observers[" + std::to_string(observers) + "]";
+  viewer.plugin = "vtk_viewer";
+  viewer.where.file = "command line";
+  viewer.where.note = "--view";
+  viewer.plugin_where = viewer.where;
+  cfg.stages.push_back(viewer);
+}
 
 bool parseRunArgs(const Args& args, bool allow_out, RunArgs& out, const char* usage) {
   for (std::size_t i = 0; i < args.size(); ++i) {
@@ -45,6 +64,8 @@ bool parseRunArgs(const Args& args, bool allow_out, RunArgs& out, const char* us
       out.quiet = true;
     } else if (allow_out && a == "--no-progress") {
       out.progress = false;
+    } else if (allow_out && a == "--view") {
+      out.view = true;
     } else if (!a.empty() && a[0] == '-') {
       std::fprintf(stderr, "semesh: unknown option '%s'\n%s", a.c_str(), usage);
       return false;
@@ -75,7 +96,9 @@ extern "C" void onSigint(int) {
   [[maybe_unused]] auto n = write(STDERR_FILENO, msg, sizeof(msg) - 1);
 }
 
-const char* kRunUsage = "usage: semesh run PIPELINE.yaml [--set stage.key=value]... [--out DIR] [--quiet] [--no-progress]\n";
+const char* kRunUsage =
+    "usage: semesh run PIPELINE.yaml [--set stage.key=value]... [--out DIR] [--quiet] [--no-progress] [--view]\n"
+    "  --view  watch the run in a VTK window (the vtk_viewer observer; see `semesh plugins vtk_viewer`)\n";
 const char* kValidateUsage = "usage: semesh validate PIPELINE.yaml [--set stage.key=value]...\n";
 
 }  // namespace
@@ -97,7 +120,8 @@ int cmdRun(const Args& args) {
   RunArgs ra;
   if (!parseRunArgs(args, true, ra, kRunUsage)) return kUsage;
   if (ra.quiet) setLogLevel(LogLevel::Warn);
-  const PipelineConfig cfg = loadPipelineConfig(ra.pipeline, ra.overrides);
+  PipelineConfig cfg = loadPipelineConfig(ra.pipeline, ra.overrides);
+  if (ra.view) addViewer(cfg);
   PluginRegistry registry;
   Pipeline p = buildPipeline(cfg, registry, ra.out_dir);
 

@@ -13,7 +13,7 @@ const char* kUsageText =
     "usage: semesh <command> [options]\n"
     "\n"
     "commands:\n"
-    "  run PIPELINE.yaml [--set stage.key=value]... [--out DIR] [--quiet]\n"
+    "  run PIPELINE.yaml [--set stage.key=value]... [--out DIR] [--quiet] [--view]\n"
     "                        run a pipeline on its recording; writes DIR/report.json\n"
     "  validate PIPELINE.yaml [--set stage.key=value]...\n"
     "                        check a pipeline as 'run' would, without running it\n"

@@ -166,7 +166,7 @@ void finishStages(Pipeline& p) {
   fin(p.integrator);
   fin(p.uncertainty);
   fin(p.mesher);
-  for (auto& o : p.observers) fin(o);
+  for (auto& o : p.observers) fin(o);  // a viewer shows the last blocks; it may still hold its window later
 }
 
 void startStages(Pipeline& p, RunReport& r) {
@@ -195,6 +195,7 @@ void runPipeline(Pipeline& p, const RunOptions& options, RunResult& result) {
   startStages(p, report);
 
   detail::ScanProcessor proc(p, report);
+  proc.setStopRequest(options.interrupt);
   Scheduler scheduler(p, report, proc);
   detail::EventReader reader(p, report, p.config.run.queue_depth);
   const bool terminal = options.progress_on_terminal && isatty(STDERR_FILENO);
@@ -269,6 +270,13 @@ void runPipeline(Pipeline& p, const RunOptions& options, RunResult& result) {
     std::ofstream out((fs::path(options.out_dir) / "report.json").string());
     out << std::setw(2) << report.toJson() << '\n';
   } catch (...) {
+  }
+  for (auto& o : p.observers) {
+    try {
+      o->runEnded(options.interrupt);
+    } catch (const std::exception& e) {
+      logWarn(std::string("observer: ") + e.what());
+    }
   }
   if (failure) std::rethrow_exception(failure);
 }

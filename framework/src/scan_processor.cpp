@@ -57,6 +57,7 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
     u.frames = &frames;
     u.mesher = p_.mesher.get();
     u.changed_blocks = &changed;
+    u.stop_requested = stop_;
     for (auto& o : p_.observers) o->onScan(u);
   }
 }

@@ -14,6 +14,8 @@ class ScanProcessor {
   ScanProcessor(Pipeline& pipeline, RunReport& report);
   /// Processes one scan with the camera frames near it.
   void process(const LidarScan& scan, const std::vector<LabelledFrame>& frames);
+  /// The run's stop request, passed on to observers.
+  void setStopRequest(const std::atomic<bool>* stop) { stop_ = stop; }
 
   std::size_t scansProcessed() const { return scans_processed_; }
   std::size_t pointsProcessed() const { return points_processed_; }
@@ -27,6 +29,7 @@ class ScanProcessor {
   std::vector<StampedPose> trajectory_;
   std::vector<ProjectionFilter*> filter_ptrs_;
   std::size_t scans_processed_ = 0;
+  const std::atomic<bool>* stop_ = nullptr;
   std::size_t points_processed_ = 0;
 };
 

@@ -211,7 +211,6 @@ class MarchingCubes : public Mesher {
     out.faces.assign(m.triangles.begin(), m.triangles.end());
     out.face_label.assign(m.triangle_label.begin(), m.triangle_label.end());
     out.face_instance.assign(m.triangle_instance.begin(), m.triangle_instance.end());
-    computeVertexNormals(out);
     return true;
   }
 

@@ -3,6 +3,7 @@
 // this order for every LiDAR scan:
 //   DataSource -> Odometry -> LabelTransfer (+ ProjectionFilter chain, with MaskSource masks)
 //   -> Integrator -> Uncertainty -> Mesher -> Observers;  Exporters at the end.
+#include <atomic>
 #include <memory>
 #include <optional>
 #include <string>
@@ -161,7 +162,8 @@ class SEMESH_API Mesher : public Stage {
   /// none; empty when that call meshed nothing (e.g. between `update_every` scans).
   virtual const std::vector<BlockIndex>& lastRemeshed() const;
   /// One block's current triangles, not welded to its neighbours' (vertices on a border
-  /// appear in both blocks). False, with `out` cleared, when the block has none.
+  /// appear in both blocks), without vertex normals (they need the neighbours; a viewer
+  /// shades faces). False, with `out` cleared, when the block has none.
   virtual bool blockMesh(const BlockIndex& block, SemanticMesh& out) const;
 };
 
@@ -191,12 +193,18 @@ struct ScanUpdate {
   /// scan, mesh() for the whole.
   const Mesher* mesher = nullptr;
   const BlockIndexSet* changed_blocks = nullptr;  ///< map blocks this scan's integration touched
+  /// The run's stop request (Ctrl-C); an observer that blocks (a paused viewer) must
+  /// return once it is true. Null when the run cannot be interrupted.
+  const std::atomic<bool>* stop_requested = nullptr;
 };
 
 class SEMESH_API Observer : public Stage {
  public:
   ~Observer() override;
   virtual void onScan(const ScanUpdate& update) = 0;
+  /// Called last, after the exporters and report.json have been written: a viewer may
+  /// keep its window open here until the user closes it. `stop_requested` as in ScanUpdate.
+  virtual void runEnded(const std::atomic<bool>* /*stop_requested*/) {}
 };
 
 }  // namespace semesh
