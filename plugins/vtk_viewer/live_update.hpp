@@ -52,6 +52,11 @@ class UpdateMailbox {
     std::lock_guard<std::mutex> lock(mutex_);
     pending_.merge(std::move(u));
   }
+  /// True while block meshes posted earlier wait for the render thread.
+  bool holdsBlocks() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return !pending_.blocks.empty();
+  }
   /// Moves everything posted since the last take() into `out`; false when nothing was.
   bool take(LiveUpdate& out) {
     std::lock_guard<std::mutex> lock(mutex_);

@@ -109,7 +109,7 @@ struct LiveViewer::Scene {
   vtkSmartPointer<vtkTextActor> status;
   float z_lo = INFINITY, z_hi = -INFINITY;
   bool follow = true, legend_dirty = true;  ///< follow: frame the growing map until the user moves the camera
-  std::chrono::steady_clock::time_point last_render{};
+  std::chrono::steady_clock::time_point next_frame{};
   std::size_t scan_number = 0;
 
   Scene(LiveViewer& o) : owner(o), s(o.settings_) {
@@ -274,15 +274,21 @@ struct LiveViewer::Scene {
       std::lock_guard<std::mutex> lock(owner.mutex_);
       request = owner.screenshot_request_;
     }
-    // Updates wait in the mailbox (merged) until the next frame is due; a screenshot
+    // Updates wait in the mailbox (merged) until the next frame is due: frames are spaced
+    // by 1 / max_fps, and by cost * (1 / render_share - 1) after a frame that took `cost`
+    // (with software OpenGL a frame of a large map takes a third of a second; on a GPU a
+    // few milliseconds), so drawing takes at most that share of the time. A screenshot
     // takes everything posted before it was asked for.
     const auto now = std::chrono::steady_clock::now();
-    const bool due = now - last_render >= std::chrono::duration<double>(1.0 / s.max_fps);
     LiveUpdate u;
-    if ((due || !request.empty()) && owner.mailbox_.take(u) && apply(u)) {
+    if ((now >= next_frame || !request.empty()) && owner.mailbox_.take(u)) {
+      apply(u);
       window->Render();
-      last_render = now;
       ++owner.frames_;
+      const auto end = std::chrono::steady_clock::now();
+      const double cost = std::chrono::duration<double>(end - now).count();
+      const double gap = std::max(1.0 / s.max_fps, cost * (1.0 / s.render_share - 1.0));
+      next_frame = end + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(gap));
     }
     if (request.empty()) return;
     std::string error;

@@ -17,6 +17,7 @@ namespace semesh::live {
 struct ViewerSettings {
   int width = 1280, height = 800;
   double max_fps = 5.0;
+  double render_share = 0.1;  ///< drawing may take at most this share of wall time
   std::string colour = "label";  ///< the mesh colouring at start
   double point_size = 2.0;
   bool show_scan = true, show_trajectory = true, show_camera = true;
@@ -35,6 +36,8 @@ class LiveViewer {
   LiveViewer& operator=(const LiveViewer&) = delete;
 
   void post(LiveUpdate&& update) { mailbox_.post(std::move(update)); }
+  /// False while the render thread has not yet taken the block meshes posted before.
+  bool readyForBlocks() { return !mailbox_.holdsBlocks(); }
   bool closed() const { return closed_; }
 
   /// Blocks while the user has paused the run (space), letting one scan through per

@@ -21,6 +21,7 @@ class VtkViewer : public Observer {
     settings_.width = static_cast<int>(p.getInt("width"));
     settings_.height = static_cast<int>(p.getInt("height"));
     settings_.max_fps = p.getDouble("max_fps");
+    settings_.render_share = p.getDouble("render_share");
     settings_.colour = p.getString("colour");
     settings_.point_size = p.getDouble("point_size");
     settings_.show_scan = p.getBool("show_scan");
@@ -38,7 +39,9 @@ class VtkViewer : public Observer {
     Observer::start(report);
     if (!screenshot_file_.empty()) screenshot_path_ = prepareOutputFile(out_dir_, screenshot_file_);
     view::enableXThreads();  // the render thread talks to X
+    const auto t0 = std::chrono::steady_clock::now();
     viewer_ = std::make_unique<LiveViewer>(settings_);
+    report.set("viewer.start_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     logInfo("vtk_viewer: window open (keys: 1-6 colouring, space pause, n step, k screenshot)");
   }
 
@@ -48,7 +51,12 @@ class VtkViewer : public Observer {
     mesher_ = u.mesher;
     LiveUpdate update;
     update.scan_number = u.scan_number;
-    if (u.mesher) collectBlocks(*u.mesher, update);
+    if (u.mesher) {
+      // Block meshes are copied only when the renderer has taken the last batch: while it
+      // is behind, the changed blocks are remembered and copied once, as they are then.
+      for (const BlockIndex& b : u.mesher->lastRemeshed()) stale_blocks_.insert(b);
+      if (!stale_blocks_.empty() && viewer_->readyForBlocks()) collectBlocks(*u.mesher, update);
+    }
     update.new_positions.push_back(u.T_W_I.translation().cast<float>());
     if (u.points_L) update.scan = worldScan(*u.points_L, u.T_W_I);
     if (u.frames && !u.frames->empty()) update.frame = u.frames->back();
@@ -59,9 +67,11 @@ class VtkViewer : public Observer {
 
   void finish() override {
     if (!viewer_) return;
+    const auto t0 = std::chrono::steady_clock::now();
     if (mesher_ && !viewer_->closed()) {
+      for (const BlockIndex& b : mesher_->lastRemeshed()) stale_blocks_.insert(b);  // what the mesher's finish() meshed
       LiveUpdate last;
-      collectBlocks(*mesher_, last);  // what the mesher's finish() meshed
+      collectBlocks(*mesher_, last);
       viewer_->post(std::move(last));
     }
     if (!screenshot_path_.empty() && !viewer_->closed()) {
@@ -69,6 +79,7 @@ class VtkViewer : public Observer {
       if (report_) report_->set("viewer.screenshot", screenshot_path_);
     }
     if (report_) {
+      report_->set("viewer.finish_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       report_->set("viewer.frames_rendered", viewer_->framesRendered());
       report_->set("viewer.hand_off_seconds", hand_off_s_);
     }
@@ -84,12 +95,13 @@ class VtkViewer : public Observer {
   }
 
  private:
-  static void collectBlocks(const Mesher& mesher, LiveUpdate& update) {
-    for (const BlockIndex& b : mesher.lastRemeshed()) {
+  void collectBlocks(const Mesher& mesher, LiveUpdate& update) {
+    for (const BlockIndex& b : stale_blocks_) {
       auto mesh = std::make_shared<SemanticMesh>();
       if (mesher.blockMesh(b, *mesh)) update.blocks[b] = std::move(mesh);
       else update.blocks[b] = nullptr;
     }
+    stale_blocks_.clear();
   }
 
   static std::shared_ptr<const view::ViewData> worldScan(const LabelledCloud& pts, const Eigen::Isometry3d& T_W_I) {
@@ -115,6 +127,7 @@ class VtkViewer : public Observer {
   ViewerSettings settings_;
   bool hold_ = true;
   const Mesher* mesher_ = nullptr;
+  BlockIndexSet stale_blocks_;  ///< re-meshed since the last copy to the renderer
   std::unique_ptr<LiveViewer> viewer_;
   double hand_off_s_ = 0;
 };
@@ -123,6 +136,9 @@ std::vector<ParamSpec> schema() {
   return {ParamSpec::integer("width", 1280, "window width [px]").range(64, 16384),
           ParamSpec::integer("height", 800, "window height [px]").range(64, 16384),
           ParamSpec::real("max_fps", 5.0, "render at most this often; frames are drawn only when something changed").range(0.2, 120),
+          ParamSpec::real("render_share", 0.1,
+                          "frames are spaced so that drawing takes at most this share of the time (software OpenGL is slow)")
+              .range(0.01, 1),
           ParamSpec::text("colour", "label", "mesh colouring at start (keys 1-6 switch it)")
               .oneOf({"label", "instance", "s_sem", "s_geom", "category", "height"}),
           ParamSpec::real("point_size", 2.0, "size of the current scan's points [px]").range(1, 20),
