@@ -90,6 +90,9 @@ semesh_add_test(test_uncertainty uncertainty/test_uncertainty.cpp)
 add_dependencies(test_uncertainty semesh_plugin_uncertainty)
 
 # Viewers: colouring and file loading (no display), rendering under a private Xvfb.
-semesh_add_test(test_view view/test_colouring.cpp view/test_rendering.cpp LIBS semesh_view semesh_sim opencv_imgcodecs)
+semesh_add_test(test_view view/test_colouring.cpp view/test_rendering.cpp ${CMAKE_SOURCE_DIR}/plugins/vtk_viewer/live_viewer.cpp
+  LIBS semesh_view semesh_sim opencv_imgcodecs opencv_imgproc)
+target_include_directories(test_view PRIVATE ${CMAKE_SOURCE_DIR}/plugins/vtk_viewer)
+vtk_module_autoinit(TARGETS test_view MODULES ${VTK_LIBRARIES})
 add_dependencies(test_view semesh_cli semesh_plugin_vtk_viewer semesh_plugin_rosbag semesh_plugin_trajectory_file
   semesh_plugin_coco_panoptic semesh_plugin_direct_projection semesh_plugin_marching_cubes semesh_plugin_semantic_tsdf semesh_plugin_ply)

@@ -111,6 +111,7 @@ struct LiveViewer::Scene {
   bool follow = true, legend_dirty = true;  ///< follow: frame the growing map until the user moves the camera
   std::chrono::steady_clock::time_point next_frame{};
   std::size_t scan_number = 0;
+  std::function<bool(char)> on_key;  ///< the window's keys (also pressKey())
 
   Scene(LiveViewer& o) : owner(o), s(o.settings_) {
     request.mode = s.colour;
@@ -257,6 +258,10 @@ struct LiveViewer::Scene {
 
   void setMode(const std::string& mode) {
     request.mode = mode;
+    {
+      std::lock_guard<std::mutex> lock(owner.mutex_);
+      owner.mode_ = mode;
+    }
     for (auto& [key, c] : chunks) c.dirty = true;
     rebuildDirtyChunks();
     updateStatus();
@@ -270,10 +275,15 @@ struct LiveViewer::Scene {
       return;
     }
     std::string request;
+    std::vector<char> typed;
     {
       std::lock_guard<std::mutex> lock(owner.mutex_);
       request = owner.screenshot_request_;
+      typed.swap(owner.typed_);
     }
+    for (char k : typed)
+      if (on_key) on_key(k);
+    if (!typed.empty()) window->Render();
     // Updates wait in the mailbox (merged) until the next frame is due: frames are spaced
     // by 1 / max_fps, and by cost * (1 / render_share - 1) after a frame that took `cost`
     // (with software OpenGL a frame of a large map takes a third of a second; on a GPU a
@@ -364,7 +374,7 @@ class FunctionCommand : public vtkCommand {
 
 }  // namespace
 
-LiveViewer::LiveViewer(const ViewerSettings& settings) : settings_(settings) {
+LiveViewer::LiveViewer(const ViewerSettings& settings) : settings_(settings), mode_(settings.colour) {
   if (!view::displayOpens())
     throw DataError("vtk_viewer", std::string("the live view needs an X display and ") +
                                       (std::getenv("DISPLAY") ? "$DISPLAY does not open" : "$DISPLAY is not set") +
@@ -405,7 +415,7 @@ void LiveViewer::run() {
     auto keys = vtkSmartPointer<LiveKeys>::New();
     Scene* sc = scene.get();
     int shots = 0;
-    keys->handler = [this, sc, &shots](char key) {
+    sc->on_key = [this, sc, &shots](char key) {
       if (key >= '1' && key <= '6') {
         sc->setMode(liveModes()[static_cast<std::size_t>(key - '1')]);
       } else if (key == ' ') {
@@ -434,6 +444,7 @@ void LiveViewer::run() {
       }
       return true;
     };
+    keys->handler = sc->on_key;
     scene->interactor->SetInteractorStyle(keys);
     scene->interactor->Initialize();
     // A short tick for requests (screenshot, close); frames follow max_fps.
@@ -463,6 +474,11 @@ void LiveViewer::run() {
     paused_ = false;
   }
   cv_.notify_all();
+}
+
+void LiveViewer::pressKey(char key) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  typed_.push_back(key);
 }
 
 void LiveViewer::waitWhilePaused(const std::atomic<bool>* stop) {

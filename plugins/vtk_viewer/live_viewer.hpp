@@ -8,6 +8,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "colouring.hpp"
 #include "live_update.hpp"
@@ -48,6 +49,17 @@ class LiveViewer {
   void screenshot(const std::string& png);
   /// Waits until the user closes the window (or `stop`).
   void waitUntilClosed(const std::atomic<bool>* stop);
+  /// Handles `key` as if it were typed into the window (for tests and scripts).
+  void pressKey(char key);
+  bool paused() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return paused_;
+  }
+  /// The mesh colouring in use (keys 1-6 change it).
+  std::string colourMode() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return mode_;
+  }
   /// Frames rendered so far (for the report).
   std::size_t framesRendered() const { return frames_; }
 
@@ -63,7 +75,8 @@ class LiveViewer {
   bool started_ = false, paused_ = false;
   int steps_ = 0;
   std::string start_error_;
-  std::string screenshot_request_, screenshot_error_;
+  std::string screenshot_request_, screenshot_error_, mode_;
+  std::vector<char> typed_;  ///< pressKey() keys waiting for the render thread
   bool screenshot_done_ = false;
   std::atomic<bool> closed_{false}, close_request_{false};
   std::atomic<std::size_t> frames_{0};

@@ -3,7 +3,13 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include <atomic>
+#include <chrono>
+#include <functional>
+#include <thread>
+
 #include "display.hpp"
+#include "live_viewer.hpp"
 #include "panel_window.hpp"
 #include "semesh/errors.hpp"
 #include "semesh/ply.hpp"
@@ -247,4 +253,60 @@ TEST(EvalPictures, EvalMeshAndAblatePutPicturesBesideTheNumbers) {
   const std::string emd = semesh::test::readFile(dir.file("pics/eval.md"));
   EXPECT_NE(emd.find("](m_accuracy.png)"), std::string::npos) << emd;
   EXPECT_TRUE(boost::filesystem::exists(dir.file("pics/m_mesh.png")));
+}
+
+TEST(LiveViewer, KeysPauseStepAndRecolour) {
+  (void)display();
+  TempDir dir;
+  live::ViewerSettings settings;
+  settings.width = 320;
+  settings.height = 240;
+  settings.max_fps = 50;
+  settings.render_share = 1.0;
+  live::LiveViewer viewer(settings);
+  auto mesh = std::make_shared<SemanticMesh>();
+  const ViewData plane = twoClassPlane(0, 3);
+  for (const auto& p : plane.points) {
+    MeshVertex v{};
+    v.x = p.x();
+    v.y = p.y();
+    v.z = p.z();
+    v.label = p.x() < 0 ? 0 : 3;
+    v.s_geom = (p.y() + 0.5f);
+    mesh->vertices.push_back(v);
+  }
+  mesh->faces = plane.triangles;
+  live::LiveUpdate u;
+  u.blocks[BlockIndex(0, 0, 0)] = mesh;
+  u.scan_number = 1;
+  viewer.post(std::move(u));
+  auto eventually = [](const std::function<bool()>& what) {
+    for (int i = 0; i < 200 && !what(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    return what();
+  };
+  viewer.pressKey(' ');
+  ASSERT_TRUE(eventually([&] { return viewer.paused(); }));
+  std::atomic<bool> released{false};
+  std::thread scan([&] {
+    viewer.waitWhilePaused(nullptr);  // the pipeline after a scan
+    released = true;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_FALSE(released) << "a paused viewer holds the pipeline";
+  viewer.pressKey('n');
+  EXPECT_TRUE(eventually([&] { return released.load(); })) << "a step lets one scan through";
+  scan.join();
+  EXPECT_TRUE(viewer.paused());
+  const std::atomic<bool> stop{true};
+  viewer.waitWhilePaused(&stop);  // Ctrl-C while paused: returns at once
+  viewer.pressKey(' ');
+  ASSERT_TRUE(eventually([&] { return !viewer.paused(); }));
+  viewer.waitWhilePaused(nullptr);
+  viewer.pressKey('4');
+  EXPECT_TRUE(eventually([&] { return viewer.colourMode() == "s_geom"; }));
+  viewer.screenshot(dir.file("live.png"));
+  const cv::Mat img = cv::imread(dir.file("live.png"));
+  EXPECT_EQ(img.cols, 320);
+  EXPECT_EQ(img.rows, 240);
+  EXPECT_FALSE(viewer.closed());
 }
