@@ -7,6 +7,7 @@ add_library(semesh SHARED
   src/errors.cpp
   src/event_reader.cpp
   src/log.cpp
+  src/map_io.cpp
   src/params.cpp
   src/pipeline_build.cpp
   src/pipeline_run.cpp
@@ -33,7 +34,8 @@ target_link_libraries(semesh
          ${PCL_COMMON_LIBRARIES} Threads::Threads
   PRIVATE ${CMAKE_DL_LIBS})
 target_compile_definitions(semesh PRIVATE
-  SEMESH_INSTALL_PLUGIN_DIR="${CMAKE_INSTALL_PREFIX}/${SEMESH_PLUGIN_SUBDIR}")
+  SEMESH_INSTALL_PLUGIN_DIR="${CMAKE_INSTALL_PREFIX}/${SEMESH_PLUGIN_SUBDIR}"
+  SEMESH_LIBRARY_VERSION="${PROJECT_VERSION}")
 set_target_properties(semesh PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 semesh_set_warnings(semesh)
 

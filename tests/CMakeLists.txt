@@ -38,14 +38,15 @@ semesh_add_test(test_framework
   framework/test_config_errors.cpp
   framework/test_voxel_block_map.cpp
   framework/test_plugins.cpp
-  framework/test_pipeline.cpp)
+  framework/test_pipeline.cpp
+  framework/test_map_io.cpp)
 add_dependencies(test_framework semesh_plugin_test_source semesh_plugin_test_odometry
   semesh_plugin_test_exporter semesh_plugin_test_observer semesh_plugin_test_liar semesh_plugin_test_wrong_abi)
 
 semesh_add_test(test_calibration framework/test_calibration.cpp LIBS opencv_core)
 
 semesh_add_test(test_cli framework/test_cli.cpp)
-add_dependencies(test_cli semesh_cli)
+add_dependencies(test_cli semesh_cli semesh_plugin_semantic_tsdf semesh_plugin_marching_cubes semesh_plugin_ply semesh_plugin_usd)
 
 # The out-of-tree example plugin, built against an installed semesh.
 add_test(NAME out_of_tree_plugin
@@ -59,10 +60,11 @@ add_dependencies(test_io semesh_plugin_rosbag semesh_plugin_folder semesh_plugin
 semesh_add_test(test_sim sim/test_simulator.cpp LIBS semesh_sim)
 
 # End to end: the semesh command on simulated recordings.
-semesh_add_test(test_e2e e2e/test_demo_pipeline.cpp LIBS semesh_sim)
+semesh_add_test(test_e2e e2e/test_demo_pipeline.cpp e2e/test_persistence.cpp LIBS semesh_sim)
 add_dependencies(test_e2e semesh_cli semesh_plugin_rosbag semesh_plugin_coco_panoptic semesh_plugin_trajectory_file
   semesh_plugin_lio semesh_plugin_direct_projection semesh_plugin_mask_erosion semesh_plugin_boundary_distance
-  semesh_plugin_depth_discontinuity)
+  semesh_plugin_depth_discontinuity semesh_plugin_semantic_tsdf semesh_plugin_uncertainty semesh_plugin_marching_cubes
+  semesh_plugin_ply semesh_plugin_usd)
 
 # Odometry: lio and trajectory evaluation.
 semesh_add_test(test_odometry odometry/test_lio.cpp odometry/test_trajectory_eval.cpp LIBS semesh_sim semesh_eval)

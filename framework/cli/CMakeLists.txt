@@ -10,6 +10,7 @@ add_executable(semesh_cli
   cmd_eval_mesh.cpp
   cmd_ablate.cpp
   cmd_view.cpp
+  cmd_remesh.cpp
   eval_pictures.cpp
   ablation_plots.cpp
   bench_support.cpp

@@ -20,6 +20,8 @@ struct RunArgs {
   bool quiet = false;
   bool progress = true;
   bool view = false;
+  std::string load_map, save_map;
+  std::size_t save_map_every = 0;
 };
 
 /// --view: the pipeline's observers plus a live viewer (unless it already has one).
@@ -66,6 +68,20 @@ bool parseRunArgs(const Args& args, bool allow_out, RunArgs& out, const char* us
       out.progress = false;
     } else if (allow_out && a == "--view") {
       out.view = true;
+    } else if (allow_out && (a == "--load-map" || a == "--save-map" || a == "--save-map-every")) {
+      const std::string* v = value(a.c_str());
+      if (!v) return false;
+      if (a == "--load-map") out.load_map = *v;
+      else if (a == "--save-map") out.save_map = *v;
+      else {
+        char* end = nullptr;
+        const unsigned long n = std::strtoul(v->c_str(), &end, 10);
+        if (!end || *end || n == 0) {
+          std::fprintf(stderr, "semesh: --save-map-every needs a positive number of scans, not '%s'\n%s", v->c_str(), usage);
+          return false;
+        }
+        out.save_map_every = n;
+      }
     } else if (!a.empty() && a[0] == '-') {
       std::fprintf(stderr, "semesh: unknown option '%s'\n%s", a.c_str(), usage);
       return false;
@@ -98,7 +114,11 @@ extern "C" void onSigint(int) {
 
 const char* kRunUsage =
     "usage: semesh run PIPELINE.yaml [--set stage.key=value]... [--out DIR] [--quiet] [--no-progress] [--view]\n"
-    "  --view  watch the run in a VTK window (the vtk_viewer observer; see `semesh plugins vtk_viewer`)\n";
+    "                 [--load-map MAP.smap] [--save-map MAP.smap [--save-map-every N]]\n"
+    "  --view            watch the run in a VTK window (the vtk_viewer observer; see `semesh plugins vtk_viewer`)\n"
+    "  --load-map FILE   continue integrating into a saved map\n"
+    "  --save-map FILE   save the map at the end, whatever ends the run (also Ctrl-C); `semesh remesh` meshes it again\n"
+    "  --save-map-every N  also every N scans\n";
 const char* kValidateUsage = "usage: semesh validate PIPELINE.yaml [--set stage.key=value]...\n";
 
 }  // namespace
@@ -131,6 +151,13 @@ int cmdRun(const Args& args) {
   opt.out_dir = ra.out_dir;
   opt.progress_on_terminal = ra.progress && !ra.quiet;
   opt.interrupt = &g_interrupt;
+  opt.load_map = ra.load_map;
+  opt.save_map = ra.save_map;
+  opt.save_map_every = ra.save_map_every;
+  if (ra.save_map_every && ra.save_map.empty()) {
+    std::fprintf(stderr, "semesh: --save-map-every needs --save-map FILE\n%s", kRunUsage);
+    return kUsage;
+  }
   RunResult result;
   logInfo("running '" + cfg.name + "' -> " + ra.out_dir);
   try {

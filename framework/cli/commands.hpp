@@ -24,5 +24,6 @@ int evalUncertainty(const Args& args);
 int cmdBench(const Args& args);
 int cmdAblate(const Args& args);
 int cmdView(const Args& args);
+int cmdRemesh(const Args& args);
 
 }  // namespace semesh::cli

@@ -14,6 +14,7 @@ const char* kUsageText =
     "\n"
     "commands:\n"
     "  run PIPELINE.yaml [--set stage.key=value]... [--out DIR] [--quiet] [--view]\n"
+    "      [--load-map MAP.smap] [--save-map MAP.smap [--save-map-every N]]\n"
     "                        run a pipeline on its recording; writes DIR/report.json\n"
     "  validate PIPELINE.yaml [--set stage.key=value]...\n"
     "                        check a pipeline as 'run' would, without running it\n"
@@ -26,6 +27,8 @@ const char* kUsageText =
     "                        mesh accuracy, completeness and F1 (per threshold, per class)\n"
     "  ablate GRID.yaml [--out DIR] [--jobs N]\n"
     "                        every variant of a pipeline on every recording, evaluated; table, CSV, plots\n"
+    "  remesh MAP.smap [--set mesher.key=value]... [--out DIR]\n"
+    "                        mesh and export a map saved by run --save-map again, without the recording\n"
     "  view FILE... [--color MODE] [--screenshot PNG] [--camera top|iso|fit]\n"
     "                        show meshes and clouds coloured by class, instance, uncertainty, error...\n"
     "  bench integrate|mesh [...]\n"
@@ -52,6 +55,7 @@ int main(int argc, char** argv) {
     if (cmd == "bench") return cmdBench(args);
     if (cmd == "ablate") return cmdAblate(args);
     if (cmd == "view") return cmdView(args);
+    if (cmd == "remesh") return cmdRemesh(args);
     if (cmd == "--help" || cmd == "-h" || cmd == "help") {
       std::fputs(kUsageText, stdout);
       return kOk;

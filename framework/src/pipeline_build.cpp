@@ -1,5 +1,7 @@
 #include "semesh/pipeline.hpp"
 
+#include <algorithm>
+
 #include "semesh/text_match.hpp"
 
 namespace semesh {
@@ -61,11 +63,18 @@ Pipeline buildPipeline(const PipelineConfig& config, const PluginRegistry& regis
     throw ConfigError(config.stagesOf(StageKind::ProjectionFilter).front()->where,
                       "'filters' act inside the label transfer: add an enabled 'transfer' stage or disable the filters");
 
+  return buildStages(config, registry, out_dir, allStageKinds());
+}
+
+Pipeline buildStages(const PipelineConfig& config, const PluginRegistry& registry, const std::string& out_dir,
+                     const std::vector<StageKind>& kinds) {
+  Pipeline p;
+  p.config = config;
   // Every plugin and parameter first (a typo is reported before a missing file), then the
   // calibration and class table, then the stages in pipeline order.
   std::vector<ResolvedStage> resolved;
   for (const auto& sc : config.stages)
-    if (sc.enabled) resolved.push_back(resolve(sc, registry));
+    if (sc.enabled && std::find(kinds.begin(), kinds.end(), sc.kind) != kinds.end()) resolved.push_back(resolve(sc, registry));
   p.calibration = std::make_shared<const Calibration>(loadCalibration(config.camchain_file, config.lidar_imu_file));
   p.classes = std::make_shared<const ClassTable>(ClassTable::fromSpec(config.classes));
   nlohmann::json d = nlohmann::json::object();

@@ -16,6 +16,8 @@
 #include "progress.hpp"
 #include "scan_processor.hpp"
 #include "semesh/log.hpp"
+#include "semesh/map_io.hpp"
+#include "semesh/mesh_export.hpp"
 #include "semesh/pipeline.hpp"
 #include "semesh/trajectory.hpp"
 
@@ -192,10 +194,22 @@ void runPipeline(Pipeline& p, const RunOptions& options, RunResult& result) {
   const auto wall_start = std::chrono::steady_clock::now();
   fs::create_directories(options.out_dir);
   for (auto& e : p.exporters) e->prepare(options.out_dir);  // fail now, not after an hour
+  if (!options.save_map.empty()) prepareOutputFile("", options.save_map);
   startStages(p, report);
 
   detail::ScanProcessor proc(p, report);
   proc.setStopRequest(options.interrupt);
+  MapFileInfo map_info;
+  map_info.classes = p.config.classes;
+  map_info.written_by = std::string("semesh ") + SEMESH_LIBRARY_VERSION;
+  if (!options.load_map.empty()) {
+    MapFileInfo loaded;
+    proc.adoptMap(loadMap(options.load_map, &loaded), options.load_map);
+    map_info.scans = loaded.scans;
+    report.set("map_loaded", {{"file", options.load_map}, {"blocks", loaded.blocks}, {"scans", loaded.scans}});
+    logInfo("continuing from " + options.load_map + " (" + std::to_string(loaded.blocks) + " blocks, " + std::to_string(loaded.scans) + " scans)");
+  }
+  if (!options.save_map.empty() && options.save_map_every > 0) proc.saveEvery(options.save_map_every, options.save_map, map_info);
   Scheduler scheduler(p, report, proc);
   detail::EventReader reader(p, report, p.config.run.queue_depth);
   const bool terminal = options.progress_on_terminal && isatty(STDERR_FILENO);
@@ -245,6 +259,18 @@ void runPipeline(Pipeline& p, const RunOptions& options, RunResult& result) {
     writeTumTrajectory((fs::path(options.out_dir) / "trajectory.tum").string(), proc.trajectory());
   } catch (...) {
     if (!failure) failure = std::current_exception();
+  }
+  // The map last, on its own: a failed export or a full budget must not cost the map.
+  if (!options.save_map.empty() && proc.map()) {
+    try {
+      MapFileInfo info = map_info;
+      info.scans += proc.scansProcessed();
+      saveMap(*proc.map(), info, options.save_map);
+      report.set("map_saved", {{"file", options.save_map}, {"blocks", proc.map()->blockCount()}, {"scans", info.scans}});
+      logInfo("saved the map to " + options.save_map + " (" + std::to_string(proc.map()->blockCount()) + " blocks)");
+    } catch (...) {
+      if (!failure) failure = std::current_exception();
+    }
   }
 
   result.scans_processed = proc.scansProcessed();

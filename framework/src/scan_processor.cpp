@@ -1,10 +1,25 @@
 #include "scan_processor.hpp"
 
+#include <cmath>
+
+#include "semesh/errors.hpp"
+
 namespace semesh::detail {
 
 ScanProcessor::ScanProcessor(Pipeline& pipeline, RunReport& report) : p_(pipeline), report_(report) {
   for (auto& f : p_.filters) filter_ptrs_.push_back(f.get());
   if (p_.integrator) map_ = std::make_unique<SemanticMap>(p_.integrator->voxelSize());
+}
+
+void ScanProcessor::adoptMap(SemanticMap&& map, const std::string& file) {
+  if (!p_.integrator) throw DataError(file, "--load-map needs a pipeline with an integrator");
+  const double want = p_.integrator->voxelSize();
+  if (std::abs(map.voxelSize() - want) > 1e-9 * want)
+    throw DataError(file, "holds voxels of " + std::to_string(map.voxelSize()) + " m; the pipeline's integrator uses " + std::to_string(want) +
+                              " m (set integrator.voxel_size to the map's)");
+  map_ = std::make_unique<SemanticMap>(std::move(map));
+  p_.integrator->mapLoaded(*map_);
+  for (const BlockIndex& b : map_->blockIndices()) carried_.insert(b);
 }
 
 void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFrame>& frames) {
@@ -31,6 +46,7 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
   }
 
   BlockIndexSet changed;
+  if (!carried_.empty()) changed.swap(carried_);
   const Eigen::Isometry3d T_W_L = odo.T_W_I * p_.calibration->T_I_L;
   if (p_.integrator) {
     StageTimer t(report_, "integrator", true);
@@ -59,6 +75,13 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
     u.changed_blocks = &changed;
     u.stop_requested = stop_;
     for (auto& o : p_.observers) o->onScan(u);
+  }
+  if (save_every_ && map_ && scans_processed_ % save_every_ == 0) {
+    StageTimer t(report_, "map_save", true);
+    MapFileInfo info = save_info_;
+    info.scans += scans_processed_;
+    saveMap(*map_, info, save_path_);
+    report_.count("map.periodic_saves");
   }
 }
 

@@ -5,6 +5,7 @@
 #include <memory>
 #include <vector>
 
+#include "semesh/map_io.hpp"
 #include "semesh/pipeline.hpp"
 
 namespace semesh::detail {
@@ -14,6 +15,16 @@ class ScanProcessor {
   ScanProcessor(Pipeline& pipeline, RunReport& report);
   /// Processes one scan with the camera frames near it.
   void process(const LidarScan& scan, const std::vector<LabelledFrame>& frames);
+  /// Continues from a loaded map: checks its voxel size against the integrator's, lets
+  /// the integrator index it, and has the first scan treat every block as changed (so
+  /// the mesher and the uncertainty see all of it).
+  void adoptMap(SemanticMap&& map, const std::string& file);
+  /// Saves the map every `every` scans (atomically: the last good file survives a crash).
+  void saveEvery(std::size_t every, const std::string& path, const MapFileInfo& info) {
+    save_every_ = every;
+    save_path_ = path;
+    save_info_ = info;
+  }
   /// The run's stop request, passed on to observers.
   void setStopRequest(const std::atomic<bool>* stop) { stop_ = stop; }
 
@@ -30,6 +41,10 @@ class ScanProcessor {
   std::vector<ProjectionFilter*> filter_ptrs_;
   std::size_t scans_processed_ = 0;
   const std::atomic<bool>* stop_ = nullptr;
+  BlockIndexSet carried_;  ///< loaded blocks the first scan reports as changed
+  std::size_t save_every_ = 0;
+  std::string save_path_;
+  MapFileInfo save_info_;
   std::size_t points_processed_ = 0;
 };
 

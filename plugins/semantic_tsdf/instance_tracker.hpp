@@ -86,6 +86,10 @@ class InstanceTracker {
   }
 
   /// Merges decided since the last call: (merged id, surviving id).
+  /// Ids up to `max_id` are taken (by a loaded map): new instances start above them.
+  void reserveIds(std::uint16_t max_id) {
+    while (parent_.size() <= max_id) parent_.push_back(static_cast<std::uint16_t>(parent_.size()));
+  }
   std::vector<std::pair<std::uint16_t, std::uint16_t>> takeMerges() { return std::exchange(merges_, {}); }
 
   std::size_t instanceCount() const { return parent_.size() - 1; }

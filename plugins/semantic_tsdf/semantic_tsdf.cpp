@@ -95,6 +95,22 @@ class SemanticTsdf : public Integrator {
 
   double voxelSize() const override { return voxel_; }
 
+  /// A loaded map: its instance ids are taken, and the instance -> blocks index is rebuilt
+  /// so that merges still find every voxel.
+  void mapLoaded(const SemanticMap& map) override {
+    std::uint16_t max_id = 0;
+    for (const BlockIndex& b : map.blockIndices()) {
+      std::set<std::uint16_t> ids;
+      for (const SemanticVoxel& v : map.find(b)->voxels)
+        if (v.instance) ids.insert(v.instance);
+      for (std::uint16_t id : ids) {
+        noteInstanceBlock(id, b);
+        max_id = std::max(max_id, id);
+      }
+    }
+    tracker_.reserveIds(max_id);
+  }
+
   void integrate(const LabelledCloud& pts, const Eigen::Isometry3d& T_W_L, SemanticMap& map, BlockIndexSet& changed) override {
     arena_->execute([&] { integrateScan(pts, T_W_L, map, changed); });
   }
@@ -300,7 +316,9 @@ class SemanticTsdf : public Integrator {
     if (map.blockCount() + new_blocks_.size() > budget_blocks_)
       throw DataError("semantic_tsdf", "the map would grow beyond memory_budget_mb (" + std::to_string(map.blockCount()) + " blocks + " +
                                            std::to_string(new_blocks_.size()) + " new of " + std::to_string(sizeof(SemanticMap::Block)) +
-                                           " bytes at voxel_size " + std::to_string(voxel_) + " m): raise the budget or the voxel size");
+                                           " bytes at voxel_size " + std::to_string(voxel_) +
+                                           " m): raise the budget or the voxel size. The run stops here and exports what it has "
+                                           "(with --save-map the map too, to continue with --load-map)");
     for (auto& [key, nb] : new_blocks_) nb.block = &map.allocate(key);
     for (const Pending& pd : pending)
       partition_.groups[pd.group].nb.blocks[static_cast<std::size_t>(pd.slot)] = new_blocks_[pd.key].block;

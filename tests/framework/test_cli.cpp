@@ -120,3 +120,33 @@ TEST(Cli, CtrlCFinishesTheScanExportsAndExitsNonZero) {
   EXPECT_NE(exported, "poses 200\n");
   EXPECT_NE(semesh::test::readFile(out + "/report.json").find("\"interrupted\": true"), std::string::npos);
 }
+
+TEST(Cli, CtrlCAlsoSavesTheMap) {
+  TempDir d;
+  writeFile(d.file("p.yaml"), std::string(kPipeline) + "integrator: {plugin: semantic_tsdf, semantics: false}\n");
+  const std::string out = d.file("out"), map = d.file("saved/map.smap");
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    setenv("SEMESH_PLUGIN_PATH", SEMESH_TEST_PLUGIN_DIR, 1);
+    const std::string file = d.file("p.yaml");
+    execl(SEMESH_CLI, SEMESH_CLI, "run", file.c_str(), "--out", out.c_str(), "--quiet", "--set", "source.scans=200", "--set",
+          "source.sleep_ms=50", "--save-map", map.c_str(), "--save-map-every", "5", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  const std::string report = semesh::test::readFile(out + "/report.json");
+  EXPECT_NE(report.find("\"map_saved\""), std::string::npos) << report;
+  EXPECT_NE(report.find("\"map.periodic_saves\""), std::string::npos) << report;
+  const auto check = runCommand(cli("remesh " + map + " --out " + d.file("re")));
+  EXPECT_EQ(check.exit_code, 0) << check.output;  // the file is whole: it loads
+  EXPECT_FALSE(boost::filesystem::exists(map + ".partial"));
+  const auto bad = runCommand(cli("run " + d.file("p.yaml") + " --out " + out + " --save-map-every 3"));
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("--save-map-every needs --save-map"), std::string::npos) << bad.output;
+}

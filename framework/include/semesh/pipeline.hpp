@@ -41,11 +41,23 @@ struct Pipeline {
 SEMESH_API Pipeline buildPipeline(const PipelineConfig& config, const PluginRegistry& registry,
                                   const std::string& out_dir);
 
+/// Only the stages of the given kinds (e.g. the mesher and exporters for `semesh remesh`),
+/// with the class table and calibration; no data source or odometry is required.
+SEMESH_API Pipeline buildStages(const PipelineConfig& config, const PluginRegistry& registry, const std::string& out_dir,
+                                const std::vector<StageKind>& kinds);
+
 struct RunOptions {
   std::string out_dir;
   bool progress_on_terminal = true;  ///< draw a progress bar when stderr is a terminal
   /// Checked after every scan; when it becomes true the run stops and exports what it has.
   const std::atomic<bool>* interrupt = nullptr;
+  /// A map file to continue from (its voxel size must be the integrator's).
+  std::string load_map;
+  /// Where to save the map at the end of the run, whatever ended it (also Ctrl-C, a bad
+  /// recording, the memory budget); "" = not saved.
+  std::string save_map;
+  /// Also save it every N scans (0 = only at the end).
+  std::size_t save_map_every = 0;
 };
 
 struct RunResult {

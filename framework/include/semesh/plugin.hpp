@@ -16,7 +16,7 @@
 namespace semesh {
 
 /// Bumped whenever a stage interface or the descriptor changes layout.
-constexpr int kPluginAbiVersion = 3;  // 2: Uncertainty::observe; 3: Mesher block access, ScanUpdate::mesher
+constexpr int kPluginAbiVersion = 3;  // 2: Uncertainty::observe; 3: Mesher block access, ScanUpdate::mesher, Observer::runEnded, Integrator::mapLoaded
 
 struct PluginDescriptor {
   int abi_version;

@@ -138,6 +138,9 @@ class SEMESH_API Integrator : public Stage {
   /// Fuses one scan (points in frame L, T_W_L its pose); adds changed blocks to `changed`.
   virtual void integrate(const LabelledCloud& points_L, const Eigen::Isometry3d& T_W_L,
                          SemanticMap& map, BlockIndexSet& changed) = 0;
+  /// The map was read from a file (`--load-map`) before the first scan: rebuild whatever
+  /// the integrator keeps beside it (e.g. which instance ids are taken).
+  virtual void mapLoaded(const SemanticMap& /*map*/) {}
 };
 
 class SEMESH_API Uncertainty : public Stage {

@@ -1,0 +1,94 @@
+// Map persistence and determinism through the semesh command: the same recording and
+// configuration give byte-identical files; a saved map meshes again to the same mesh,
+// continues integrating, and is saved when the memory budget stops a run.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "semesh/map_io.hpp"
+#include "sim_recording.hpp"
+
+using namespace semesh;
+using namespace semesh::test;
+
+namespace {
+
+/// The demo pipeline (lio odometry, masks, the three filters, transfer, label-aware TSDF,
+/// uncertainty, marching cubes) on the small recording, threads fixed at 2.
+std::string demoRun(const std::string& out, const std::string& extra = "") {
+  const auto& rec = smallRecording();
+  return std::string("'") + SEMESH_CLI + "' run '" + SEMESH_SOURCE_DIR + "/configs/demo.yaml' --quiet --no-progress --out " + out +
+         " --set source.path=" + rec.file("recording.bag") +
+         " --set 'source.topics={lidar: /os_cloud_node/points, imu: /imu/data, cameras: [/cam0/image_raw]}'" +
+         " --set masks.path=" + rec.file("masks") + " --set calibration.camchain=" + rec.file("camchain.yaml") +
+         " --set calibration.lidar_imu=" + rec.file("lidar_imu.yaml") + " --set integrator.threads=2 --set mesher.threads=2 " + extra;
+}
+
+std::string cli() { return std::string("'") + SEMESH_CLI + "' "; }
+
+}  // namespace
+
+TEST(Determinism, TheSameRunTwiceGivesByteIdenticalMeshesAndMaps) {
+  TempDir d;
+  for (const char* run : {"a", "b"}) {
+    const auto r = runCommand(demoRun(d.file(run), std::string("--save-map ") + d.file(run) + "/map.smap"));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  const std::string a = readFile(d.file("a/mesh.ply")), b = readFile(d.file("b/mesh.ply"));
+  ASSERT_GT(a.size(), 10000u);
+  EXPECT_TRUE(a == b) << "mesh.ply differs between two identical runs";
+  EXPECT_TRUE(readFile(d.file("a/mesh.usda")) == readFile(d.file("b/mesh.usda")));
+  EXPECT_TRUE(readFile(d.file("a/map.smap")) == readFile(d.file("b/map.smap")));
+  EXPECT_TRUE(readFile(d.file("a/trajectory.tum")) == readFile(d.file("b/trajectory.tum")));
+}
+
+TEST(MapPersistence, SaveRemeshContinueAndTheBudget) {
+  TempDir d;
+  const auto first = runCommand(demoRun(d.file("run"), "--save-map " + d.file("run/map.smap")));
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  MapFileInfo info;
+  const SemanticMap map = loadMap(d.file("run/map.smap"), &info);
+  EXPECT_GT(map.blockCount(), 50u);
+  EXPECT_EQ(info.scans, nlohmann::json::parse(readFile(d.file("run/report.json")))["scans"].get<std::uint64_t>());
+
+  // Meshing the saved map again gives the run's own mesh, byte for byte.
+  const auto remesh = runCommand(cli() + "remesh " + d.file("run/map.smap") + " --out " + d.file("re"));
+  ASSERT_EQ(remesh.exit_code, 0) << remesh.output;
+  EXPECT_TRUE(readFile(d.file("run/mesh.ply")) == readFile(d.file("re/mesh.ply")));
+  // ... and with other mesher parameters, another one.
+  const auto strict = runCommand(cli() + "remesh " + d.file("run/map.smap") + " --out " + d.file("strict") +
+                                 " --set mesher.min_weight=20 --set exporters.ply.colour=instance");
+  ASSERT_EQ(strict.exit_code, 0) << strict.output;
+  const auto faces = [&](const std::string& dir) {
+    return nlohmann::json::parse(readFile(dir + "/report.json"))["mesh"]["faces"].get<std::size_t>();
+  };
+  EXPECT_LT(faces(d.file("strict")), faces(d.file("re")));
+
+  // Continuing: the map is loaded, integrated into, and saved with the scans added up.
+  const auto more = runCommand(demoRun(d.file("more"), "--load-map " + d.file("run/map.smap") + " --save-map " + d.file("more/map.smap")));
+  ASSERT_EQ(more.exit_code, 0) << more.output;
+  MapFileInfo more_info;
+  const SemanticMap continued = loadMap(d.file("more/map.smap"), &more_info);
+  EXPECT_EQ(more_info.scans, 2 * info.scans);
+  EXPECT_GE(continued.blockCount(), map.blockCount());
+  EXPECT_NE(readFile(d.file("more/report.json")).find("\"map_loaded\""), std::string::npos);
+  const auto wrong = runCommand(demoRun(d.file("wrong"), "--load-map " + d.file("run/map.smap") + " --set integrator.voxel_size=0.2"));
+  EXPECT_NE(wrong.exit_code, 0);
+  EXPECT_NE(wrong.output.find("0.2"), std::string::npos) << wrong.output;
+  EXPECT_NE(wrong.output.find("map.smap"), std::string::npos) << wrong.output;
+  const auto missing = runCommand(demoRun(d.file("missing"), "--load-map " + d.file("nope.smap")));
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_NE(missing.output.find("nope.smap"), std::string::npos) << missing.output;
+
+  // The memory budget stops the run with a clear error; the map built so far is saved.
+  // 90 % of what the whole recording needs: the first scans fit, a later one does not.
+  const double budget_mb = 0.9 * static_cast<double>(map.blockCount() * map.bytesPerBlock()) / (1024 * 1024);
+  const auto budget = runCommand(demoRun(d.file("budget"), "--set integrator.memory_budget_mb=" + std::to_string(budget_mb) + " --save-map " +
+                                                            d.file("budget/map.smap")));
+  EXPECT_EQ(budget.exit_code, 1) << budget.output;
+  EXPECT_NE(budget.output.find("memory_budget_mb"), std::string::npos) << budget.output;
+  const SemanticMap partial = loadMap(d.file("budget/map.smap"));
+  EXPECT_GT(partial.blockCount(), 0u) << budget.output;
+
+  EXPECT_LE(static_cast<double>(partial.blockCount() * partial.bytesPerBlock()), budget_mb * 1024 * 1024);
+  EXPECT_TRUE(boost::filesystem::exists(d.file("budget/mesh.ply"))) << "what exists is exported too";
+}
