@@ -13,10 +13,19 @@ endif()
 
 option(SEMESH_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(SEMESH_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(SEMESH_FUZZ "Build the libFuzzer targets (clang; see scripts/fuzz.sh)" OFF)
 
 include(GNUInstallDirs)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 
+if(SEMESH_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SEMESH_FUZZ needs clang (CXX=clang++): libFuzzer is part of clang")
+  endif()
+  # Coverage for libFuzzer everywhere, the sanitizers that turn bugs into findings.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 if(SEMESH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
@@ -56,6 +65,7 @@ add_subdirectory(viewer)
 add_subdirectory(framework/cli)
 add_subdirectory(plugins)
 add_subdirectory(bench)
+add_subdirectory(fuzz)
 
 if(SEMESH_BUILD_TESTS)
   enable_testing()

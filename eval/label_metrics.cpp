@@ -10,6 +10,7 @@
 #include <boost/filesystem.hpp>
 #include <pcl/io/pcd_io.h>
 
+#include "semesh/pcd_check.hpp"
 #include "semesh/errors.hpp"
 #include "semesh/point_types.hpp"
 
@@ -41,7 +42,7 @@ LabelMetrics evaluateLabels(const std::string& labelled_dir, const std::string& 
     std::vector<char> raw((std::istreambuf_iterator<char>(gin)), std::istreambuf_iterator<char>());
     const std::size_t n_gt = raw.size() / 12;
     LabelledCloud cloud;
-    if (pcl::io::loadPCDFile(f.string(), cloud) < 0) throw DataError(f.string(), "cannot read the labelled scan");
+    loadPcdChecked(f.string(), cloud);
     ++m.scans;
     for (const auto& p : cloud.points) {
       ++m.points;

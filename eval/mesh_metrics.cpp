@@ -13,6 +13,8 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "semesh/numeric.hpp"
+#include "semesh/pcd_check.hpp"
 #include "semesh/errors.hpp"
 #include "semesh/ply.hpp"
 
@@ -54,7 +56,8 @@ std::vector<SamplePoint> loadGroundTruth(const std::string& path, std::size_t n_
   std::vector<SamplePoint> out;
   if (ext == ".pcd") {
     pcl::PCLPointCloud2 blob;
-    if (pcl::io::loadPCDFile(path, blob) != 0) throw DataError(path, "cannot be read as PCD");
+    loadPcdChecked(path, blob);
+    if (static_cast<std::uint64_t>(blob.width) * blob.height == 0) throw DataError(path, "has no points");  // PCL's conversion would index an empty cloud
     bool labelled = false;
     for (const auto& f : blob.fields) labelled |= f.name == "label";
     if (labelled) {
@@ -78,7 +81,7 @@ std::vector<SamplePoint> loadGroundTruth(const std::string& path, std::size_t n_
     const auto label = v->scalars.find("label");
     for (std::size_t i = 0; i < v->count; ++i)
       out.push_back({Eigen::Vector3f(static_cast<float>(x[i]), static_cast<float>(y[i]), static_cast<float>(z[i])),
-                     label != v->scalars.end() ? static_cast<std::uint16_t>(label->second[i]) : kNoLabel});
+                     label != v->scalars.end() ? clampTo<std::uint16_t>(label->second[i]) : kNoLabel});
   } else {
     throw DataError(path, "ground truth must be .ply (mesh or points) or .pcd");
   }

@@ -9,6 +9,7 @@ add_library(semesh SHARED
   src/log.cpp
   src/map_io.cpp
   src/params.cpp
+  src/pcd_check.cpp
   src/pipeline_build.cpp
   src/pipeline_run.cpp
   src/ply.cpp

@@ -98,3 +98,7 @@ target_include_directories(test_view PRIVATE ${CMAKE_SOURCE_DIR}/plugins/vtk_vie
 vtk_module_autoinit(TARGETS test_view MODULES ${VTK_LIBRARIES})
 add_dependencies(test_view semesh_cli semesh_plugin_vtk_viewer semesh_plugin_rosbag semesh_plugin_trajectory_file
   semesh_plugin_coco_panoptic semesh_plugin_direct_projection semesh_plugin_marching_cubes semesh_plugin_semantic_tsdf semesh_plugin_ply)
+
+# Fuzz targets replayed on their seed corpus and on the findings kept in tests/fuzz_regressions.
+semesh_add_test(test_fuzz_regressions fuzz/test_fuzz_regressions.cpp LIBS semesh_fuzz_seeds)
+add_dependencies(test_fuzz_regressions semesh_plugin_coco_panoptic)

@@ -6,6 +6,7 @@
 #include <tuple>
 
 #include "semesh/errors.hpp"
+#include "semesh/numeric.hpp"
 
 namespace semesh::view {
 
@@ -66,7 +67,7 @@ Colouring colourVertices(const ViewData& data, const ColourRequest& req) {
     const auto& inst = data.property("instance", "--color instance");
     c.colours.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
-      const auto id = static_cast<std::int64_t>(inst[i]);
+      const auto id = clampTo<std::int64_t>(inst[i]);
       c.colours[i] = id > 0 ? distinctColour(static_cast<std::uint32_t>(id)) : kNoValueGrey;
       ++c.counts[id > 0 ? id : 0];
     }

@@ -14,6 +14,8 @@
 #include <vtkTriangleFilter.h>
 
 #include "semesh/errors.hpp"
+#include "semesh/numeric.hpp"
+#include "semesh/pcd_check.hpp"
 #include "semesh/ply.hpp"
 
 namespace semesh::view {
@@ -74,7 +76,7 @@ ViewData loadPly(const std::string& path) {
     const auto &r = vertex->scalars.at("red"), &g = vertex->scalars.at("green"), &b = vertex->scalars.at("blue");
     d.rgb.resize(vertex->count);
     for (std::size_t i = 0; i < vertex->count; ++i)
-      d.rgb[i] = {{static_cast<std::uint8_t>(r[i]), static_cast<std::uint8_t>(g[i]), static_cast<std::uint8_t>(b[i])}};
+      d.rgb[i] = {{clampTo<std::uint8_t>(r[i]), clampTo<std::uint8_t>(g[i]), clampTo<std::uint8_t>(b[i])}};
   }
   for (const auto& [name, values] : vertex->scalars) {
     if (name == "x" || name == "y" || name == "z" || (colours && (name == "red" || name == "green" || name == "blue" || name == "alpha")))
@@ -134,8 +136,7 @@ std::size_t fieldSize(std::uint8_t type) {
 
 ViewData loadPcd(const std::string& path) {
   pcl::PCLPointCloud2 cloud;
-  pcl::PCDReader reader;
-  if (reader.read(path, cloud) < 0) throw DataError(path, "is not a readable PCD file");
+  loadPcdChecked(path, cloud);
   ViewData d;
   d.source = path;
   const std::size_t n = static_cast<std::size_t>(cloud.width) * cloud.height;

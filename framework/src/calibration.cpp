@@ -115,8 +115,9 @@ CameraCalibration readCamera(const Reader& rd, const std::string& name, const YA
   if (!(c.intrinsics.fx > 0) || !(c.intrinsics.fy > 0))
     rd.fail(cam["intrinsics"], name + ".intrinsics", "focal lengths must be positive");
   const auto res = rd.numbers(rd.need(cam, name, "resolution"), name + ".resolution");
-  if (res.size() != 2 || res[0] < 1 || res[1] < 1)
-    rd.fail(cam["resolution"], name + ".resolution", "expected [width, height] in pixels");
+  if (res.size() != 2 || !(res[0] >= 1 && res[0] <= 100000) || !(res[1] >= 1 && res[1] <= 100000) || res[0] != std::floor(res[0]) ||
+      res[1] != std::floor(res[1]))
+    rd.fail(cam["resolution"], name + ".resolution", "expected [width, height] in whole pixels (1 .. 100000)");
   c.intrinsics.width = static_cast<int>(res[0]);
   c.intrinsics.height = static_cast<int>(res[1]);
   const YAML::Node dm = cam["distortion_model"];

@@ -285,6 +285,7 @@ void runPipeline(Pipeline& p, const RunOptions& options, RunResult& result) {
   report.set("recording_seconds", result.recording_seconds);
   report.set("real_time_factor", result.wall_seconds > 0 ? result.recording_seconds / result.wall_seconds : 0.0);
   report.set("peak_rss_bytes", peakRssBytes());
+  report.set("memory_over_time", proc.memoryOverTime());  // the last entry (recording_s -1) is the end of the run
   report.set("interrupted", result.interrupted);
   report.set("failed", static_cast<bool>(failure));
   if (const SemanticMap* m = proc.map())

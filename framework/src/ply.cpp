@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "semesh/errors.hpp"
+#include "semesh/numeric.hpp"
 
 namespace semesh {
 
@@ -153,10 +154,10 @@ PlyData readPly(const std::string& path) {
       for (const auto& p : d.props) {
         if (p.is_list) {
           const double c = readValue(p.count_type);
-          if (c < 0 || c > 1e6) throw DataError(path, "implausible list length in element '" + d.name + "'");
+          if (!(c >= 0 && c <= 1e6)) throw DataError(path, "implausible list length in element '" + d.name + "'");
           e.list_counts[p.name].push_back(static_cast<std::uint32_t>(c));
           auto& vals = e.list_values[p.name];
-          for (std::uint32_t k = 0; k < static_cast<std::uint32_t>(c); ++k) vals.push_back(static_cast<std::int64_t>(readValue(p.type)));
+          for (std::uint32_t k = 0; k < static_cast<std::uint32_t>(c); ++k) vals.push_back(clampTo<std::int64_t>(readValue(p.type)));
         } else {
           e.scalars[p.name].push_back(readValue(p.type));
         }
@@ -247,11 +248,13 @@ SemanticMesh readSemanticMeshPly(const std::string& path) {
     mv.normal_x = nx ? static_cast<float>((*nx)[i]) : 0.0f;
     mv.normal_y = ny ? static_cast<float>((*ny)[i]) : 0.0f;
     mv.normal_z = nz ? static_cast<float>((*nz)[i]) : 0.0f;
-    mv.r = r ? static_cast<std::uint8_t>((*r)[i]) : 200;
-    mv.g = g ? static_cast<std::uint8_t>((*g)[i]) : 200;
-    mv.b = b ? static_cast<std::uint8_t>((*b)[i]) : 200;
-    mv.label = lab ? static_cast<std::uint16_t>((*lab)[i]) : kNoLabel;
-    mv.instance = ins ? static_cast<std::uint32_t>((*ins)[i]) : 0u;
+    // Values outside a field's range (a colour of 292, a label of -1, NaN) are clamped:
+    // casting them would be undefined behaviour (found by fuzzing).
+    mv.r = r ? clampTo<std::uint8_t>((*r)[i]) : 200;
+    mv.g = g ? clampTo<std::uint8_t>((*g)[i]) : 200;
+    mv.b = b ? clampTo<std::uint8_t>((*b)[i]) : 200;
+    mv.label = lab ? clampTo<std::uint16_t>((*lab)[i]) : kNoLabel;
+    mv.instance = ins ? clampTo<std::uint32_t>((*ins)[i]) : 0u;
     mv.s_sem = ss ? static_cast<float>((*ss)[i]) : 0.0f;
     mv.s_geom = sg ? static_cast<float>((*sg)[i]) : 0.0f;
   }
@@ -272,8 +275,8 @@ SemanticMesh readSemanticMeshPly(const std::string& path) {
           throw DataError(path, "face " + std::to_string(i) + " refers to vertex " + std::to_string(vals[at + k]) + " of " + std::to_string(v->count));
       for (std::uint32_t k = 1; k + 1 < n; ++k) {
         m.faces.push_back({static_cast<std::uint32_t>(vals[at]), static_cast<std::uint32_t>(vals[at + k]), static_cast<std::uint32_t>(vals[at + k + 1])});
-        m.face_label.push_back(fl != f->scalars.end() ? static_cast<std::uint16_t>(fl->second[i]) : kNoLabel);
-        m.face_instance.push_back(fi != f->scalars.end() ? static_cast<std::uint32_t>(fi->second[i]) : 0u);
+        m.face_label.push_back(fl != f->scalars.end() ? clampTo<std::uint16_t>(fl->second[i]) : kNoLabel);
+        m.face_instance.push_back(fi != f->scalars.end() ? clampTo<std::uint32_t>(fi->second[i]) : 0u);
       }
       at += n;
     }

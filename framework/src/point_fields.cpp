@@ -1,5 +1,7 @@
 #include "semesh/point_fields.hpp"
 
+#include "semesh/numeric.hpp"
+
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -138,9 +140,9 @@ LidarScan decodePointCloud2(const PointCloud2View& c, const DecodeOptions& opt, 
     for (std::uint32_t col = 0; col < c.width; ++col) {
       const std::uint8_t* p = base + static_cast<std::size_t>(col) * c.point_step;
       LidarPoint lp;
-      lp.x = static_cast<float>(readAs(p, *fx, swap));
-      lp.y = static_cast<float>(readAs(p, *fy, swap));
-      lp.z = static_cast<float>(readAs(p, *fz, swap));
+      lp.x = toFloat(readAs(p, *fx, swap));
+      lp.y = toFloat(readAs(p, *fy, swap));
+      lp.z = toFloat(readAs(p, *fz, swap));
       if (!std::isfinite(lp.x) || !std::isfinite(lp.y) || !std::isfinite(lp.z)) {
         ++stats.dropped_nonfinite;
         continue;
@@ -154,12 +156,18 @@ LidarScan decodePointCloud2(const PointCloud2View& c, const DecodeOptions& opt, 
         ++stats.dropped_out_of_range;
         continue;
       }
-      lp.intensity = fi ? static_cast<float>(readAs(p, *fi, swap)) : 0.0f;
-      lp.ring = fring ? static_cast<std::uint16_t>(readAs(p, *fring, swap)) : 0;
+      lp.intensity = fi ? clampTo<float>(readAs(p, *fi, swap)) : 0.0f;
+      lp.ring = fring ? clampTo<std::uint16_t>(readAs(p, *fring, swap)) : 0;
       lp.t_ns = 0;
+      // A per-point time more than 2 s from the stamp is no time of this scan; casting it
+      // would also be undefined behaviour (found by fuzzing).
+      auto relative = [&](double ns) {
+        if (!(std::abs(ns) < 2e9)) throw fail("per-point time " + std::to_string(ns * 1e-9) + " s from the stamp (field '" + ft->name + "') is not a time within this scan");
+        return static_cast<std::int32_t>(std::llround(ns));
+      };
       switch (tk) {
-        case TimeKind::RelNs: lp.t_ns = static_cast<std::int32_t>(readAs(p, *ft, swap)); break;
-        case TimeKind::RelSec: lp.t_ns = static_cast<std::int32_t>(std::llround(readAs(p, *ft, swap) * 1e9)); break;
+        case TimeKind::RelNs: lp.t_ns = relative(readAs(p, *ft, swap)); break;
+        case TimeKind::RelSec: lp.t_ns = relative(readAs(p, *ft, swap) * 1e9); break;
         case TimeKind::AbsSec: abs_times.push_back(readAs(p, *ft, swap)); break;
         case TimeKind::AbsSecNsec: abs_times.push_back(readAs(p, *ft, swap) + readAs(p, *ft2, swap) * 1e-9); break;
         case TimeKind::Azimuth: {
@@ -177,7 +185,11 @@ LidarScan decodePointCloud2(const PointCloud2View& c, const DecodeOptions& opt, 
   if (!abs_times.empty()) {
     // Absolute per-point times: the scan stamp becomes the earliest point's time.
     double t0 = std::numeric_limits<double>::max();
-    for (double t : abs_times) t0 = std::min(t0, t);
+    for (double t : abs_times) {
+      // Seconds since 1970 up to the year 2100: anything else is no clock (and would not fit a Timestamp).
+      if (!(t >= 0 && t < 4.1e9)) throw fail("absolute per-point time " + std::to_string(t) + " s is not a time (expected seconds since 1970)");
+      t0 = std::min(t0, t);
+    }
     const double sec = std::floor(t0);
     const Timestamp stamp = static_cast<Timestamp>(sec) * kNsPerSecond + static_cast<Timestamp>(std::llround((t0 - sec) * 1e9));
     scan.stamp = stamp;

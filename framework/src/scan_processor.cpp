@@ -22,6 +22,13 @@ void ScanProcessor::adoptMap(SemanticMap&& map, const std::string& file) {
   for (const BlockIndex& b : map_->blockIndices()) carried_.insert(b);
 }
 
+nlohmann::json ScanProcessor::memoryOverTime() const {
+  nlohmann::json out = memory_over_time_;
+  out.push_back({{"recording_s", -1}, {"scans", scans_processed_}, {"rss_mib", currentRssBytes() / 1048576.0},
+                 {"peak_rss_mib", peakRssBytes() / 1048576.0}, {"map_blocks", map_ ? map_->blockCount() : 0}});
+  return out;
+}
+
 void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFrame>& frames) {
   OdometryOutput odo;
   odo.lidar_index = scan.lidar_index;
@@ -75,6 +82,13 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
     u.changed_blocks = &changed;
     u.stop_requested = stop_;
     for (auto& o : p_.observers) o->onScan(u);
+  }
+  if (scans_processed_ == 1) first_stamp_ = odo.stamp;
+  const double t = toSeconds(odo.stamp - first_stamp_);
+  if (t >= next_memory_sample_s_) {
+    memory_over_time_.push_back({{"recording_s", t}, {"scans", scans_processed_}, {"rss_mib", currentRssBytes() / 1048576.0},
+                                 {"peak_rss_mib", peakRssBytes() / 1048576.0}, {"map_blocks", map_ ? map_->blockCount() : 0}});
+    next_memory_sample_s_ = t + 10.0;
   }
   if (save_every_ && map_ && scans_processed_ % save_every_ == 0) {
     StageTimer t(report_, "map_save", true);

@@ -32,6 +32,9 @@ class ScanProcessor {
   std::size_t pointsProcessed() const { return points_processed_; }
   const std::vector<StampedPose>& trajectory() const { return trajectory_; }
   const SemanticMap* map() const { return map_.get(); }
+  /// Resident memory and map size every 10 s of recording time (and at the end):
+  /// [{recording_s, scans, rss_mib, peak_rss_mib, map_blocks}].
+  nlohmann::json memoryOverTime() const;
 
  private:
   Pipeline& p_;
@@ -42,6 +45,9 @@ class ScanProcessor {
   std::size_t scans_processed_ = 0;
   const std::atomic<bool>* stop_ = nullptr;
   BlockIndexSet carried_;  ///< loaded blocks the first scan reports as changed
+  Timestamp first_stamp_ = 0;
+  double next_memory_sample_s_ = 0;  ///< recording time of the next memory sample
+  nlohmann::json memory_over_time_ = nlohmann::json::array();
   std::size_t save_every_ = 0;
   std::string save_path_;
   MapFileInfo save_info_;

@@ -12,6 +12,7 @@
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
 
+#include "semesh/pcd_check.hpp"
 #include "semesh/plugin.hpp"
 #include "semesh/point_fields.hpp"
 #include "semesh/stamped_files.hpp"
@@ -170,8 +171,17 @@ class FolderSource : public DataSource {
       view.data = raw.data();
       view.size = raw.size();
     } else {
-      const int rc = ext == ".pcd" ? pcl::io::loadPCDFile(file, cloud) : pcl::io::loadPLYFile(file, cloud);
-      if (rc < 0) throw DataError(file, "cannot read the scan (not a valid " + ext.substr(1) + " file)");
+      if (ext == ".pcd") {
+        loadPcdChecked(file, cloud);
+      } else {
+        int rc = -1;
+        try {
+          rc = pcl::io::loadPLYFile(file, cloud);
+        } catch (const std::exception& e) {
+          throw DataError(file, std::string("cannot read the scan: ") + e.what());
+        }
+        if (rc < 0) throw DataError(file, "cannot read the scan (not a valid ply file)");
+      }
       view.width = cloud.width;
       view.height = cloud.height;
       view.point_step = cloud.point_step;
