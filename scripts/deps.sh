@@ -9,6 +9,7 @@ packages=(
   librosbag-storage-dev libsensor-msgs-dev libstd-msgs-dev
   libmeshoptimizer-dev
   xvfb libgl1-mesa-dri
+  clang libclang-rt-14-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 missing=()
