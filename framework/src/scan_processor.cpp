@@ -84,11 +84,11 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
     for (auto& o : p_.observers) o->onScan(u);
   }
   if (scans_processed_ == 1) first_stamp_ = odo.stamp;
-  const double t = toSeconds(odo.stamp - first_stamp_);
-  if (t >= next_memory_sample_s_) {
-    memory_over_time_.push_back({{"recording_s", t}, {"scans", scans_processed_}, {"rss_mib", currentRssBytes() / 1048576.0},
+  const double recording_s = toSeconds(odo.stamp - first_stamp_);
+  if (recording_s >= next_memory_sample_s_) {
+    memory_over_time_.push_back({{"recording_s", recording_s}, {"scans", scans_processed_}, {"rss_mib", currentRssBytes() / 1048576.0},
                                  {"peak_rss_mib", peakRssBytes() / 1048576.0}, {"map_blocks", map_ ? map_->blockCount() : 0}});
-    next_memory_sample_s_ = t + 10.0;
+    next_memory_sample_s_ = recording_s + 10.0;
   }
   if (save_every_ && map_ && scans_processed_ % save_every_ == 0) {
     StageTimer t(report_, "map_save", true);

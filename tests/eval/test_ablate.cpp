@@ -14,12 +14,7 @@ TEST(Ablate, RunsAGridWritesTablesAndPlotsAndReusesFinishedRuns) {
   const auto& rec = test::smallRecording();
   TempDir d;
   writeFile(d.file("base.yaml"),
-            "calibration: {camchain: " + rec.file("camchain.yaml") + ", lidar_imu: " + rec.file("lidar_imu.yaml") + "}\n"
-            "source: {plugin: rosbag, path: " + rec.file("recording.bag") +
-                ", topics: {lidar: /os_cloud_node/points, imu: /imu/data, cameras: []}}\n"
-            "odometry: {plugin: trajectory_file, path: " + rec.file("gt_trajectory.tum") + "}\n"
-            "integrator: {plugin: semantic_tsdf, voxel_size: 0.1}\n"
-            "mesher: {plugin: marching_cubes}\n");
+            test::groundTruthPoseMeshPipeline(rec));
   auto grid = [&](const std::string& second_voxel) {
     writeFile(d.file("grid.yaml"),
               "base: base.yaml\n"

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -25,6 +26,29 @@ const char* kPipeline =
     "source: {plugin: test_source, scans: 4}\n"
     "odometry: {plugin: test_odometry}\n"
     "exporters: [{plugin: test_exporter}]\n";
+
+/// Starts `semesh run PIPELINE --out OUT --quiet` with a slow 200-scan test source and
+/// `extra` arguments, sends SIGINT after 1.5 s and returns the exit code (-1 if it did
+/// not exit normally).
+int runAndInterrupt(const std::string& pipeline, const std::string& out, const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> args{SEMESH_CLI, "run", pipeline, "--out", out, "--quiet", "--set", "source.scans=200", "--set", "source.sleep_ms=50"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  const pid_t pid = fork();
+  if (pid < 0) return -1;
+  if (pid == 0) {
+    setenv("SEMESH_PLUGIN_PATH", SEMESH_TEST_PLUGIN_DIR, 1);
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(SEMESH_CLI, argv.data());
+    _exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
 
 }  // namespace
 
@@ -100,21 +124,7 @@ TEST(Cli, CtrlCFinishesTheScanExportsAndExitsNonZero) {
   TempDir d;
   writeFile(d.file("p.yaml"), kPipeline);
   const std::string out = d.file("out");
-  const pid_t pid = fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    setenv("SEMESH_PLUGIN_PATH", SEMESH_TEST_PLUGIN_DIR, 1);
-    const std::string file = d.file("p.yaml");
-    execl(SEMESH_CLI, SEMESH_CLI, "run", file.c_str(), "--out", out.c_str(), "--quiet", "--set", "source.scans=200",
-          "--set", "source.sleep_ms=50", static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  kill(pid, SIGINT);
-  int status = 0;
-  waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 130);
+  EXPECT_EQ(runAndInterrupt(d.file("p.yaml"), out), 130);
   const std::string exported = semesh::test::readFile(out + "/test_export.txt");
   EXPECT_EQ(exported.rfind("poses ", 0), 0u) << exported;
   EXPECT_NE(exported, "poses 200\n");
@@ -125,21 +135,7 @@ TEST(Cli, CtrlCAlsoSavesTheMap) {
   TempDir d;
   writeFile(d.file("p.yaml"), std::string(kPipeline) + "integrator: {plugin: semantic_tsdf, semantics: false}\n");
   const std::string out = d.file("out"), map = d.file("saved/map.smap");
-  const pid_t pid = fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    setenv("SEMESH_PLUGIN_PATH", SEMESH_TEST_PLUGIN_DIR, 1);
-    const std::string file = d.file("p.yaml");
-    execl(SEMESH_CLI, SEMESH_CLI, "run", file.c_str(), "--out", out.c_str(), "--quiet", "--set", "source.scans=200", "--set",
-          "source.sleep_ms=50", "--save-map", map.c_str(), "--save-map-every", "5", static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  kill(pid, SIGINT);
-  int status = 0;
-  waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 130);
+  EXPECT_EQ(runAndInterrupt(d.file("p.yaml"), out, {"--save-map", map, "--save-map-every", "5"}), 130);
   const std::string report = semesh::test::readFile(out + "/report.json");
   EXPECT_NE(report.find("\"map_saved\""), std::string::npos) << report;
   EXPECT_NE(report.find("\"map.periodic_saves\""), std::string::npos) << report;

@@ -43,4 +43,15 @@ inline const SimRecording& smallRecording() {
   return rec;
 }
 
+/// A pipeline on `rec` with ground-truth poses, no cameras, a semantic_tsdf at 0.1 m and
+/// marching cubes: the base of the tests that only need a mesh.
+inline std::string groundTruthPoseMeshPipeline(const SimRecording& rec) {
+  return "calibration: {camchain: " + rec.file("camchain.yaml") + ", lidar_imu: " + rec.file("lidar_imu.yaml") + "}\n"
+         "source: {plugin: rosbag, path: " + rec.file("recording.bag") +
+         ", topics: {lidar: /os_cloud_node/points, imu: /imu/data, cameras: []}}\n"
+         "odometry: {plugin: trajectory_file, path: " + rec.file("gt_trajectory.tum") + "}\n"
+         "integrator: {plugin: semantic_tsdf, voxel_size: 0.1}\n"
+         "mesher: {plugin: marching_cubes}\n";
+}
+
 }  // namespace semesh::test

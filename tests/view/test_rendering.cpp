@@ -224,12 +224,7 @@ TEST(EvalPictures, EvalMeshAndAblatePutPicturesBesideTheNumbers) {
   const auto& rec = semesh::test::smallRecording();
   TempDir dir;
   semesh::test::writeFile(dir.file("base.yaml"),
-                          "calibration: {camchain: " + rec.file("camchain.yaml") + ", lidar_imu: " + rec.file("lidar_imu.yaml") + "}\n"
-                          "source: {plugin: rosbag, path: " + rec.file("recording.bag") +
-                          ", topics: {lidar: /os_cloud_node/points, imu: /imu/data, cameras: []}}\n"
-                          "odometry: {plugin: trajectory_file, path: " + rec.file("gt_trajectory.tum") + "}\n"
-                          "integrator: {plugin: semantic_tsdf, voxel_size: 0.1}\n"
-                          "mesher: {plugin: marching_cubes}\n");
+                          semesh::test::groundTruthPoseMeshPipeline(rec));
   semesh::test::writeFile(dir.file("grid.yaml"),
                           "base: base.yaml\n"
                           "recordings: [{name: small, set: [], gt: " + rec.file("gt_points.ply") + "}]\n"
