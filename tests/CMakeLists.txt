@@ -22,14 +22,19 @@ target_compile_definitions(semesh_test_support INTERFACE
   SEMESH_CLI="$<TARGET_FILE:semesh_cli>")
 target_link_libraries(semesh_test_support INTERFACE semesh GTest::gtest GTest::gtest_main)
 
-# semesh_add_test(<name> <sources...> [LIBS <libs...>])
+# semesh_add_test(<name> <sources...> [LIBS <libs...>] [ENV <VAR=set:value>])
 function(semesh_add_test name)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "LIBS;ENV" ${ARGN})
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE semesh_test_support ${ARG_LIBS})
   semesh_set_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120
-    PROPERTIES ENVIRONMENT "SEMESH_PLUGIN_PATH=${SEMESH_TEST_PLUGIN_DIR}")
+  # ENV entries go through ENVIRONMENT_MODIFICATION (VAR=set:value): a second variable in
+  # ENVIRONMENT would be split off as another property by gtest_discover_tests.
+  set(props ENVIRONMENT "SEMESH_PLUGIN_PATH=${SEMESH_TEST_PLUGIN_DIR}")
+  if(ARG_ENV)
+    list(APPEND props ENVIRONMENT_MODIFICATION "${ARG_ENV}")
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES ${props})
 endfunction()
 
 semesh_add_test(test_framework
@@ -92,8 +97,14 @@ semesh_add_test(test_uncertainty uncertainty/test_uncertainty.cpp)
 add_dependencies(test_uncertainty semesh_plugin_uncertainty)
 
 # Viewers: colouring and file loading (no display), rendering under a private Xvfb.
+# Under the sanitizers, leak checking is off for these (AddressSanitizer and UBSan stay on):
+# Mesa's OpenGL driver is unloaded at exit with caches LeakSanitizer then cannot name.
+set(SEMESH_VIEW_TEST_ENV "")
+if(SEMESH_SANITIZE)
+  set(SEMESH_VIEW_TEST_ENV "ASAN_OPTIONS=set:detect_leaks=0:strict_string_checks=1")
+endif()
 semesh_add_test(test_view view/test_colouring.cpp view/test_rendering.cpp ${CMAKE_SOURCE_DIR}/plugins/vtk_viewer/live_viewer.cpp
-  LIBS semesh_view semesh_sim opencv_imgcodecs opencv_imgproc)
+  LIBS semesh_view semesh_sim opencv_imgcodecs opencv_imgproc ENV ${SEMESH_VIEW_TEST_ENV})
 target_include_directories(test_view PRIVATE ${CMAKE_SOURCE_DIR}/plugins/vtk_viewer)
 vtk_module_autoinit(TARGETS test_view MODULES ${VTK_LIBRARIES})
 add_dependencies(test_view semesh_cli semesh_plugin_vtk_viewer semesh_plugin_rosbag semesh_plugin_trajectory_file
