@@ -45,7 +45,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED COMPONENTS filesystem)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d dnn)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io kdtree search registration)
 find_package(TBB REQUIRED)
 # VTK: the marching-cubes case table (and the viewer); PCL pulls VTK in too.

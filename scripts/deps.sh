@@ -1,7 +1,17 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages semesh needs, if any is missing (docs/dependencies.md
 # says why each one is there). Uses sudo when not run as root.
+#   scripts/deps.sh              build, demo and tests
+#   scripts/deps.sh --training   also what retraining the stand-in segmentation model needs
+#                                (tools/segmodel: python3-torch, python3-opencv, python3-onnx)
 set -euo pipefail
+training=0
+for a in "$@"; do
+  case "$a" in
+    --training) training=1 ;;
+    *) echo "usage: scripts/deps.sh [--training]" >&2; exit 2 ;;
+  esac
+done
 packages=(
   g++ cmake make pkg-config
   libeigen3-dev libboost-dev libboost-filesystem-dev libyaml-cpp-dev nlohmann-json3-dev
@@ -20,7 +30,9 @@ done
 # so an existing one (e.g. from NodeSource) is kept.
 command -v node > /dev/null && command -v npm > /dev/null || missing+=(nodejs npm)
 # python3-open3d and python3-numpy are the PLY and distance tests' independent references.
-for p in python3-open3d python3-numpy; do
+python_packages=(python3-open3d python3-numpy)
+[ "$training" -eq 0 ] || python_packages+=(python3-torch python3-opencv python3-onnx)
+for p in "${python_packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [ ${#missing[@]} -eq 0 ]; then

@@ -20,8 +20,8 @@ namespace semesh::sim {
 
 namespace fs = boost::filesystem;
 
-RecordingWriter::RecordingWriter(const std::string& out_dir, const std::string& image_format)
-    : out_dir_(out_dir), image_format_(image_format), bag_(std::make_unique<rosbag::Bag>()) {
+RecordingWriter::RecordingWriter(const std::string& out_dir, const std::string& image_format, bool write_images)
+    : out_dir_(out_dir), image_format_(image_format), write_images_(write_images), bag_(std::make_unique<rosbag::Bag>()) {
   fs::create_directories(fs::path(out_dir) / "gt_labels");
   try {
     bag_->open((fs::path(out_dir) / "recording.bag").string(), rosbag::bagmode::Write);
@@ -118,6 +118,7 @@ void RecordingWriter::writeFrame(const CameraCalibration& cam, const RenderedFra
     cv::cvtColor(f.image, rgb, cv::COLOR_BGR2RGB);
     m.data.assign(rgb.data, rgb.data + rgb.total() * 3);
     bag_->write(cam.topic, stamp, m);
+    if (write_images_) writeImageFile(cam.name, f.stamp, ".png", f.image);
   } else {
     sensor_msgs::CompressedImage m;
     m.header.stamp = stamp;
@@ -127,7 +128,24 @@ void RecordingWriter::writeFrame(const CameraCalibration& cam, const RenderedFra
     cv::imencode(".jpg", f.image, buf, {cv::IMWRITE_JPEG_QUALITY, 92});
     m.data = buf;
     bag_->write(cam.topic + "/compressed", stamp, m);
+    if (write_images_) writeEncodedFile(cam.name, f.stamp, ".jpg", buf);
   }
+}
+
+void RecordingWriter::writeEncodedFile(const std::string& camera, Timestamp stamp, const std::string& ext,
+                                       const std::vector<std::uint8_t>& bytes) const {
+  const fs::path dir = fs::path(out_dir_) / "images" / camera;
+  fs::create_directories(dir);
+  const std::string path = (dir / (std::to_string(stamp) + ext)).string();
+  std::ofstream file(path, std::ios::binary);
+  file.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  if (!file) throw DataError(path, "cannot write the image");
+}
+
+void RecordingWriter::writeImageFile(const std::string& camera, Timestamp stamp, const std::string& ext, const cv::Mat& bgr) const {
+  std::vector<std::uint8_t> buf;
+  if (!cv::imencode(ext, bgr, buf)) throw DataError(out_dir_, "cannot encode a camera image as " + ext);
+  writeEncodedFile(camera, stamp, ext, buf);
 }
 
 void RecordingWriter::writeMask(const std::string& folder, const std::string& camera, const RenderedFrame& mask) {

@@ -15,7 +15,8 @@ namespace semesh::sim {
 
 class RecordingWriter {
  public:
-  RecordingWriter(const std::string& out_dir, const std::string& image_format);
+  /// write_images: also store each frame's encoded image in images/<camera>/.
+  RecordingWriter(const std::string& out_dir, const std::string& image_format, bool write_images = false);
   ~RecordingWriter();
 
   void writeImu(const ImuSample& imu);
@@ -34,7 +35,10 @@ class RecordingWriter {
   static void writeTrajectoryTum(const std::string& path, const Trajectory& traj, double rate_hz, Timestamp epoch);
 
  private:
+  void writeEncodedFile(const std::string& camera, Timestamp stamp, const std::string& ext, const std::vector<std::uint8_t>& bytes) const;
+  void writeImageFile(const std::string& camera, Timestamp stamp, const std::string& ext, const cv::Mat& bgr) const;
   std::string out_dir_, image_format_;
+  bool write_images_ = false;
   std::unique_ptr<rosbag::Bag> bag_;
 };
 

@@ -79,7 +79,7 @@ SimSummary runSimulation(const SimOptions& o) {
   std::set<std::uint16_t> used(scene.tri_class.begin(), scene.tri_class.end());
   const std::vector<std::uint16_t> scene_classes(used.begin(), used.end());
 
-  RecordingWriter writer(o.out_dir, o.image_format);
+  RecordingWriter writer(o.out_dir, o.image_format, o.write_images);
   writer.writeCategories("masks", classes);
   writer.writeCategories("masks_gt", classes);
 

@@ -20,6 +20,9 @@ struct SimOptions {
   int cameras = 1;
   CameraOptions camera;             ///< template for cam0; others turn by 90 degrees each
   std::string image_format = "jpeg";  ///< jpeg (CompressedImage) or raw (Image rgb8)
+  /// Also write every camera image as a file, images/<camera>/<stamp_ns>.{jpg,png}, with
+  /// the bytes the bag holds: training data for a segmentation model (tools/segmodel).
+  bool write_images = false;
   double gt_points_per_m2 = 400.0;
   Timestamp epoch = 1700000000LL * kNsPerSecond;  ///< time of the trajectory start
 };

@@ -60,13 +60,14 @@ set_tests_properties(out_of_tree_plugin PROPERTIES TIMEOUT 900)
 
 # Readers (rosbag, folder, masks, point layouts) and the simulator.
 semesh_add_test(test_io io/test_point_fields.cpp io/test_rosbag_source.cpp io/test_folder_source.cpp io/test_masks.cpp
-  LIBS semesh_sim)
-add_dependencies(test_io semesh_plugin_rosbag semesh_plugin_folder semesh_plugin_coco_panoptic semesh_plugin_label_image)
+  io/test_onnx_segmenter.cpp LIBS semesh_sim opencv_imgcodecs)
+add_dependencies(test_io semesh_plugin_rosbag semesh_plugin_folder semesh_plugin_coco_panoptic semesh_plugin_label_image
+  semesh_plugin_onnx_segmenter)
 semesh_add_test(test_sim sim/test_simulator.cpp LIBS semesh_sim)
 
 # End to end: the semesh command on simulated recordings.
 semesh_add_test(test_e2e e2e/test_demo_pipeline.cpp e2e/test_persistence.cpp LIBS semesh_sim)
-add_dependencies(test_e2e semesh_cli semesh_plugin_rosbag semesh_plugin_coco_panoptic semesh_plugin_trajectory_file
+add_dependencies(test_e2e semesh_cli semesh_plugin_rosbag semesh_plugin_coco_panoptic semesh_plugin_onnx_segmenter semesh_plugin_trajectory_file
   semesh_plugin_lio semesh_plugin_direct_projection semesh_plugin_mask_erosion semesh_plugin_boundary_distance
   semesh_plugin_depth_discontinuity semesh_plugin_semantic_tsdf semesh_plugin_uncertainty semesh_plugin_marching_cubes
   semesh_plugin_ply semesh_plugin_usd)

@@ -23,7 +23,9 @@ const char* kSimUsage =
     "  --speed V            mean walking speed in m/s (default 1.0)\n"
     "  --sway-deg D         head-turn amplitude in degrees (default 8; 60 gives ~170 deg/s turns)\n"
     "  --sway-freq F        head turns per second (default 0.25)\n"
-    "  --gt-density D       ground-truth surface samples per m^2 (default 400)\n";
+    "  --gt-density D       ground-truth surface samples per m^2 (default 400)\n"
+    "  --write-images       also write each camera image to images/<camera>/<stamp_ns>.jpg\n"
+    "                       (training data for tools/segmodel)\n";
 
 }  // namespace
 
@@ -58,6 +60,10 @@ int cmdSim(const Args& args) {
     if (args[i] == "--help" || args[i] == "-h") {
       std::fputs(kSimUsage, stdout);
       return kOk;
+    }
+    if (args[i] == "--write-images") {
+      o.write_images = true;
+      continue;
     }
     auto it = opts.find(args[i]);
     if (it == opts.end() || i + 1 >= args.size()) {

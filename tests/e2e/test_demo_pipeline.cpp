@@ -58,6 +58,48 @@ TEST(DemoPipeline, RunsOnASimulatedRecordingAndReportsEverything) {
   }
 }
 
+TEST(DemoPipeline, LiveModelConfigRunsTheNetworkOnEveryFrame) {
+  // configs/demo_live_model.yaml: the same pipeline with the shipped ONNX model in place of
+  // masks on disk. The labels it transfers must still be mostly right.
+  const auto& rec = smallRecording();
+  TempDir d;
+  const std::string cmd = std::string("'") + SEMESH_CLI + "' run '" + SEMESH_SOURCE_DIR + "/configs/demo_live_model.yaml' --quiet --out " +
+                          d.file("out") + " --set source.path=" + rec.file("recording.bag") +
+                          " --set 'source.topics={lidar: /os_cloud_node/points, imu: /imu/data, cameras: [/cam0/image_raw]}'" +
+                          " --set calibration.camchain=" + rec.file("camchain.yaml") + " --set calibration.lidar_imu=" + rec.file("lidar_imu.yaml");
+  const auto r = runCommand(cmd);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto report = nlohmann::json::parse(readFile(d.file("out/report.json")));
+  EXPECT_EQ(report["counters"]["masks.model_frames"].get<long long>(), 20) << report.dump(1);  // 2 s at 10 Hz
+  EXPECT_GT(report["sections"]["mask_model"]["ms_per_frame"].get<double>(), 0.0) << report.dump(1);
+  EXPECT_GT(report["counters"]["transfer.points_labelled"].get<long long>(), 10000);
+  const auto labels = runCommand(std::string("'") + SEMESH_CLI + "' eval labels --labelled " + d.file("out/labelled") + " --gt " +
+                                 rec.file("gt_labels") + " --json " + d.file("labels.json"));
+  ASSERT_EQ(labels.exit_code, 0) << labels.output;
+  EXPECT_GT(nlohmann::json::parse(readFile(d.file("labels.json")))["precision"].get<double>(), 0.9) << labels.output;
+}
+
+TEST(DemoPipeline, ABrokenModelStopsTheRunAtStartUpAtItsLine) {
+  const auto& rec = smallRecording();
+  TempDir d;
+  writeFile(d.file("not_a_model.onnx"), "<html>404</html>\n");
+  const std::string common = std::string("'") + SEMESH_SOURCE_DIR + "/configs/demo_live_model.yaml' --set source.path=" +
+                             rec.file("recording.bag") + " --set calibration.camchain=" + rec.file("camchain.yaml") +
+                             " --set 'source.topics={lidar: /os_cloud_node/points, imu: /imu/data, cameras: [/cam0/image_raw]}'" +
+                             " --set calibration.lidar_imu=" + rec.file("lidar_imu.yaml");
+  for (const std::string& command : {std::string("validate"), std::string("run --quiet --out ") + d.file("out")}) {
+    const auto r = runCommand(std::string("'") + SEMESH_CLI + "' " + command + " " + common + " --set masks.model=" + d.file("not_a_model.onnx"));
+    EXPECT_EQ(r.exit_code, 2) << command << ": " << r.output;
+    EXPECT_NE(r.output.find("masks.model"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("not_a_model.onnx"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("not an ONNX model"), std::string::npos) << r.output;
+  }
+  EXPECT_FALSE(boost::filesystem::exists(d.file("out/report.json")));  // nothing was run
+  const auto wrong = runCommand(std::string("'") + SEMESH_CLI + "' validate " + common + " --set 'masks.class_ids=[0, 3]'");
+  EXPECT_EQ(wrong.exit_code, 2) << wrong.output;
+  EXPECT_NE(wrong.output.find("7 classes"), std::string::npos) << wrong.output;
+}
+
 TEST(DemoPipeline, ShippedPipelineWithLioAndLabelTransferOnASimulatedRecording) {
   // The demo as shipped (lio, three filters, direct projection), on the small recording.
   const auto& rec = smallRecording();

@@ -195,6 +195,49 @@ TEST(Simulator, FixedSeedGivesIdenticalFiles) {
   EXPECT_FALSE(bytesOf(d.file("a/recording.bag")) == bytesOf(d.file("c/recording.bag")));
 }
 
+TEST(Simulator, WrittenImagesAreTheFramesBesideTheirGroundTruthMasks) {
+  // --write-images: one file per frame, named like its masks, with the frame's pixels
+  // (training data for tools/segmodel).
+  TempDir d;
+  for (const char* format : {"jpeg", "raw"}) {
+    sim::SimOptions o = smallSimOptions(d.file(format));
+    o.duration_s = 0.5;
+    o.image_format = format;
+    o.write_images = true;
+    const sim::SimSummary s = sim::runSimulation(o);
+    const std::string ext = std::string(format) == "jpeg" ? ".jpg" : ".png";
+    std::size_t images = 0;
+    for (const auto& e : boost::filesystem::directory_iterator(d.file(std::string(format) + "/images/cam0"))) {
+      ++images;
+      EXPECT_EQ(e.path().extension().string(), ext);
+      EXPECT_TRUE(boost::filesystem::exists(d.file(std::string(format) + "/masks_gt/cam0/" + e.path().stem().string() + ".png")))
+          << e.path();
+    }
+    EXPECT_EQ(images, s.frames) << format;
+    // The first frame: the render's pixels in the PNG, the bag's JPEG bytes (quality 92).
+    const sim::SimWorld world(o);
+    sim::CameraOptions co = o.camera;
+    co.T_C_I = sim::simCameraExtrinsic(0);
+    const sim::RenderedFrame truth =
+        sim::CameraSim(co).render(world.caster, world.scene, ClassTable::ade20k(), world.trajectory, co.phase_s, o.epoch);
+    const std::string file = d.file(std::string(format) + "/images/cam0/" + std::to_string(truth.stamp) + ext);
+    if (ext == ".jpg") {
+      std::vector<std::uint8_t> jpeg;
+      cv::imencode(".jpg", truth.image, jpeg, {cv::IMWRITE_JPEG_QUALITY, 92});
+      EXPECT_TRUE(bytesOf(file) == std::string(jpeg.begin(), jpeg.end()));
+    } else {
+      const cv::Mat written = cv::imread(file, cv::IMREAD_COLOR);
+      ASSERT_EQ(written.size(), truth.image.size());
+      EXPECT_EQ(cv::norm(written, truth.image, cv::NORM_INF), 0.0);
+    }
+  }
+  // Without the option there is no images/ folder.
+  sim::SimOptions plain = smallSimOptions(d.file("plain"));
+  plain.duration_s = 0.2;
+  sim::runSimulation(plain);
+  EXPECT_FALSE(boost::filesystem::exists(d.file("plain/images")));
+}
+
 TEST(Simulator, ImperfectMasksDifferFromTheTruthButNotTooMuch) {
   const auto& rec = smallRecording();
   const std::string stem = std::to_string(rec.options.epoch + fromSeconds(rec.options.camera.phase_s + 0.5));

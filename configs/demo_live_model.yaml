@@ -1,0 +1,33 @@
+# The demo with a segmentation network in the loop: each camera frame goes through the
+# shipped stand-in model (models/sim_hall_segmenter.onnx, trained on other simulated
+# halls; see docs/segmentation_models.md) instead of masks read from disk. The only
+# difference from demo.yaml is the `masks:` line; with a real model, point `model:` at
+# its ONNX file and set its input size, normalisation and classes.
+#   build/bin/semesh run configs/demo_live_model.yaml --out out/demo_live_model
+name: demo_live_model
+description: simulated hall; LiDAR-inertial odometry, masks from an ONNX network run on each frame
+calibration:
+  camchain: ../build/demo/recording/camchain.yaml
+  lidar_imu: ../build/demo/recording/lidar_imu.yaml
+classes: ade20k
+source:
+  plugin: rosbag
+  path: ../build/demo/recording/recording.bag
+  topics: {lidar: /os_cloud_node/points, imu: /imu/data, cameras: [/cam0/image_raw/compressed]}
+odometry:
+  plugin: lio
+masks: {plugin: onnx_segmenter, model: ../models/sim_hall_segmenter.onnx, class_ids: [0, 3, 5, 8, 38, 42, 69]}
+filters:
+  - {plugin: mask_erosion}
+  - {plugin: boundary_distance}
+  - {plugin: depth_discontinuity}
+transfer:
+  plugin: direct_projection
+  write_labelled: true
+integrator:
+  plugin: semantic_tsdf
+  voxel_size: 0.1
+uncertainty:
+  plugin: uncertainty
+mesher:
+  plugin: marching_cubes
