@@ -37,6 +37,16 @@ const char* kBenchUsage =
     "  --scans N            scans (default 60)\n"
     "  --threads N          threads for both stages, 0 = all cores (default 0)\n"
     "  --set KEY=VALUE      a marching_cubes parameter (repeatable)\n"
+    "  --json FILE          also write the results as JSON\n"
+    "\n"
+    "usage: semesh bench uncertainty [options]\n"
+    "  integrates simulator scans and runs the uncertainty stage after each one: its ms per\n"
+    "  scan (median, p95, mean) and its total time as a share of the integration's\n"
+    "  --beams N            LiDAR beams (default 32)\n"
+    "  --voxel S            voxel size in metres (default 0.1)\n"
+    "  --scans N            scans (default 100)\n"
+    "  --threads N          threads for both stages, 0 = all cores (default 0)\n"
+    "  --set KEY=VALUE      an uncertainty parameter (repeatable)\n"
     "  --json FILE          also write the results as JSON\n";
 
 struct IntegrateRow {
@@ -229,6 +239,80 @@ int benchMesh(const Args& args) {
   return kOk;
 }
 
+int benchUncertainty(const Args& args) {
+  int beams = 32, scans = 100, threads = 0;
+  double voxel = 0.1;
+  std::vector<std::string> extra;
+  std::string json_path;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
+      return args[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      std::fputs(kBenchUsage, stdout);
+      return kOk;
+    } else if (a == "--beams") beams = std::stoi(value());
+    else if (a == "--voxel") voxel = std::stod(value());
+    else if (a == "--scans") scans = std::stoi(value());
+    else if (a == "--threads") threads = std::stoi(value());
+    else if (a == "--set") extra.push_back(value());
+    else if (a == "--json") json_path = value();
+    else throw std::invalid_argument("semesh bench uncertainty: unknown option '" + a + "'\n" + kBenchUsage);
+  }
+  if (scans < 1) throw std::invalid_argument("--scans must be >= 1");
+  const Calibration calibration;
+  const ClassTable classes = ClassTable::ade20k();
+  const std::vector<BenchScan> data = simulateBenchScans(beams, 1024, scans, 7);
+  auto integrator_stage = makeBenchStage(StageKind::Integrator, "semantic_tsdf",
+                                         {"voxel_size=" + std::to_string(voxel), "threads=" + std::to_string(threads)}, calibration, classes);
+  std::vector<std::string> set = {"threads=" + std::to_string(threads)};
+  set.insert(set.end(), extra.begin(), extra.end());
+  auto uncertainty_stage = makeBenchStage(StageKind::Uncertainty, "uncertainty", set, calibration, classes);
+  auto* integrator = dynamic_cast<Integrator*>(integrator_stage.get());
+  auto* uncertainty = dynamic_cast<Uncertainty*>(uncertainty_stage.get());
+  RunReport report;
+  integrator->start(report);
+  uncertainty->start(report);
+  SemanticMap map(integrator->voxelSize());
+  std::vector<double> integrate_s, uncertainty_s;
+  for (const BenchScan& s : data) {
+    BlockIndexSet changed;
+    auto t0 = std::chrono::steady_clock::now();
+    integrator->integrate(s.points, s.T_W_L, map, changed);
+    integrate_s.push_back(secondsSince(t0));
+    t0 = std::chrono::steady_clock::now();
+    uncertainty->observe(s.points, s.T_W_L);
+    uncertainty->update(map, changed);
+    uncertainty_s.push_back(secondsSince(t0));
+  }
+  auto t0 = std::chrono::steady_clock::now();
+  uncertainty->finish();  // scores the last scans' hits and counts the categories
+  const double finish_s = secondsSince(t0);
+  double sum_i = 0, sum_u = 0;
+  for (double x : integrate_s) sum_i += x;
+  for (double x : uncertainty_s) sum_u += x;
+  const TimingStats ti = timingStats(integrate_s), tu = timingStats(uncertainty_s);
+  std::printf("%d scans of %d beams at %.3f m; map %zu blocks\n", scans, beams, voxel, map.blockCount());
+  std::printf("integration per scan: median %.2f ms, p95 %.2f ms, mean %.2f ms\n", ti.median_ms, ti.p95_ms, ti.mean_ms);
+  std::printf("uncertainty per scan: median %.2f ms, p95 %.2f ms, mean %.2f ms; %.1f %% of the integration time (sums over scans)\n",
+              tu.median_ms, tu.p95_ms, tu.mean_ms, 100 * sum_u / sum_i);
+  std::printf("of which folding points into statistics %.2f ms per scan, scoring voxels %.2f ms per scan (every update_every scans)\n",
+              1e3 * report.stageTime("uncertainty.fold_points") / scans, 1e3 * report.stageTime("uncertainty.score_voxels") / scans);
+  std::printf("voxel scorings: %.0f per scan; end of run (last scores + breakdown): %.1f ms\n",
+              static_cast<double>(report.counter("uncertainty.voxel_updates")) / scans, 1e3 * finish_s);
+  std::printf("peak RSS: %.1f MiB\n", static_cast<double>(peakRssBytes()) / (1024.0 * 1024.0));
+  if (!json_path.empty()) {
+    const nlohmann::json j = {{"beams", beams}, {"voxel_size", voxel}, {"scans", scans}, {"integrate_median_ms", ti.median_ms},
+                              {"integrate_mean_ms", ti.mean_ms}, {"uncertainty_median_ms", tu.median_ms}, {"uncertainty_p95_ms", tu.p95_ms},
+                              {"uncertainty_mean_ms", tu.mean_ms}, {"uncertainty_over_integration", sum_u / sum_i},
+                              {"finish_ms", 1e3 * finish_s}};
+    std::ofstream(json_path) << j.dump(2) << "\n";
+  }
+  return kOk;
+}
+
 }  // namespace
 
 int cmdBench(const Args& args) {
@@ -239,6 +323,7 @@ int cmdBench(const Args& args) {
   const Args rest(args.begin() + 1, args.end());
   if (args[0] == "integrate") return benchIntegrate(rest);
   if (args[0] == "mesh") return benchMesh(rest);
+  if (args[0] == "uncertainty") return benchUncertainty(rest);
   std::fprintf(stderr, "semesh bench: unknown benchmark '%s'\n\n%s", args[0].c_str(), kBenchUsage);
   return kUsage;
 }

@@ -71,6 +71,37 @@ inline void accumulateShifted(const PointStats& s, const Eigen::Vector3d& offset
   outer += S + sq * offset.transpose() + offset * sq.transpose() + s.n * offset * offset.transpose();
 }
 
+/// The point sums of a voxel and its 6-neighbours relative to the voxel's centre, added a
+/// voxel at a time: accumulateShifted for offsets along one axis, without the 3x3
+/// products (only the axis's row and column of the outer products change).
+struct NeighbourhoodSums {
+  double n = 0;
+  std::array<double, 3> sum{};
+  std::array<double, 6> outer{};  ///< xx xy xz yy yz zz
+
+  void add(const PointStats& s) {
+    n += s.n;
+    for (int k = 0; k < 3; ++k) sum[static_cast<std::size_t>(k)] += s.sum[k];
+    for (int k = 0; k < 6; ++k) outer[static_cast<std::size_t>(k)] += s.outer[static_cast<std::size_t>(k)];
+  }
+  /// `s` is relative to a centre `d` along `axis` from this voxel's (d = +-voxel size):
+  /// q' = q + d e_axis, so sum' = sum + n d e_axis and outer' gains d (sum e^T + e sum^T) + n d^2 e e^T.
+  void addShifted(const PointStats& s, int axis, double d) {
+    static constexpr int kIndex[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
+    add(s);
+    const auto a = static_cast<std::size_t>(axis);
+    for (int j = 0; j < 3; ++j) outer[static_cast<std::size_t>(kIndex[axis][j])] += d * s.sum[j];
+    outer[static_cast<std::size_t>(kIndex[axis][axis])] += d * s.sum[axis] + s.n * d * d;  // the diagonal gets 2 d sum_a
+    sum[a] += s.n * d;
+  }
+  Eigen::Vector3d sumVector() const { return {sum[0], sum[1], sum[2]}; }
+  Eigen::Matrix3d outerMatrix() const {
+    Eigen::Matrix3d m;
+    m << outer[0], outer[1], outer[2], outer[1], outer[3], outer[4], outer[2], outer[4], outer[5];
+    return m;
+  }
+};
+
 /// e_curv = lambda_min(C) / tr(C) of the covariance of n points with these sums (0 for
 /// fewer than 3 points or no spread). Its maximum, for isotropic points, is 1/3.
 inline double curvatureRatio(double n, const Eigen::Vector3d& sum, const Eigen::Matrix3d& outer) {
@@ -91,6 +122,15 @@ inline double curvatureRatio(double n, const Eigen::Vector3d& sum, const Eigen::
   return std::clamp(lambda_min / tr, 0.0, 1.0);
 }
 
+/// acos(x) for x in [0, 1] by Abramowitz & Stegun 4.4.46 (within 5e-8 rad; the leading
+/// coefficient set to pi/2 so that 0 and 1 are exact): the library acos was a tenth of
+/// the scoring time, six calls per voxel.
+inline double acosUnit(double x) {
+  const double p = -0.0012624911;
+  const double poly = M_PI / 2 + x * (-0.2145988016 + x * (0.0889789874 + x * (-0.0501743046 + x * (0.0308918810 + x * (-0.0170881256 + x * (0.0066700901 + x * p))))));
+  return std::sqrt(1.0 - x) * poly;
+}
+
 /// e_nchg: mean over the neighbours' unit normals of min(1, angle / (pi/2)), the angle
 /// between unoriented normals (|dot|). 0 without neighbours.
 template <typename It>
@@ -100,7 +140,7 @@ double normalChange(const Eigen::Vector3d& n, It begin, It end) {
   for (It it = begin; it != end; ++it) {
     const Eigen::Vector3d& u = *it;
     const double c = std::clamp(std::abs(n.dot(u)), 0.0, 1.0);
-    sum += std::min(1.0, std::acos(c) / (M_PI / 2));
+    sum += std::min(1.0, acosUnit(c) / (M_PI / 2));
     ++count;
   }
   return count ? sum / count : 0.0;

@@ -4,10 +4,11 @@
 // Scores are updated for the voxels this scan's points fell in (the surface the scan
 // saw): each gets the evidence of eqs. e_conc, e_neigh, e_grad, e_curv, e_nchg (see
 // evidence.hpp) and one EMA step. The points themselves are kept only as per-voxel
-// sufficient statistics (count, sum, sum of outer products) for e_curv, in a table of
-// the voxels points fell in (voxel_stats_table.hpp).
+// sufficient statistics (count, sum, sum of outer products) for e_curv, in dense
+// per-block arrays for the blocks points fell in (block_stats.hpp).
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <unordered_map>
 
@@ -16,7 +17,7 @@
 #include <tbb/task_arena.h>
 
 #include "evidence.hpp"
-#include "voxel_stats_table.hpp"
+#include "block_stats.hpp"
 #include "semesh/log.hpp"
 #include "semesh/plugin.hpp"
 
@@ -25,19 +26,23 @@ namespace {
 using namespace semesh;
 using namespace semesh::unc;
 
-struct BlockHash {
-  std::size_t operator()(const BlockIndex& b) const noexcept { return BlockIndexHash{}(b); }
+/// The offsets within L1 distance 2 of a voxel, with the 6-neighbours' index in the
+/// {+x, -x, +y, -y, +z, -z} order (-1 for the others).
+struct StencilOffset {
+  int dx, dy, dz, six;
 };
-
-/// Which voxels of a block points fell in since the last scoring.
-struct HitMask {
-  std::array<std::uint64_t, SemanticMap::Block::kVoxels / 64> bits{};
-  bool any() const {
-    for (std::uint64_t w : bits)
-      if (w) return true;
-    return false;
-  }
-};
+const std::vector<StencilOffset> kStencil = [] {
+  std::vector<StencilOffset> out;
+  for (int dz = -2; dz <= 2; ++dz)
+    for (int dy = -2; dy <= 2; ++dy)
+      for (int dx = -2; dx <= 2; ++dx) {
+        if (std::abs(dx) + std::abs(dy) + std::abs(dz) > 2) continue;
+        int six = -1;
+        if (std::abs(dx) + std::abs(dy) + std::abs(dz) == 1) six = dx ? (dx > 0 ? 0 : 1) : dy ? (dy > 0 ? 2 : 3) : (dz > 0 ? 4 : 5);
+        out.push_back({dx, dy, dz, six});
+      }
+  return out;
+}();
 
 class UncertaintyStage : public Uncertainty {
  public:
@@ -78,42 +83,90 @@ class UncertaintyStage : public Uncertainty {
   void update(SemanticMap& map, const BlockIndexSet& /*changed*/) override {
     map_ = &map;
     const double vs = map.voxelSize();
-    accumulate(map);
+    {
+      std::optional<StageTimer> timer;
+      if (report_) timer.emplace(*report_, "uncertainty.fold_points");
+      accumulate(map);
+    }
     if (++scans_since_update_ < update_every_) return;  // hits accumulate until then
     scans_since_update_ = 0;
+    std::optional<StageTimer> timer;
+    if (report_) timer.emplace(*report_, "uncertainty.score_voxels");
     scoreHitVoxels(map, vs);
   }
 
  private:
   /// The scan's points into the per-voxel statistics; marks the voxels they hit.
+  /// Consecutive returns seldom share a voxel, so folding them in scan order missed the
+  /// cache on every point. The points are bucketed by block first (a counting sort keyed
+  /// by a small per-scan block table), then each block's points are folded while its
+  /// statistics are hot, blocks in parallel (a block's statistics belong to one bucket).
   void accumulate(const SemanticMap& map) {
-    HitMask* current = nullptr;
+    const std::size_t n = points_W_.size();
+    voxel_of_.resize(n);
+    bucket_of_.resize(n);
+    scan_blocks_.clear();
+    bucket_stats_.clear();
+    bucket_start_.assign(1, 0);
+    // Voxel of every point, in parallel; then one serial pass for the buckets, which
+    // looks a block up only where it differs from the previous point's.
+    arena_->execute([&] {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
+        for (std::size_t k = r.begin(); k != r.end(); ++k) voxel_of_[k] = map.voxelIndexOf(points_W_[k].cast<double>());
+      });
+    });
+    std::uint32_t current = 0;
     BlockIndex current_index(INT32_MIN, INT32_MIN, INT32_MIN);
-    PointStats* last_stats = nullptr;
-    VoxelIndex last_voxel(INT32_MIN, INT32_MIN, INT32_MIN);
-    for (const Eigen::Vector3f& p : points_W_) {
-      const VoxelIndex v = map.voxelIndexOf(p.cast<double>());
-      // Neighbouring returns of a ring often share a voxel: skip the table lookup then.
-      // (The table only grows between scans' lookups of one voxel, never within a run of
-      // one voxel, so the pointer stays valid until the next lookup.)
-      if (v != last_voxel || !last_stats) {
-        last_stats = &stats_.at(v);
-        last_voxel = v;
-      }
-      PointStats& s = *last_stats;
-      s.add(p - map.voxelCenter(v).cast<float>());
-      if (s.n > max_points_) s.halve();
-      const BlockIndex b = SemanticMap::blockOf(v);
-      if (b != current_index) {
-        auto& slot = hits_[b];
-        if (!slot.any()) hit_blocks_.push_back(b);
-        current = &slot;
+    for (std::size_t k = 0; k < n; ++k) {
+      const BlockIndex b = SemanticMap::blockOf(voxel_of_[k]);
+      if (b != current_index || bucket_stats_.empty()) {
+        bool fresh = false;
+        current = scan_blocks_.findOrAdd(b, static_cast<std::uint32_t>(bucket_stats_.size()), fresh);
+        if (fresh) {
+          BlockStatsTable::Entry& entry = stats_.at(b);
+          if (!entry.listed) {
+            entry.listed = true;
+            hit_blocks_.push_back(b);
+          }
+          bucket_stats_.push_back(entry.stats);
+          bucket_start_.push_back(0);
+        }
         current_index = b;
       }
-      const Eigen::Vector3i l = SemanticMap::localOf(v);
-      const int i = l.x() + 8 * (l.y() + 8 * l.z());
-      current->bits[static_cast<std::size_t>(i / 64)] |= 1ull << (i % 64);
+      bucket_of_[k] = current;
+      ++bucket_start_[current + 1];
     }
+    for (std::size_t b = 1; b < bucket_start_.size(); ++b) bucket_start_[b] += bucket_start_[b - 1];
+    order_.resize(n);
+    std::vector<std::uint32_t> fill(bucket_start_.begin(), bucket_start_.end() - 1);
+    for (std::size_t k = 0; k < n; ++k) order_[fill[bucket_of_[k]]++] = static_cast<std::uint32_t>(k);
+
+    arena_->execute([&] {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, bucket_stats_.size(), 16), [&](const auto& r) {
+        for (std::size_t b = r.begin(); b != r.end(); ++b) {
+          BlockStats& stats = *bucket_stats_[b];
+          const std::uint32_t first = bucket_start_[b], last = bucket_start_[b + 1];
+          auto local = [&](std::uint32_t j) {
+            const Eigen::Vector3i l = SemanticMap::localOf(voxel_of_[order_[j]]);
+            return l.x() + 8 * (l.y() + 8 * l.z());
+          };
+          // Each new voxel's statistics are a cache miss; ask for them a few points early
+          // so that the misses overlap instead of queueing.
+          constexpr std::uint32_t kAhead = 6;
+          for (std::uint32_t j = first; j < std::min(last, first + kAhead); ++j) __builtin_prefetch(&stats.voxels[static_cast<std::size_t>(local(j))]);
+          for (std::uint32_t j = first; j < last; ++j) {
+            if (j + kAhead < last) __builtin_prefetch(&stats.voxels[static_cast<std::size_t>(local(j + kAhead))]);
+            const std::uint32_t k = order_[j];
+            const VoxelIndex& v = voxel_of_[k];
+            const int i = local(j);
+            PointStats& ps = stats.voxels[static_cast<std::size_t>(i)];
+            ps.add(points_W_[k] - map.voxelCenter(v).cast<float>());
+            if (ps.n > max_points_) ps.halve();
+            stats.markHit(i);
+          }
+        }
+      });
+    });
   }
 
   /// Evidence and one EMA step for every voxel hit since the last scoring, blocks in
@@ -164,11 +217,22 @@ class UncertaintyStage : public Uncertainty {
 
  private:
   std::int64_t updateBlock(SemanticMap& map, const BlockIndex& index, double vs) {
-    HitMask& hits = hits_.at(index);
+    BlockStatsTable::Entry& entry = *stats_.find(index);
+    BlockStats& hits = *entry.stats;
     SemanticMap::Block* blocks[27];
-    for (int s = 0; s < 27; ++s) blocks[s] = map.find(index + BlockIndex(s % 3 - 1, s / 3 % 3 - 1, s / 9 - 1));
+    const BlockStats* stats[27];
+    for (int s = 0; s < 27; ++s) {
+      const BlockIndex n = index + BlockIndex(s % 3 - 1, s / 3 % 3 - 1, s / 9 - 1);
+      blocks[s] = map.find(n);
+      const BlockStatsTable::Entry* e = stats_.find(n);
+      stats[s] = e ? e->stats : nullptr;
+    }
+    const auto done = [&] {
+      hits.hit_bits.fill(0);
+      entry.listed = false;
+    };
     if (!blocks[13]) {
-      hits.bits.fill(0);
+      done();
       return 0;
     }
     // Coordinates relative to the 3x3x3 neighbourhood's corner: 0..23.
@@ -176,27 +240,54 @@ class UncertaintyStage : public Uncertainty {
       const SemanticMap::Block* b = blocks[(x >> 3) + 3 * ((y >> 3) + 3 * (z >> 3))];
       return b ? &b->voxels[static_cast<std::size_t>((x & 7) + 8 * ((y & 7) + 8 * (z & 7)))] : nullptr;
     };
+    auto pointStats = [&](int x, int y, int z) -> const PointStats* {
+      const BlockStats* b = stats[(x >> 3) + 3 * ((y >> 3) + 3 * (z >> 3))];
+      if (!b) return nullptr;
+      const PointStats& ps = b->voxels[static_cast<std::size_t>((x & 7) + 8 * ((y & 7) + 8 * (z & 7)))];
+      return ps.n > 0 ? &ps : nullptr;
+    };
     const int six[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
     const double band = kappa_ * vs;
-    const Eigen::Vector3i origin = (index.array() - 1).matrix() * 8;
     std::int64_t updated = 0;
     // The signed distances within L1 distance 2 of the voxel: all its and its
-    // 6-neighbours' central differences need. NaN = unobserved.
+    // 6-neighbours' central differences need (25 of the 5x5x5; the others are never
+    // read). NaN = unobserved. The 6-neighbours' labels come from the same reads.
     float stencil[5][5][5];
-    for (int i = 0; i < SemanticMap::Block::kVoxels; ++i) {
-      if (!((hits.bits[static_cast<std::size_t>(i / 64)] >> (i % 64)) & 1u)) continue;
+    std::array<std::uint16_t, 6> labels;
+    // The map's voxels and the statistics around a hit voxel are usually not in cache
+    // (each is scored once every update_every scans): while one voxel is scored, the
+    // neighbourhood of the next hit voxel is fetched, so that the misses overlap with work.
+    auto nextHit = [&](int from) {
+      for (int j = from; j < SemanticMap::Block::kVoxels; ++j)
+        if (hits.hit(j)) return j;
+      return SemanticMap::Block::kVoxels;
+    };
+    auto prefetchAround = [&](int j) {
+      if (j >= SemanticMap::Block::kVoxels) return;
+      const int px = 8 + (j & 7), py = 8 + ((j >> 3) & 7), pz = 8 + (j >> 6);
+      for (const StencilOffset& o : kStencil) {
+        const int qx = px + o.dx, qy = py + o.dy, qz = pz + o.dz;
+        const int block = (qx >> 3) + 3 * ((qy >> 3) + 3 * (qz >> 3));
+        const auto local = static_cast<std::size_t>((qx & 7) + 8 * ((qy & 7) + 8 * (qz & 7)));
+        if (blocks[block]) __builtin_prefetch(&blocks[block]->voxels[local]);
+        if ((o.six >= 0 || (o.dx == 0 && o.dy == 0 && o.dz == 0)) && stats[block]) __builtin_prefetch(&stats[block]->voxels[local]);
+      }
+    };
+    int next = nextHit(0);
+    prefetchAround(next);
+    while (next < SemanticMap::Block::kVoxels) {
+      const int i = next;
+      next = nextHit(i + 1);
+      prefetchAround(next);
       const int x = 8 + (i & 7), y = 8 + ((i >> 3) & 7), z = 8 + (i >> 6);
       SemanticVoxel& v = blocks[13]->voxels[static_cast<std::size_t>(i)];
       if (!(v.weight > 0)) continue;
-      for (int dz = -2; dz <= 2; ++dz)
-        for (int dy = -2; dy <= 2; ++dy)
-          for (int dx = -2; dx <= 2; ++dx) {
-            float& out = stencil[dz + 2][dy + 2][dx + 2];
-            out = NAN;
-            if (std::abs(dx) + std::abs(dy) + std::abs(dz) > 2) continue;
-            const SemanticVoxel* u = voxel(x + dx, y + dy, z + dz);
-            if (u && u->weight > 0) out = u->sdf;
-          }
+      for (const StencilOffset& o : kStencil) {
+        const SemanticVoxel* u = voxel(x + o.dx, y + o.dy, z + o.dz);
+        const bool seen = u && u->weight > 0;
+        stencil[o.dz + 2][o.dy + 2][o.dx + 2] = seen ? u->sdf : NAN;
+        if (o.six >= 0) labels[static_cast<std::size_t>(o.six)] = seen ? u->label : kNoLabel;
+      }
       auto at = [&](int dx, int dy, int dz) { return stencil[dz + 2][dy + 2][dx + 2]; };
       // Central differences at offset o (|o|_1 <= 1), one-sided next to unobserved voxels.
       auto gradient = [&](int ox, int oy, int oz, Eigen::Vector3d& g) {
@@ -213,11 +304,6 @@ class UncertaintyStage : public Uncertainty {
         return true;
       };
       // Semantic evidence.
-      std::array<std::uint16_t, 6> labels;
-      for (int k = 0; k < 6; ++k) {
-        const SemanticVoxel* u = voxel(x + six[k][0], y + six[k][1], z + six[k][2]);
-        labels[static_cast<std::size_t>(k)] = u && u->weight > 0 ? u->label : kNoLabel;
-      }
       const double e_sem = semanticEvidence(labelDispersion(v), neighbourDisagreement(v.label, labels), w_);
       // Geometric evidence.
       Eigen::Vector3d g;
@@ -235,16 +321,12 @@ class UncertaintyStage : public Uncertainty {
         }
       }
       // The points in the voxel and its 6-neighbours.
-      double n = 0;
-      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-      Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
-      const Eigen::Vector3i gv = origin + Eigen::Vector3i(x, y, z);
-      if (const PointStats* ps = stats_.find(gv)) accumulateShifted(*ps, Eigen::Vector3d::Zero(), n, sum, outer);
-      for (const auto& o : six)
-        if (const PointStats* ps = stats_.find(gv + Eigen::Vector3i(o[0], o[1], o[2])))
-          accumulateShifted(*ps, Eigen::Vector3d(o[0], o[1], o[2]) * vs, n, sum, outer);
+      NeighbourhoodSums sums;
+      if (const PointStats* ps = pointStats(x, y, z)) sums.add(*ps);
+      for (int k = 0; k < 6; ++k)
+        if (const PointStats* ps = pointStats(x + six[k][0], y + six[k][1], z + six[k][2])) sums.addShifted(*ps, k / 2, k % 2 ? -vs : vs);
       const double gate = bandGate(std::abs(v.sdf), band, alpha_, soft_);
-      const double e_curv = gate * std::min(1.0, curvature_scale_ * curvatureRatio(n, sum, outer));
+      const double e_curv = gate * std::min(1.0, curvature_scale_ * curvatureRatio(sums.n, sums.sumVector(), sums.outerMatrix()));
       e_nchg *= gate;
       if (!soft_ && gate == 0) e_grad = 0;  // hard cut-off: no geometric evidence off the band
       const double e_geom = geometricEvidence(e_grad, e_curv, e_nchg, w_);
@@ -252,7 +334,7 @@ class UncertaintyStage : public Uncertainty {
       v.s_geom = toScore(ema(v.geometricScore(), e_geom, beta_));
       ++updated;
     }
-    hits.bits.fill(0);
+    done();
     return updated;
   }
 
@@ -267,8 +349,12 @@ class UncertaintyStage : public Uncertainty {
   int update_every_ = 1, scans_since_update_ = 0;
   std::unique_ptr<tbb::task_arena> arena_;
   std::vector<Eigen::Vector3f> points_W_;
-  VoxelStatsTable stats_;
-  std::unordered_map<BlockIndex, HitMask, BlockHash> hits_;
+  // Per-scan scratch of accumulate(), kept to reuse their memory.
+  std::vector<VoxelIndex> voxel_of_;
+  std::vector<std::uint32_t> bucket_of_, bucket_start_, order_;
+  std::vector<BlockStats*> bucket_stats_;
+  ScanBlockBuckets scan_blocks_;
+  BlockStatsTable stats_;
   std::vector<BlockIndex> hit_blocks_;
   SemanticMap* map_ = nullptr;
 };

@@ -54,6 +54,35 @@ TEST(UncertaintyEvidence, CurvatureOfPlanesLinesAndBlobs) {
   EXPECT_NEAR(curvatureRatio(n, sum, outer), 0.0, 1e-6);
 }
 
+TEST(UncertaintyEvidence, FastAcosAndAxisShiftedSumsMatchTheirReferences) {
+  double worst = 0;
+  for (int k = 0; k <= 100000; ++k) {
+    const double x = k / 100000.0;
+    worst = std::max(worst, std::abs(acosUnit(x) - std::acos(x)));
+  }
+  EXPECT_LT(worst, 5e-8);  // scores are kept to 1/65535
+  EXPECT_EQ(acosUnit(1.0), 0.0);
+  EXPECT_DOUBLE_EQ(acosUnit(0.0), M_PI / 2);
+  // A voxel's 6-neighbours' statistics shifted along their axis, against the general
+  // 3x3 shift, on arbitrary points.
+  PointStats s;
+  for (int i = 0; i < 17; ++i) s.add(Eigen::Vector3f(0.03f * std::sin(i * 1.7f), 0.04f * std::cos(i * 0.9f), 0.01f * i - 0.08f));
+  for (int axis = 0; axis < 3; ++axis)
+    for (double d : {0.1, -0.1}) {
+      NeighbourhoodSums fast;
+      fast.add(s);
+      fast.addShifted(s, axis, d);
+      double n = 0;
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+      accumulateShifted(s, Eigen::Vector3d::Zero(), n, sum, outer);
+      accumulateShifted(s, Eigen::Vector3d::Unit(axis) * d, n, sum, outer);
+      EXPECT_DOUBLE_EQ(fast.n, n);
+      EXPECT_LT((fast.sumVector() - sum).norm(), 1e-6) << axis << " " << d;
+      EXPECT_LT((fast.outerMatrix() - outer).norm(), 1e-6) << axis << " " << d;
+    }
+}
+
 TEST(UncertaintyEvidence, NormalChangeGradientGatingAndEma) {
   const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
   EXPECT_NEAR(normalChange(z, std::vector<Eigen::Vector3d>{z, -z, z}), 0.0, 1e-9);  // unoriented

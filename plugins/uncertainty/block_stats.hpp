@@ -1,0 +1,139 @@
+#pragma once
+// Point statistics kept per map block: one dense array of per-voxel sums for each block
+// points fell in, found once per run of points in the same block (consecutive returns
+// mostly are) and read for a whole block's neighbourhood at scoring time. A table keyed
+// by voxel had one cache miss per point and seven per scored voxel.
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "evidence.hpp"
+
+namespace semesh::unc {
+
+/// The statistics of one block's voxels and which of them points fell in since the last
+/// scoring.
+struct BlockStats {
+  static constexpr int kVoxels = SemanticMap::Block::kVoxels;
+  std::array<PointStats, kVoxels> voxels{};
+  std::array<std::uint64_t, kVoxels / 64> hit_bits{};
+
+  void markHit(int i) { hit_bits[static_cast<std::size_t>(i / 64)] |= 1ull << (i % 64); }
+  bool hit(int i) const { return (hit_bits[static_cast<std::size_t>(i / 64)] >> (i % 64)) & 1u; }
+};
+
+inline std::uint64_t packBlockIndex(const BlockIndex& b) {
+  auto part = [](int c) { return static_cast<std::uint64_t>(static_cast<std::uint32_t>(c + (1 << 20)) & 0x1FFFFFu); };
+  return part(b.x()) | part(b.y()) << 21 | part(b.z()) << 42;
+}
+
+/// Block index -> statistics, open addressing with the entries inline: the table is a
+/// few hundred KB and stays in cache, where a node-based map missed on every lookup.
+class BlockStatsTable {
+ public:
+  struct Entry {
+    BlockStats* stats = nullptr;
+    bool listed = false;  ///< in the list of blocks to score
+  };
+  /// The block's entry, with empty statistics created when absent. Valid until the next at().
+  Entry& at(const BlockIndex& b) {
+    if ((size_ + 1) * 2 > slots_.size()) grow();
+    const std::uint64_t k = packBlockIndex(b);
+    std::size_t i = static_cast<std::size_t>(mixBits(k)) & mask_;
+    while (slots_[i].entry.stats && slots_[i].key != k) i = (i + 1) & mask_;
+    if (!slots_[i].entry.stats) {
+      owned_.push_back(std::make_unique<BlockStats>());
+      slots_[i] = Slot{k, Entry{owned_.back().get(), false}};
+      ++size_;
+    }
+    return slots_[i].entry;
+  }
+  /// The block's entry, or nullptr (safe from several threads while nothing is added).
+  Entry* find(const BlockIndex& b) {
+    if (slots_.empty()) return nullptr;
+    const std::uint64_t k = packBlockIndex(b);
+    for (std::size_t i = static_cast<std::size_t>(mixBits(k)) & mask_; slots_[i].entry.stats; i = (i + 1) & mask_)
+      if (slots_[i].key == k) return &slots_[i].entry;
+    return nullptr;
+  }
+  std::size_t size() const { return size_; }
+  std::size_t bytes() const { return owned_.size() * sizeof(BlockStats) + slots_.size() * sizeof(Slot); }
+
+ private:
+  struct Slot {
+    std::uint64_t key = 0;
+    Entry entry;
+  };
+  void grow() {
+    std::vector<Slot> old = std::move(slots_);
+    slots_.assign(old.empty() ? 8192 : old.size() * 2, Slot{});
+    mask_ = slots_.size() - 1;
+    for (const Slot& s : old)
+      if (s.entry.stats) {
+        std::size_t i = static_cast<std::size_t>(mixBits(s.key)) & mask_;
+        while (slots_[i].entry.stats) i = (i + 1) & mask_;
+        slots_[i] = s;
+      }
+  }
+  std::vector<Slot> slots_;
+  std::vector<std::unique_ptr<BlockStats>> owned_;
+  std::size_t mask_ = 0, size_ = 0;
+};
+
+/// Which bucket each block seen in the current scan has: an open-addressing table that
+/// is emptied in O(1) between scans (slots carry the scan's generation), because a
+/// node-based map cost more than the bucketing saved.
+class ScanBlockBuckets {
+ public:
+  /// Forgets every entry.
+  void clear() {
+    if (++generation_ == 0) {  // wrapped: really clear once every 2^32 scans
+      for (Slot& s : slots_) s.generation = 0;
+      generation_ = 1;
+    }
+    size_ = 0;
+  }
+  /// The bucket of block b; `fresh` tells whether it was just given `next_bucket`.
+  std::uint32_t findOrAdd(const BlockIndex& b, std::uint32_t next_bucket, bool& fresh) {
+    if ((size_ + 1) * 2 > slots_.size()) grow();
+    const std::uint64_t k = key(b);
+    std::size_t i = static_cast<std::size_t>(mixBits(k)) & mask_;
+    while (slots_[i].generation == generation_) {
+      if (slots_[i].key == k) {
+        fresh = false;
+        return slots_[i].bucket;
+      }
+      i = (i + 1) & mask_;
+    }
+    slots_[i] = Slot{k, next_bucket, generation_};
+    ++size_;
+    fresh = true;
+    return next_bucket;
+  }
+
+ private:
+  struct Slot {
+    std::uint64_t key = 0;
+    std::uint32_t bucket = 0, generation = 0;
+  };
+  static std::uint64_t key(const BlockIndex& b) { return packBlockIndex(b); }
+  void grow() {
+    std::vector<Slot> old = std::move(slots_);
+    slots_.assign(old.empty() ? 4096 : old.size() * 2, Slot{});
+    mask_ = slots_.size() - 1;
+    size_ = 0;
+    for (const Slot& s : old)
+      if (s.generation == generation_) {
+        std::size_t i = static_cast<std::size_t>(mixBits(s.key)) & mask_;
+        while (slots_[i].generation == generation_) i = (i + 1) & mask_;
+        slots_[i] = s;
+        ++size_;
+      }
+  }
+  std::vector<Slot> slots_;
+  std::size_t mask_ = 0, size_ = 0;
+  std::uint32_t generation_ = 1;
+};
+
+}  // namespace semesh::unc
