@@ -9,3 +9,17 @@ target_link_libraries(bench_segmenter PRIVATE semesh semesh_sim benchmark::bench
 target_compile_definitions(bench_segmenter PRIVATE SEMESH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(bench_segmenter semesh_plugin_onnx_segmenter)
 semesh_set_warnings(bench_segmenter)
+
+# semesh's integrator against Open3D's VoxelBlockGrid on the same scans, when Debian's
+# libopen3d-dev is installed (scripts/deps.sh installs it; a build without it skips this).
+find_package(Open3D QUIET)
+if(Open3D_FOUND)
+  add_executable(bench_open3d_tsdf bench_open3d_tsdf.cpp ${CMAKE_SOURCE_DIR}/framework/cli/bench_support.cpp)
+  target_include_directories(bench_open3d_tsdf PRIVATE ${CMAKE_SOURCE_DIR}/framework/cli)
+  target_link_libraries(bench_open3d_tsdf PRIVATE semesh semesh_sim Open3D::Open3D yaml-cpp)
+  add_dependencies(bench_open3d_tsdf semesh_plugin_semantic_tsdf)
+  semesh_set_warnings(bench_open3d_tsdf)
+  message(STATUS "Open3D ${Open3D_VERSION} found: building bench_open3d_tsdf")
+else()
+  message(STATUS "Open3D not found: bench_open3d_tsdf (the Open3D comparison) is not built")
+endif()

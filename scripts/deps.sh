@@ -17,7 +17,7 @@ packages=(
   libeigen3-dev libboost-dev libboost-filesystem-dev libyaml-cpp-dev nlohmann-json3-dev
   libtbb-dev libopencv-dev libpcl-dev libvtk9-dev libembree-dev
   librosbag-storage-dev libsensor-msgs-dev libstd-msgs-dev
-  libmeshoptimizer-dev
+  libmeshoptimizer-dev libopen3d-dev
   xvfb libgl1-mesa-dri
   clang libclang-rt-14-dev
   libgtest-dev libgmock-dev libbenchmark-dev

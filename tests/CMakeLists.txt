@@ -114,3 +114,10 @@ add_dependencies(test_view semesh_cli semesh_plugin_vtk_viewer semesh_plugin_ros
 # Fuzz targets replayed on their seed corpus and on the findings kept in tests/fuzz_regressions.
 semesh_add_test(test_fuzz_regressions fuzz/test_fuzz_regressions.cpp LIBS semesh_fuzz_seeds)
 add_dependencies(test_fuzz_regressions semesh_plugin_coco_panoptic)
+
+# semesh's integrator and Open3D's VoxelBlockGrid on the same scans: their surfaces agree
+# (only where libopen3d-dev was found; the benchmark's --check).
+if(TARGET bench_open3d_tsdf)
+  add_test(NAME open3d_tsdf_agrees COMMAND bench_open3d_tsdf --beams 32 --scans 10 --check)
+  set_tests_properties(open3d_tsdf_agrees PROPERTIES TIMEOUT 600)
+endif()
