@@ -27,6 +27,7 @@ const char* kBenchUsage =
     "  --scans N            scans per configuration (default 30)\n"
     "  --threads N          integrator threads, 0 = all cores (default 0)\n"
     "  --set KEY=VALUE      any other semantic_tsdf parameter (repeatable)\n"
+    "  --phases             also print the mean time of each phase of the integration\n"
     "  --json FILE          also write the results as JSON\n"
     "\n"
     "usage: semesh bench mesh [options]\n"
@@ -64,6 +65,7 @@ int benchIntegrate(const Args& args) {
   std::vector<std::string> beams = {"32", "64"}, voxels = {"0.05", "0.1"}, strategies = {"simple", "merged", "fast"},
                            semantics = {"on", "off"}, extra;
   int columns = 1024, scans = 30, threads = 0;
+  bool phases = false;
   std::string json_path;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -83,6 +85,7 @@ int benchIntegrate(const Args& args) {
     else if (a == "--threads") threads = std::stoi(value());
     else if (a == "--set") extra.push_back(value());
     else if (a == "--json") json_path = value();
+    else if (a == "--phases") phases = true;
     else throw std::invalid_argument("semesh bench integrate: unknown option '" + a + "'\n" + kBenchUsage);
   }
   if (scans < 1 || columns < 16) throw std::invalid_argument("--scans must be >= 1 and --columns >= 16");
@@ -130,6 +133,12 @@ int benchIntegrate(const Args& args) {
           std::printf("%5d %6.3f %4s %7s %9.2f %9.2f %11.2f %9.2f %8zu %8.1f %9.1f\n", row.beams, row.voxel, sem.c_str(),
                       strategy.c_str(), row.t.median_ms, row.t.p95_ms, points / (row.t.median_ms * 1e3), row.updates_per_point,
                       row.blocks, row.map_mib, row.peak_rss_mib);
+          if (phases) {
+            std::printf("      phases, mean ms per scan:");
+            for (const auto& [name, total] : report.stageTimes())
+              if (name.rfind("integrator.", 0) == 0) std::printf(" %s %.2f", name.c_str() + 11, 1e3 * total / static_cast<double>(data.size()));
+            std::printf("\n");
+          }
           std::fflush(stdout);
           rows.push_back(row);
         }

@@ -12,6 +12,7 @@
 //   6. colour by colour, hit blocks in parallel: cast bands, fuse label votes;
 //   7. bookkeeping: changed blocks, unused new blocks freed, instance merges, carving.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <set>
@@ -38,6 +39,22 @@ enum class Strategy { Simple, Merged, Fast };
 
 struct BlockHash {
   std::size_t operator()(const BlockIndex& b) const noexcept { return BlockIndexHash{}(b); }
+};
+
+/// Times consecutive phases into the run report (nothing without a report).
+class PhaseClock {
+ public:
+  explicit PhaseClock(RunReport* report) : report_(report), last_(std::chrono::steady_clock::now()) {}
+  void lap(const char* phase) {
+    if (!report_) return;
+    const auto now = std::chrono::steady_clock::now();
+    report_->addStageTime(phase, std::chrono::duration<double>(now - last_).count());
+    last_ = now;
+  }
+
+ private:
+  RunReport* report_;
+  std::chrono::steady_clock::time_point last_;
 };
 
 class SemanticTsdf : public Integrator {
@@ -118,21 +135,31 @@ class SemanticTsdf : public Integrator {
  private:
   void integrateScan(const LabelledCloud& pts, const Eigen::Isometry3d& T_W_L, SemanticMap& map, BlockIndexSet& changed) {
     origin_ = T_W_L.translation();
+    // Each phase's time goes to report.json (stage_seconds "integrator.<phase>").
+    PhaseClock clock(report_);
     prepare(pts, T_W_L, map);
+    clock.lap("integrator.prepare");
     partition_.build(prepared_);
     for (HitBlockGroup& g : partition_.groups) g.nb.blocks[13] = map.find(g.index);
+    clock.lap("integrator.partition");
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, partition_.groups.size(), 8), [&](const auto& range) {
       for (std::size_t gi = range.begin(); gi != range.end(); ++gi) planGroup(partition_.groups[gi]);
     });
+    clock.lap("integrator.plan");
     if (semantics_) assignInstances();
+    clock.lap("integrator.instances");
     std::vector<Pending> pending = allocateBlocks(map);
+    clock.lap("integrator.allocate");
     for (const auto& colour : partition_.by_colour)
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, colour.size(), 1), [&](const auto& range) {
         for (std::size_t k = range.begin(); k != range.end(); ++k) castGroup(partition_.groups[colour[k]]);
       });
+    clock.lap("integrator.cast");
     finishScan(map, changed, pending);
     applyMerges(map, changed);
+    clock.lap("integrator.finish");
     if (carving_) carve(map, changed);
+    clock.lap("integrator.carve");
   }
 
   // Phase 1: every input point, in parallel, into prepared_ (same index).
