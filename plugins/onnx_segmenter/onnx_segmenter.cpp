@@ -98,7 +98,12 @@ class OnnxSegmenter : public MaskSource {
 
     // Run once on a blank input: the output shapes must fit the declared decoding and the
     // declared classes now, not on the first frame of a long recording.
-    const std::vector<cv::Mat> out = model_.runOnBlank();
+    std::vector<cv::Mat> out;
+    try {
+      out = model_.runOnBlank();
+    } catch (const DataError& e) {
+      throw p.error("model", e.what());  // a graph OpenCV read but cannot run (a damaged file)
+    }
     const int declared = static_cast<int>(options_.channel_class.size());
     if (const std::string why = checkClassOutput(out[0], kind_, declared); !why.empty()) {
       const bool count = kind_ != ScoreKind::ClassMap && out[0].dims == 4 && out[0].size[1] != declared;

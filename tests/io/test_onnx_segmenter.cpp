@@ -3,6 +3,7 @@
 // error, and the shipped stand-in model on a hall it never saw in training.
 #include <cstdio>
 #include <map>
+#include <random>
 #include <set>
 
 #include <gtest/gtest.h>
@@ -193,6 +194,38 @@ TEST(OnnxSegmenter, BadModelsAndDeclarationsFailAtStartUp) {
   EXPECT_TRUE(has(e, "std") && has(e, "positive")) << e;
   e = startupError("{model: " + kModels + "dominant_colour.onnx, " + base + ", mean: [0, 0]}");
   EXPECT_TRUE(has(e, "mean")) << e;
+}
+
+TEST(OnnxSegmenter, DamagedModelFilesFailWithAnErrorNotACrash) {
+  // Seeded damage to the shipped model: bytes overwritten, the file cut, a chunk removed.
+  // Each either still loads or fails with a semesh error naming the file.
+  const std::string model = std::string(SEMESH_SOURCE_DIR) + "/models/sim_hall_segmenter.onnx";
+  const std::string original = readFile(model);
+  ASSERT_GT(original.size(), 1000u);
+  TempDir d;
+  std::mt19937 rng(20261213);
+  int loaded = 0, refused = 0;
+  for (int k = 0; k < 60; ++k) {
+    std::string bytes = original;
+    auto pick = [&](std::size_t n) { return static_cast<std::size_t>(rng() % n); };
+    if (k % 3 == 0)
+      for (int f = 0; f < 1 + static_cast<int>(pick(16)); ++f) bytes[pick(bytes.size())] = static_cast<char>(rng() & 0xFF);
+    else if (k % 3 == 1)
+      bytes.resize(1 + pick(bytes.size() - 1));
+    else
+      bytes.erase(pick(bytes.size() - 1), 1 + pick(2000));
+    const std::string file = d.file("damaged" + std::to_string(k) + ".onnx");
+    writeFile(file, bytes);
+    try {
+      makeStage<MaskSource>(StageKind::MaskSource, "onnx_segmenter", "{model: " + file + ", class_ids: [0, 3, 5, 8, 38, 42, 69]}");
+      ++loaded;
+    } catch (const Error& e) {
+      ++refused;
+      EXPECT_NE(std::string(e.what()).find(file), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(loaded + refused, 60);
+  EXPECT_GT(refused, 30);
 }
 
 TEST(OnnxSegmenter, ShippedModelLabelsAHallItNeverSaw) {
