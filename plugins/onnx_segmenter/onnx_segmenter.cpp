@@ -69,57 +69,8 @@ class OnnxSegmenter : public MaskSource {
     options_.min_confidence = static_cast<float>(p.getDouble("min_confidence"));
     options_.min_segment_pixels = static_cast<int>(p.getInt("min_segment_pixels"));
     if (p.getInt("threads") > 0) cv::setNumThreads(static_cast<int>(p.getInt("threads")));
-
-    // Which outputs: the named ones, or the only one the graph has.
-    std::string class_output = p.getString("class_output");
-    const std::string instance_output = p.getString("instance_output");
-    if (class_output.empty()) {
-      std::vector<std::string> rest;
-      for (const auto& n : model_.outputNames())
-        if (n != instance_output) rest.push_back(n);
-      if (rest.size() != 1) {
-        std::string list;
-        for (const auto& n : model_.outputNames()) list += (list.empty() ? "" : ", ") + n;
-        throw p.error("class_output", "the model has several outputs (" + list + "): name the class output");
-      }
-      class_output = rest.front();
-    }
-    std::vector<std::string> outputs{class_output};
-    if (!instance_output.empty()) outputs.push_back(instance_output);
-    for (const auto& [name, key] : {std::pair{class_output, "class_output"}, std::pair{instance_output, "instance_output"}}) {
-      if (name.empty()) continue;
-      try {
-        model_.selectOutputs({name});
-      } catch (const ModelError& e) {
-        throw p.error(key, e.what());
-      }
-    }
-    model_.selectOutputs(outputs);
-
-    // Run once on a blank input: the output shapes must fit the declared decoding and the
-    // declared classes now, not on the first frame of a long recording.
-    std::vector<cv::Mat> out;
-    try {
-      out = model_.runOnBlank();
-    } catch (const DataError& e) {
-      throw p.error("model", e.what());  // a graph OpenCV read but cannot run (a damaged file)
-    }
-    const int declared = static_cast<int>(options_.channel_class.size());
-    if (const std::string why = checkClassOutput(out[0], kind_, declared); !why.empty()) {
-      const bool count = kind_ != ScoreKind::ClassMap && out[0].dims == 4 && out[0].size[1] != declared;
-      throw p.error(count ? "class_ids" : "output_decoding",
-                    model_.file() + ": output '" + class_output + "': " + why +
-                        (count ? (p.getIntList("class_ids").empty() ? " (the class table " + classes_.source() + " has " +
-                                                                          std::to_string(declared) + "; list the model's classes in class_ids)"
-                                                                    : " (class_ids lists " + std::to_string(declared) + ")")
-                               : ""));
-    }
-    output_size_ = spatialSize(out[0]);
-    if (out.size() > 1)
-      if (const std::string why = checkInstanceOutput(out[1], output_size_); !why.empty())
-        throw p.error("instance_output", model_.file() + ": output '" + instance_output + "': " + why);
-    logInfo("onnx_segmenter: " + model_.file() + " -> " + shapeText(out[0]) + " (" + std::to_string(declared) + " classes" +
-            (out.size() > 1 ? ", instance head" : ", instances from connected components") + ")");
+    const auto [class_output, instance_output] = selectOutputs(p);
+    checkOutputsOnBlank(p, class_output, instance_output);
   }
 
   std::shared_ptr<const PanopticMask> maskFor(const CameraFrame& frame) override {
@@ -169,11 +120,66 @@ class OnnxSegmenter : public MaskSource {
   }
 
  private:
+  /// The outputs to read: the named ones, or the only one the graph has; each name is
+  /// checked against the graph and reported at its own key.
+  std::pair<std::string, std::string> selectOutputs(const ParamSet& p) {
+    std::string class_output = p.getString("class_output");
+    const std::string instance_output = p.getString("instance_output");
+    if (class_output.empty()) {
+      std::vector<std::string> rest;
+      for (const auto& n : model_.outputNames())
+        if (n != instance_output) rest.push_back(n);
+      if (rest.size() != 1) {
+        std::string list;
+        for (const auto& n : model_.outputNames()) list += (list.empty() ? "" : ", ") + n;
+        throw p.error("class_output", "the model has several outputs (" + list + "): name the class output");
+      }
+      class_output = rest.front();
+    }
+    for (const auto& [name, key] : {std::pair{class_output, "class_output"}, std::pair{instance_output, "instance_output"}}) {
+      if (name.empty()) continue;
+      try {
+        model_.selectOutputs({name});
+      } catch (const ModelError& e) {
+        throw p.error(key, e.what());
+      }
+    }
+    std::vector<std::string> outputs{class_output};
+    if (!instance_output.empty()) outputs.push_back(instance_output);
+    model_.selectOutputs(outputs);
+    return {class_output, instance_output};
+  }
+
+  /// Runs the network once on a blank input: the output shapes must fit the declared
+  /// decoding and the declared classes now, not on the first frame of a long recording.
+  void checkOutputsOnBlank(const ParamSet& p, const std::string& class_output, const std::string& instance_output) {
+    std::vector<cv::Mat> out;
+    try {
+      out = model_.runOnBlank();
+    } catch (const DataError& e) {
+      throw p.error("model", e.what());  // a graph OpenCV read but cannot run (a damaged file)
+    }
+    const int declared = static_cast<int>(options_.channel_class.size());
+    if (const std::string why = checkClassOutput(out[0], kind_, declared); !why.empty()) {
+      const bool count = kind_ != ScoreKind::ClassMap && out[0].dims == 4 && out[0].size[1] != declared;
+      const std::string hint = !count ? ""
+                               : p.getIntList("class_ids").empty()
+                                   ? " (the class table " + classes_.source() + " has " + std::to_string(declared) +
+                                         "; list the model's classes in class_ids)"
+                                   : " (class_ids lists " + std::to_string(declared) + ")";
+      throw p.error(count ? "class_ids" : "output_decoding", model_.file() + ": output '" + class_output + "': " + why + hint);
+    }
+    if (out.size() > 1)
+      if (const std::string why = checkInstanceOutput(out[1], spatialSize(out[0])); !why.empty())
+        throw p.error("instance_output", model_.file() + ": output '" + instance_output + "': " + why);
+    logInfo("onnx_segmenter: " + model_.file() + " -> " + shapeText(out[0]) + " (" + std::to_string(declared) + " classes" +
+            (out.size() > 1 ? ", instance head" : ", instances from connected components") + ")");
+  }
+
   const ClassTable& classes_;
   SegmentationModel model_;
   ScoreKind kind_;
   PanopticOptions options_;
-  cv::Size output_size_;
   double inference_s_ = 0, decoding_s_ = 0;
   std::size_t frames_ = 0;
 };
