@@ -153,7 +153,10 @@ ParamSpec ParamSpec::path(std::string key, std::string def, std::string doc) {
   return make(std::move(key), ParamType::Path, yamlText(YAML::Node(def)), std::move(doc));
 }
 ParamSpec ParamSpec::realList(std::string key, std::vector<double> def, std::string doc) {
-  return make(std::move(key), ParamType::DoubleList, listText(def), std::move(doc));
+  // Written like real(): "[0.485, 0.456]", not yaml-cpp's round-trip "[0.48499999999999999, ...]".
+  std::string text = "[";
+  for (std::size_t i = 0; i < def.size(); ++i) text += (i ? ", " : "") + doubleText(def[i]);
+  return make(std::move(key), ParamType::DoubleList, text + "]", std::move(doc));
 }
 ParamSpec ParamSpec::intList(std::string key, std::vector<long long> def, std::string doc) {
   return make(std::move(key), ParamType::IntList, listText(def), std::move(doc));
