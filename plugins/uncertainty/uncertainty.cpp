@@ -219,32 +219,34 @@ class UncertaintyStage : public Uncertainty {
   std::int64_t updateBlock(SemanticMap& map, const BlockIndex& index, double vs) {
     BlockStatsTable::Entry& entry = *stats_.find(index);
     BlockStats& hits = *entry.stats;
-    SemanticMap::Block* blocks[27];
-    const BlockStats* stats[27];
-    for (int s = 0; s < 27; ++s) {
-      const BlockIndex n = index + BlockIndex(s % 3 - 1, s / 3 % 3 - 1, s / 9 - 1);
-      blocks[s] = map.find(n);
-      const BlockStatsTable::Entry* e = stats_.find(n);
-      stats[s] = e ? e->stats : nullptr;
-    }
+    // Missing neighbours are an all-unobserved block and empty statistics, so that the
+    // per-voxel reads below need no null checks (and no branches on them).
+    static const SemanticMap::Block kUnobserved{};
+    static const BlockStats kNoPoints{};
+    SemanticMap::Block* centre = map.find(index);
     const auto done = [&] {
       hits.hit_bits.fill(0);
       entry.listed = false;
     };
-    if (!blocks[13]) {
+    if (!centre) {
       done();
       return 0;
     }
+    const SemanticMap::Block* blocks[27];
+    const BlockStats* stats[27];
+    for (int s = 0; s < 27; ++s) {
+      const BlockIndex n = index + BlockIndex(s % 3 - 1, s / 3 % 3 - 1, s / 9 - 1);
+      const SemanticMap::Block* b = s == 13 ? centre : map.find(n);
+      blocks[s] = b ? b : &kUnobserved;
+      const BlockStatsTable::Entry* e = stats_.find(n);
+      stats[s] = e ? e->stats : &kNoPoints;
+    }
     // Coordinates relative to the 3x3x3 neighbourhood's corner: 0..23.
-    auto voxel = [&](int x, int y, int z) -> const SemanticVoxel* {
-      const SemanticMap::Block* b = blocks[(x >> 3) + 3 * ((y >> 3) + 3 * (z >> 3))];
-      return b ? &b->voxels[static_cast<std::size_t>((x & 7) + 8 * ((y & 7) + 8 * (z & 7)))] : nullptr;
+    auto voxel = [&](int x, int y, int z) -> const SemanticVoxel& {
+      return blocks[(x >> 3) + 3 * ((y >> 3) + 3 * (z >> 3))]->voxels[static_cast<std::size_t>((x & 7) + 8 * ((y & 7) + 8 * (z & 7)))];
     };
-    auto pointStats = [&](int x, int y, int z) -> const PointStats* {
-      const BlockStats* b = stats[(x >> 3) + 3 * ((y >> 3) + 3 * (z >> 3))];
-      if (!b) return nullptr;
-      const PointStats& ps = b->voxels[static_cast<std::size_t>((x & 7) + 8 * ((y & 7) + 8 * (z & 7)))];
-      return ps.n > 0 ? &ps : nullptr;
+    auto pointStats = [&](int x, int y, int z) -> const PointStats& {
+      return stats[(x >> 3) + 3 * ((y >> 3) + 3 * (z >> 3))]->voxels[static_cast<std::size_t>((x & 7) + 8 * ((y & 7) + 8 * (z & 7)))];
     };
     const int six[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
     const double band = kappa_ * vs;
@@ -269,8 +271,8 @@ class UncertaintyStage : public Uncertainty {
         const int qx = px + o.dx, qy = py + o.dy, qz = pz + o.dz;
         const int block = (qx >> 3) + 3 * ((qy >> 3) + 3 * (qz >> 3));
         const auto local = static_cast<std::size_t>((qx & 7) + 8 * ((qy & 7) + 8 * (qz & 7)));
-        if (blocks[block]) __builtin_prefetch(&blocks[block]->voxels[local]);
-        if ((o.six >= 0 || (o.dx == 0 && o.dy == 0 && o.dz == 0)) && stats[block]) __builtin_prefetch(&stats[block]->voxels[local]);
+        __builtin_prefetch(&blocks[block]->voxels[local]);
+        if (o.six >= 0 || (o.dx == 0 && o.dy == 0 && o.dz == 0)) __builtin_prefetch(&stats[block]->voxels[local]);
       }
     };
     int next = nextHit(0);
@@ -280,13 +282,13 @@ class UncertaintyStage : public Uncertainty {
       next = nextHit(i + 1);
       prefetchAround(next);
       const int x = 8 + (i & 7), y = 8 + ((i >> 3) & 7), z = 8 + (i >> 6);
-      SemanticVoxel& v = blocks[13]->voxels[static_cast<std::size_t>(i)];
+      SemanticVoxel& v = centre->voxels[static_cast<std::size_t>(i)];
       if (!(v.weight > 0)) continue;
       for (const StencilOffset& o : kStencil) {
-        const SemanticVoxel* u = voxel(x + o.dx, y + o.dy, z + o.dz);
-        const bool seen = u && u->weight > 0;
-        stencil[o.dz + 2][o.dy + 2][o.dx + 2] = seen ? u->sdf : NAN;
-        if (o.six >= 0) labels[static_cast<std::size_t>(o.six)] = seen ? u->label : kNoLabel;
+        const SemanticVoxel& u = voxel(x + o.dx, y + o.dy, z + o.dz);
+        const bool seen = u.weight > 0;
+        stencil[o.dz + 2][o.dy + 2][o.dx + 2] = seen ? u.sdf : NAN;
+        if (o.six >= 0) labels[static_cast<std::size_t>(o.six)] = seen ? u.label : kNoLabel;
       }
       auto at = [&](int dx, int dy, int dz) { return stencil[dz + 2][dy + 2][dx + 2]; };
       // Central differences at offset o (|o|_1 <= 1), one-sided next to unobserved voxels.
@@ -321,10 +323,9 @@ class UncertaintyStage : public Uncertainty {
         }
       }
       // The points in the voxel and its 6-neighbours.
-      NeighbourhoodSums sums;
-      if (const PointStats* ps = pointStats(x, y, z)) sums.add(*ps);
-      for (int k = 0; k < 6; ++k)
-        if (const PointStats* ps = pointStats(x + six[k][0], y + six[k][1], z + six[k][2])) sums.addShifted(*ps, k / 2, k % 2 ? -vs : vs);
+      NeighbourhoodSums sums;  // voxels without points add zeros
+      sums.add(pointStats(x, y, z));
+      for (int k = 0; k < 6; ++k) sums.addShifted(pointStats(x + six[k][0], y + six[k][1], z + six[k][2]), k / 2, k % 2 ? -vs : vs);
       const double gate = bandGate(std::abs(v.sdf), band, alpha_, soft_);
       const double e_curv = gate * std::min(1.0, curvature_scale_ * curvatureRatio(sums.n, sums.sumVector(), sums.outerMatrix()));
       e_nchg *= gate;
