@@ -30,7 +30,7 @@ std::unique_ptr<MaskSource> segmenter(int threads) {
   static const ClassTable classes = ClassTable::ade20k();
   const PluginInfo& info = registry.require("onnx_segmenter", StageKind::MaskSource, SourceLocation{"bench", 1, 1, ""});
   std::map<std::string, ParamSource> given;
-  const YAML::Node yaml = YAML::Load("{model: " SEMESH_SOURCE_DIR "/models/sim_hall_segmenter.onnx, class_ids: [0, 3, 5, 8, 38, 42, 69], threads: " +
+  const YAML::Node yaml = YAML::Load("{model: " SEMESH_SOURCE_DIR "/models/sim_hall_segmenter.onnx, class_ids: [0, 3, 5, 8, 38, 42, 53, 69], threads: " +
                                      std::to_string(threads) + "}");
   for (const auto& kv : yaml) given[kv.first.as<std::string>()] = ParamSource{kv.second, SourceLocation{"bench", 1, 1, ""}, ""};
   const ParamSet params = ParamSet::validate(info.schema, given, "masks", SourceLocation{"bench", 1, 1, ""});

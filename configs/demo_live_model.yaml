@@ -16,7 +16,7 @@ source:
   topics: {lidar: /os_cloud_node/points, imu: /imu/data, cameras: [/cam0/image_raw/compressed]}
 odometry:
   plugin: lio
-masks: {plugin: onnx_segmenter, model: ../models/sim_hall_segmenter.onnx, class_ids: [0, 3, 5, 8, 38, 42, 69]}
+masks: {plugin: onnx_segmenter, model: ../models/sim_hall_segmenter.onnx, class_ids: [0, 3, 5, 8, 38, 42, 53, 69]}
 filters:
   - {plugin: mask_erosion}
   - {plugin: boundary_distance}

@@ -11,5 +11,5 @@ variants:
   - {name: exact_masks, set: [masks.path=../../build/demo/recording/masks_gt]}
   - {name: simulator_masks, set: []}
   - name: live_model
-    set: [masks.plugin=onnx_segmenter, masks.model=../../models/sim_hall_segmenter.onnx, "masks.class_ids=[0, 3, 5, 8, 38, 42, 69]"]
+    set: [masks.plugin=onnx_segmenter, masks.model=../../models/sim_hall_segmenter.onnx, "masks.class_ids=[0, 3, 5, 8, 38, 42, 53, 69]"]
 eval: {samples: 300000, dmax: 1.0, tau: 0.30, thresholds: [0.05, 0.10, 0.30], observed_voxel: 0.2}

@@ -97,7 +97,7 @@ TEST(DemoPipeline, ABrokenModelStopsTheRunAtStartUpAtItsLine) {
   EXPECT_FALSE(boost::filesystem::exists(d.file("out/report.json")));  // nothing was run
   const auto wrong = runCommand(std::string("'") + SEMESH_CLI + "' validate " + common + " --set 'masks.class_ids=[0, 3]'");
   EXPECT_EQ(wrong.exit_code, 2) << wrong.output;
-  EXPECT_NE(wrong.output.find("7 classes"), std::string::npos) << wrong.output;
+  EXPECT_NE(wrong.output.find("8 classes"), std::string::npos) << wrong.output;
 }
 
 TEST(DemoPipeline, ShippedPipelineWithLioAndLabelTransferOnASimulatedRecording) {

@@ -217,7 +217,7 @@ TEST(OnnxSegmenter, DamagedModelFilesFailWithAnErrorNotACrash) {
     const std::string file = d.file("damaged" + std::to_string(k) + ".onnx");
     writeFile(file, bytes);
     try {
-      makeStage<MaskSource>(StageKind::MaskSource, "onnx_segmenter", "{model: " + file + ", class_ids: [0, 3, 5, 8, 38, 42, 69]}");
+      makeStage<MaskSource>(StageKind::MaskSource, "onnx_segmenter", "{model: " + file + ", class_ids: [0, 3, 5, 8, 38, 42, 53, 69]}");
       ++loaded;
     } catch (const Error& e) {
       ++refused;
@@ -230,44 +230,50 @@ TEST(OnnxSegmenter, DamagedModelFilesFailWithAnErrorNotACrash) {
 
 TEST(OnnxSegmenter, ShippedModelLabelsAHallItNeverSaw) {
   // The stand-in model was trained on other seeds' halls; this is seed 3's, rendered at
-  // the demo camera's 640x480 and sent through JPEG like the bag's images.
+  // the demo camera's 640x480 by a forward and a sideways camera (which sees the stairs)
+  // and sent through JPEG like the bag's images.
   const ClassTable classes = ClassTable::ade20k();
   sim::SimOptions o = smallSimOptions("");
   const sim::SimWorld world(o);
-  sim::CameraOptions co;  // the default camera: 640x480, as in the demo
-  co.T_C_I = sim::simCameraExtrinsic(0);
-  const sim::CameraSim camera(co);
   auto masks = makeStage<MaskSource>(StageKind::MaskSource, "onnx_segmenter",
                                      "{model: " + std::string(SEMESH_SOURCE_DIR) + "/models/sim_hall_segmenter.onnx, " +
-                                         "class_ids: [0, 3, 5, 8, 38, 42, 69]}");
+                                         "class_ids: [0, 3, 5, 8, 38, 42, 53, 69]}");
   std::size_t right = 0, total = 0;
   std::map<std::uint32_t, std::array<std::size_t, 3>> per_class;  // tp, predicted, true
-  for (double t : {0.2, 0.9, 1.6}) {
-    const sim::RenderedFrame truth = camera.render(world.caster, world.scene, classes, world.trajectory, t, o.epoch);
-    std::vector<std::uint8_t> jpeg;
-    cv::imencode(".jpg", truth.image, jpeg, {cv::IMWRITE_JPEG_QUALITY, 92});
-    const auto m = masks->maskFor(frameOf(cv::imdecode(jpeg, cv::IMREAD_COLOR)));
-    ASSERT_NE(m, nullptr);
-    for (int v = 0; v < truth.segments.rows; ++v)
-      for (int u = 0; u < truth.segments.cols; ++u) {
-        const auto id = static_cast<std::uint32_t>(truth.segments.at<std::int32_t>(v, u));
-        if (id == 0) continue;
-        const std::uint32_t want = truth.segments_info[id - 1].category_id, got = classAt(*m, u, v);
-        ++total;
-        right += want == got;
-        ++per_class[want][2];
-        ++per_class[got][1];
-        if (want == got) ++per_class[want][0];
-      }
+  for (int cam = 0; cam < 2; ++cam) {
+    sim::CameraOptions co;  // the default camera: 640x480, as in the demo
+    co.T_C_I = sim::simCameraExtrinsic(cam);
+    const sim::CameraSim camera(co);
+    for (double t : {0.2, 0.9, 1.6}) {
+      const sim::RenderedFrame truth = camera.render(world.caster, world.scene, classes, world.trajectory, t, o.epoch);
+      std::vector<std::uint8_t> jpeg;
+      cv::imencode(".jpg", truth.image, jpeg, {cv::IMWRITE_JPEG_QUALITY, 92});
+      const auto m = masks->maskFor(frameOf(cv::imdecode(jpeg, cv::IMREAD_COLOR)));
+      ASSERT_NE(m, nullptr);
+      for (int v = 0; v < truth.segments.rows; ++v)
+        for (int u = 0; u < truth.segments.cols; ++u) {
+          const auto id = static_cast<std::uint32_t>(truth.segments.at<std::int32_t>(v, u));
+          if (id == 0) continue;
+          const std::uint32_t want = truth.segments_info[id - 1].category_id, got = classAt(*m, u, v);
+          ++total;
+          right += want == got;
+          ++per_class[want][2];
+          ++per_class[got][1];
+          if (want == got) ++per_class[want][0];
+        }
+    }
   }
   const double accuracy = static_cast<double>(right) / static_cast<double>(total);
   RecordProperty("pixel_accuracy", std::to_string(accuracy));
-  std::printf("shipped model on seed 3's hall: pixel accuracy %.4f\n", accuracy);
+  std::printf("shipped model on seed 3's hall, two cameras: pixel accuracy %.4f\n", accuracy);
   EXPECT_GT(accuracy, 0.9);
-  for (std::uint32_t big : {0u, 3u}) {  // wall and floor: the classes most of the mesh is
-    const auto& c = per_class[big];
+  for (const auto& [cls, c] : per_class) {
+    if (c[2] < 5000) continue;  // thin or rare in these frames: too few pixels to judge
     const double iou = static_cast<double>(c[0]) / static_cast<double>(c[1] + c[2] - c[0]);
-    std::printf("  %s IoU %.4f\n", classes.nameOf(static_cast<std::uint16_t>(big)).c_str(), iou);
-    EXPECT_GT(iou, 0.85) << classes.nameOf(static_cast<std::uint16_t>(big));
+    std::printf("  %-10s IoU %.4f (%zu pixels)\n", classes.nameOf(static_cast<std::uint16_t>(cls)).c_str(), iou, c[2]);
+    // Every class the hall shows in quantity is learnt (a class left out of training, as
+    // the stairs once were, scores 0; the thin railing, a few output pixels wide, ~0.48);
+    // wall and floor, most of the mesh, nearly exactly.
+    EXPECT_GT(iou, cls == 0u || cls == 3u ? 0.85 : 0.4) << classes.nameOf(static_cast<std::uint16_t>(cls));
   }
 }

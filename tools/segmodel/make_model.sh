@@ -3,7 +3,7 @@
 # scratch: simulates the training and held-out halls, trains, exports, evaluates.
 #   tools/segmodel/make_model.sh [BUILD_DIR] [WORK_DIR]
 # Needs the semesh build (for `semesh sim`) and Debian's python3-torch, python3-opencv and
-# python3-numpy (`scripts/deps.sh --training` installs them). About 12 minutes on 2 cores.
+# python3-numpy (`scripts/deps.sh --training` installs them). About 20 minutes on 2 cores.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -18,7 +18,9 @@ heldout_seeds=(15 16)                   # never seen in training; the demo hall 
 mkdir -p "$work"
 for s in "${train_seeds[@]}" "${heldout_seeds[@]}"; do
   [ -f "$work/seed$s/recording.json" ] && continue
-  "$semesh" sim --seed "$s" --duration 12 --write-images --gt-density 1 --out "$work/seed$s" > "$work/sim$s.log"
+  # Two cameras (the second turned 90 degrees) so that the side of the hall is seen too:
+  # the gallery, its stairs and the windows, which a forward camera seldom frames.
+  "$semesh" sim --seed "$s" --duration 12 --cameras 2 --write-images --gt-density 1 --out "$work/seed$s" > "$work/sim$s.log"
 done
 train=(); for s in "${train_seeds[@]}"; do train+=("$work/seed$s"); done
 heldout=(); for s in "${heldout_seeds[@]}"; do heldout+=("$work/seed$s"); done

@@ -33,19 +33,22 @@ MEAN = [0.485, 0.456, 0.406]  # ImageNet statistics, RGB, as real backbones use
 STD = [0.229, 0.224, 0.225]
 
 
-def read_frames(recording: pathlib.Path, camera: str = "cam0"):
-    """(image path, panoptic PNG path, JSON path) for every frame that has all three."""
-    images = sorted((recording / "images" / camera).glob("*.jpg")) + sorted((recording / "images" / camera).glob("*.png"))
-    if not images:
-        sys.exit(f"{recording}: no images/{camera}/*.jpg (write the recording with `semesh sim --write-images`)")
+def read_frames(recording: pathlib.Path):
+    """(image path, panoptic PNG path, JSON path) for every frame of every camera that has
+    all three."""
+    cameras = sorted(p.name for p in (recording / "images").glob("cam*") if p.is_dir())
+    if not cameras:
+        sys.exit(f"{recording}: no images/cam*/ (write the recording with `semesh sim --write-images`)")
     frames = []
-    for image in images:
-        png = recording / "masks_gt" / camera / (image.stem + ".png")
-        meta = recording / "masks_gt" / camera / (image.stem + ".json")
-        if png.exists() and meta.exists():
-            frames.append((image, png, meta))
+    for camera in cameras:
+        images = sorted((recording / "images" / camera).glob("*.jpg")) + sorted((recording / "images" / camera).glob("*.png"))
+        for image in images:
+            png = recording / "masks_gt" / camera / (image.stem + ".png")
+            meta = recording / "masks_gt" / camera / (image.stem + ".json")
+            if png.exists() and meta.exists():
+                frames.append((image, png, meta))
     if not frames:
-        sys.exit(f"{recording}: no masks_gt/{camera}/<stamp>.png matching the images")
+        sys.exit(f"{recording}: no masks_gt/cam*/<stamp>.png matching the images")
     return frames
 
 
