@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
@@ -157,11 +158,16 @@ int benchIntegrate(const Args& args) {
   return kOk;
 }
 
-int benchMesh(const Args& args) {
-  int beams = 64, scans = 60, threads = 0;
-  double voxel = 0.1;
-  std::vector<std::string> extra;
+/// The options of the benchmarks that run one configuration (mesh, uncertainty).
+struct SingleRunOptions {
+  int beams, scans, threads;
+  double voxel;
+  std::vector<std::string> extra;  ///< --set overrides of the measured stage
   std::string json_path;
+};
+
+/// Parses `args` over `defaults`; nullopt after printing --help.
+std::optional<SingleRunOptions> parseSingleRunOptions(const Args& args, const std::string& name, SingleRunOptions o) {
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&]() -> std::string {
@@ -170,15 +176,23 @@ int benchMesh(const Args& args) {
     };
     if (a == "--help" || a == "-h") {
       std::fputs(kBenchUsage, stdout);
-      return kOk;
-    } else if (a == "--beams") beams = std::stoi(value());
-    else if (a == "--voxel") voxel = std::stod(value());
-    else if (a == "--scans") scans = std::stoi(value());
-    else if (a == "--threads") threads = std::stoi(value());
-    else if (a == "--set") extra.push_back(value());
-    else if (a == "--json") json_path = value();
-    else throw std::invalid_argument("semesh bench mesh: unknown option '" + a + "'\n" + kBenchUsage);
+      return std::nullopt;
+    } else if (a == "--beams") o.beams = std::stoi(value());
+    else if (a == "--voxel") o.voxel = std::stod(value());
+    else if (a == "--scans") o.scans = std::stoi(value());
+    else if (a == "--threads") o.threads = std::stoi(value());
+    else if (a == "--set") o.extra.push_back(value());
+    else if (a == "--json") o.json_path = value();
+    else throw std::invalid_argument("semesh bench " + name + ": unknown option '" + a + "'\n" + kBenchUsage);
   }
+  if (o.scans < 1) throw std::invalid_argument("--scans must be >= 1");
+  return o;
+}
+
+int benchMesh(const Args& args) {
+  const auto opts = parseSingleRunOptions(args, "mesh", SingleRunOptions{64, 60, 0, 0.1, {}, ""});
+  if (!opts) return kOk;
+  const auto& [beams, scans, threads, voxel, extra, json_path] = *opts;
   const Calibration calibration;
   const ClassTable classes = ClassTable::ade20k();
   const std::vector<BenchScan> data = simulateBenchScans(beams, 1024, scans, 7);
@@ -249,28 +263,9 @@ int benchMesh(const Args& args) {
 }
 
 int benchUncertainty(const Args& args) {
-  int beams = 32, scans = 100, threads = 0;
-  double voxel = 0.1;
-  std::vector<std::string> extra;
-  std::string json_path;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
-      return args[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::fputs(kBenchUsage, stdout);
-      return kOk;
-    } else if (a == "--beams") beams = std::stoi(value());
-    else if (a == "--voxel") voxel = std::stod(value());
-    else if (a == "--scans") scans = std::stoi(value());
-    else if (a == "--threads") threads = std::stoi(value());
-    else if (a == "--set") extra.push_back(value());
-    else if (a == "--json") json_path = value();
-    else throw std::invalid_argument("semesh bench uncertainty: unknown option '" + a + "'\n" + kBenchUsage);
-  }
-  if (scans < 1) throw std::invalid_argument("--scans must be >= 1");
+  const auto opts = parseSingleRunOptions(args, "uncertainty", SingleRunOptions{32, 100, 0, 0.1, {}, ""});
+  if (!opts) return kOk;
+  const auto& [beams, scans, threads, voxel, extra, json_path] = *opts;
   const Calibration calibration;
   const ClassTable classes = ClassTable::ade20k();
   const std::vector<BenchScan> data = simulateBenchScans(beams, 1024, scans, 7);
