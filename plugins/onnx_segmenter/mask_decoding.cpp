@@ -158,6 +158,9 @@ PanopticMask assemblePanoptic(const ClassPrediction& prediction, const cv::Mat& 
   }
   const cv::Mat& instance_of = instances.empty() ? components : instances;
 
+  // Neighbouring pixels mostly belong to one segment: the map is searched only where the
+  // (channel, instance) pair changes along a row.
+  std::int32_t last_channel = -1, last_instance = -1, last_id = 0;
   for (int v = 0; v < size.height; ++v) {
     const std::int32_t* ch = prediction.channel.ptr<std::int32_t>(v);
     const float* conf = prediction.confidence.ptr<float>(v);
@@ -165,7 +168,13 @@ PanopticMask assemblePanoptic(const ClassPrediction& prediction, const cv::Mat& 
     std::int32_t* out = segment_ids.ptr<std::int32_t>(v);
     for (int u = 0; u < size.width; ++u) {
       if (ch[u] < 0 || ch[u] >= channels || conf[u] < options.min_confidence) continue;
-      const std::int32_t id = segmentFor(ch[u], std::max(inst[u], 0));
+      const std::int32_t instance = std::max(inst[u], 0);
+      if (ch[u] != last_channel || instance != last_instance) {
+        last_id = segmentFor(ch[u], instance);
+        last_channel = ch[u];
+        last_instance = instance;
+      }
+      const std::int32_t id = last_id;
       out[u] = id;
       Acc& a = acc[static_cast<std::size_t>(id - 1)];
       a.confidence += conf[u];
