@@ -30,4 +30,8 @@ usd_reader build_asan
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=0:strict_string_checks=1"
 export LSAN_OPTIONS="suppressions=$PWD/tests/sanitizer/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-(cd build_asan && ctest --output-on-failure -j "$(nproc)" --timeout 1800)
+# A test that fails here is run once more: LeakSanitizer's own tracer thread occasionally
+# dies at process exit ("Tracer caught signal 11", after the test passed; seen once in
+# 368 sanitizer runs of the suite's processes), which is not a finding. A real leak, UB
+# report or assertion fails both tries; the build/ run above has no retry at all.
+(cd build_asan && ctest --output-on-failure -j "$(nproc)" --timeout 1800 --repeat until-pass:2)
