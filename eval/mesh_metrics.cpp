@@ -1,8 +1,11 @@
 #include "mesh_metrics.hpp"
 #include "pcl_cloud.hpp"
+#include "surface_distance.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <stdexcept>
 #include <random>
 #include <sstream>
 #include <unordered_set>
@@ -182,8 +185,49 @@ ThresholdMetrics metricsAt(const std::vector<float>& d_rec, const std::vector<fl
   return m;
 }
 
-MeshEvalResult evaluateMesh(const SemanticMesh& reconstruction, std::vector<SamplePoint> gt, const MeshEvalOptions& o) {
+DistanceMode distanceModeFromString(const std::string& s) {
+  if (s == "points") return DistanceMode::Points;
+  if (s == "surface") return DistanceMode::Surface;
+  throw std::invalid_argument("distance '" + s + "': expected points or surface");
+}
+
+std::optional<SemanticMesh> loadGroundTruthMesh(const std::string& path) {
+  if (path.size() < 4 || path.substr(path.size() - 4) != ".ply") return std::nullopt;
+  const PlyData data = readPly(path);
+  const PlyElement* faces = data.find("face");
+  if (!faces || faces->count == 0) return std::nullopt;
+  return readSemanticMeshPly(path);
+}
+
+namespace {
+
+/// Replaces each nearest-sample distance by the distance to the nearest triangle of
+/// `surface`. The nearest sample lies on the surface, so the triangle is searched within
+/// that distance (or D_max, whichever is smaller); beyond D_max the sample distance stays
+/// (it is discarded either way).
+void refineToSurface(const std::vector<SamplePoint>& query, const TriangleSurface& surface, double d_max, std::vector<float>& distance,
+                     std::vector<std::uint32_t>* face) {
+  if (face) face->assign(query.size(), std::numeric_limits<std::uint32_t>::max());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, query.size(), 2048), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      const float bound = std::min(distance[i] * 1.0001f + 1e-6f, static_cast<float>(d_max));
+      const TriangleSurface::Hit hit = surface.closest(query[i].p, bound);
+      if (hit.distance <= bound) {
+        distance[i] = std::min(distance[i], hit.distance);
+        if (face) (*face)[i] = hit.face;
+      }
+    }
+  });
+}
+
+}  // namespace
+
+MeshEvalResult evaluateMesh(const SemanticMesh& reconstruction, std::vector<SamplePoint> gt, const MeshEvalOptions& o,
+                            const SemanticMesh* gt_mesh) {
+  if (o.distance == DistanceMode::Surface && (!gt_mesh || gt_mesh->faces.empty()))
+    throw Error("surface distances need the ground truth as a mesh (a PLY with faces), not a point cloud");
   MeshEvalResult r;
+  r.distance = o.distance;
   std::vector<SamplePoint> rec = sampleMeshByArea(reconstruction, o.samples, o.seed);
   if (rec.empty()) throw Error("the reconstruction has no triangles (or zero area): nothing to evaluate");
   if (o.gt_voxel > 0) gt = voxelDownsample(gt, o.gt_voxel);
@@ -199,6 +243,24 @@ MeshEvalResult evaluateMesh(const SemanticMesh& reconstruction, std::vector<Samp
   std::vector<std::uint32_t> nn_rec, nn_gt;
   nearestNeighbours(rec, gt, r.d_rec, nn_rec);
   nearestNeighbours(gt, rec, r.d_gt, nn_gt);
+  // The ground-truth class of each reconstruction sample: its nearest ground-truth
+  // point's, or with surface distances its nearest ground-truth triangle's.
+  std::vector<std::uint16_t> rec_gt_label(rec.size(), kNoLabel);
+  for (std::size_t i = 0; i < rec.size(); ++i)
+    if (!gt.empty()) rec_gt_label[i] = gt[nn_rec[i]].label;
+  if (o.distance == DistanceMode::Surface) {
+    std::vector<std::uint32_t> face;
+    refineToSurface(rec, TriangleSurface(*gt_mesh), o.d_max, r.d_rec, &face);
+    for (std::size_t i = 0; i < rec.size(); ++i)
+      if (face[i] < gt_mesh->face_label.size()) rec_gt_label[i] = gt_mesh->face_label[face[i]];
+    SemanticMesh aligned = reconstruction;
+    if (!r.alignment.isIdentity()) {
+      const Eigen::Matrix3f R = r.alignment.topLeftCorner<3, 3>().cast<float>();
+      const Eigen::Vector3f t = r.alignment.topRightCorner<3, 1>().cast<float>();
+      for (auto& v : aligned.vertices) v.getVector3fMap() = R * v.getVector3fMap() + t;
+    }
+    refineToSurface(gt, TriangleSurface(aligned), o.d_max, r.d_gt, nullptr);
+  }
   r.reconstruction_points = rec.size();
   r.gt_points = gt.size();
   r.at_tau = metricsAt(r.d_rec, r.d_gt, o.d_max, o.tau);
@@ -209,7 +271,7 @@ MeshEvalResult evaluateMesh(const SemanticMesh& reconstruction, std::vector<Samp
   for (const SamplePoint& s : gt) gt_labelled |= s.label != kNoLabel;
   if (gt_labelled) {
     std::map<std::uint16_t, std::pair<std::vector<float>, std::vector<float>>> split;
-    for (std::size_t i = 0; i < rec.size(); ++i) split[gt[nn_rec[i]].label].first.push_back(r.d_rec[i]);
+    for (std::size_t i = 0; i < rec.size(); ++i) split[rec_gt_label[i]].first.push_back(r.d_rec[i]);
     for (std::size_t j = 0; j < gt.size(); ++j) split[gt[j].label].second.push_back(r.d_gt[j]);
     for (const auto& [label, d] : split)
       if (label != kNoLabel) r.by_class[label] = metricsAt(d.first, d.second, o.d_max, o.tau);
@@ -217,7 +279,7 @@ MeshEvalResult evaluateMesh(const SemanticMesh& reconstruction, std::vector<Samp
     for (std::size_t i = 0; i < rec.size(); ++i) {
       if (rec[i].label == kNoLabel || !(r.d_rec[i] <= o.tau)) continue;
       ++r.label_compared;
-      agree += rec[i].label == gt[nn_rec[i]].label;
+      agree += rec[i].label == rec_gt_label[i];
     }
     if (r.label_compared) r.label_accuracy = 100.0 * static_cast<double>(agree) / static_cast<double>(r.label_compared);
   }
@@ -252,6 +314,7 @@ nlohmann::json MeshEvalResult::toJson(const std::map<std::uint16_t, std::string>
   for (int i = 0; i < 4; ++i)
     for (int k = 0; k < 4; ++k) T.push_back(alignment(i, k));
   nlohmann::json j = {{"reconstruction_points", reconstruction_points}, {"gt_points", gt_points}, {"alignment", T},
+                      {"distance", distance == DistanceMode::Surface ? "surface" : "points"},
                       {"at_tau", eval::toJson(at_tau)}, {"thresholds", thresholds}, {"per_class", classes}};
   if (label_accuracy >= 0) {
     j["label_accuracy_percent"] = label_accuracy;
@@ -279,8 +342,8 @@ std::string MeshEvalResult::markdown(const std::map<std::uint16_t, std::string>&
     }
   }
   if (label_accuracy >= 0) {
-    std::snprintf(line, sizeof line, "\nMesh labels: %.2f %% of %zu labelled samples within tau agree with the nearest ground-truth point.\n",
-                  label_accuracy, label_compared);
+    std::snprintf(line, sizeof line, "\nMesh labels: %.2f %% of %zu labelled samples within tau agree with the ground truth's nearest %s.\n",
+                  label_accuracy, label_compared, distance == DistanceMode::Surface ? "triangle" : "point");
     o << line;
   }
   return o.str();

@@ -5,6 +5,7 @@
 // labelled.
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -56,6 +57,10 @@ struct ThresholdMetrics {
 /// inlier RMSE and percentages and F1 (percentages in [0, 100]).
 ThresholdMetrics metricsAt(const std::vector<float>& d_rec_to_gt, const std::vector<float>& d_gt_to_rec, double d_max, double tau);
 
+/// How distances are measured: to the other side's nearest sample (the paper's protocol),
+/// or to its nearest triangle (exact, without the sampling density's floor; needs meshes).
+enum class DistanceMode { Points, Surface };
+
 struct MeshEvalOptions {
   std::size_t samples = 500000;
   std::uint64_t seed = 1;
@@ -69,10 +74,12 @@ struct MeshEvalOptions {
   Eigen::Matrix4d initial = Eigen::Matrix4d::Identity();
   bool icp = false;
   double icp_max_correspondence = 0.5;
+  DistanceMode distance = DistanceMode::Points;
 };
 
 struct MeshEvalResult {
   std::size_t reconstruction_points = 0, gt_points = 0;
+  DistanceMode distance = DistanceMode::Points;
   Eigen::Matrix4d alignment = Eigen::Matrix4d::Identity();
   ThresholdMetrics at_tau;
   std::vector<ThresholdMetrics> by_threshold;
@@ -86,7 +93,16 @@ struct MeshEvalResult {
   std::string markdown(const std::map<std::uint16_t, std::string>& class_names) const;
 };
 
-MeshEvalResult evaluateMesh(const SemanticMesh& reconstruction, std::vector<SamplePoint> gt, const MeshEvalOptions& o);
+/// `gt` are the ground truth's points (or samples of its mesh, `gt_mesh`); with
+/// DistanceMode::Surface, gt_mesh is required and both directions measure to triangles.
+MeshEvalResult evaluateMesh(const SemanticMesh& reconstruction, std::vector<SamplePoint> gt, const MeshEvalOptions& o,
+                            const SemanticMesh* gt_mesh = nullptr);
+
+/// The ground truth's mesh when `path` is a PLY with faces; nullopt for point clouds.
+std::optional<SemanticMesh> loadGroundTruthMesh(const std::string& path);
+
+/// Parses "points" / "surface"; throws std::invalid_argument naming the value otherwise.
+DistanceMode distanceModeFromString(const std::string& s);
 
 /// Points coloured by distance (blue 0 -> red >= scale), with a `distance` property.
 void writeErrorPly(const std::string& path, const std::vector<SamplePoint>& pts, const std::vector<float>& d, double scale);

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -43,7 +44,8 @@ const char* kAblateUsage =
     "    variants:\n"
     "      - {name: geometry_only, set: [integrator.semantics=false]}\n"
     "      - {name: semantic_full, set: []}\n"
-    "    eval: {samples: 500000, dmax: 1.0, tau: 0.30, thresholds: [0.03, 0.05, 0.10, 0.20, 0.30], observed_voxel: 0}\n"
+    "    eval: {samples: 500000, dmax: 1.0, tau: 0.30, thresholds: [0.03, 0.05, 0.10, 0.20, 0.30], observed_voxel: 0,\n"
+    "           distance: points}              # or surface: to the nearest triangle (gt must be a mesh)\n"
     "    pictures: false                     # true: each run's mesh and error map as PNGs in results.md\n"
     "    pictures_camera: iso                # top, iso or fit\n"
     "  Relative paths in `set` and `gt` resolve against the grid file's folder.\n";
@@ -119,6 +121,13 @@ Grid readGrid(const std::string& file) {
     if (e["thresholds"]) g.eval.thresholds = e["thresholds"].as<std::vector<double>>();
     if (e["observed_voxel"]) g.eval.observed_voxel = e["observed_voxel"].as<double>();
     if (e["gt_voxel"]) g.eval.gt_voxel = e["gt_voxel"].as<double>();
+    if (const YAML::Node d = e["distance"]) {
+      try {
+        g.eval.distance = eval::distanceModeFromString(d.as<std::string>());
+      } catch (const std::exception& x) {
+        throw ConfigError(SourceLocation{file, d.Mark().line + 1, d.Mark().column + 1, ""}, std::string("eval.") + x.what());
+      }
+    }
   }
   if (root["jobs"]) g.jobs = root["jobs"].as<int>();
   if (root["pictures"]) g.pictures = root["pictures"].as<bool>();
@@ -154,6 +163,7 @@ std::string fingerprint(const Grid& g, const Named& rec, const Named& var) {
   std::ostringstream e;
   e << g.eval.samples << ' ' << g.eval.d_max << ' ' << g.eval.tau << ' ' << g.eval.observed_voxel << ' ' << g.eval.gt_voxel;
   for (double t : g.eval.thresholds) e << ' ' << t;
+  if (g.eval.distance == eval::DistanceMode::Surface) e << " surface";
   if (g.pictures) e << " pictures " << g.pictures_camera;
   text += "\nE " + e.str() + "\n" + rec.gt + "\n" + SEMESH_VERSION_STRING;
   boost::crc_32_type crc;
@@ -163,7 +173,14 @@ std::string fingerprint(const Grid& g, const Named& rec, const Named& var) {
   return hex;
 }
 
-nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const std::string& out_dir, const std::vector<eval::SamplePoint>& gt,
+/// A recording's ground truth, loaded once: its points (or mesh samples), and the mesh
+/// itself when it is one (surface distances need it).
+struct GroundTruth {
+  std::vector<eval::SamplePoint> points;
+  std::optional<SemanticMesh> mesh;
+};
+
+nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const std::string& out_dir, const GroundTruth& gt,
                       const std::map<std::uint16_t, std::string>& class_names, const ClassTable& classes) {
   const std::string self = fs::read_symlink("/proc/self/exe").string();
   std::string cmd = "cd " + quote(g.dir) + " && " + quote(self) + " run " + quote(g.base) + " --quiet --out " + quote(out_dir);
@@ -188,7 +205,7 @@ nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const s
     return r;
   }
   const SemanticMesh reconstruction = readSemanticMeshPly(mesh);
-  const eval::MeshEvalResult m = evaluateMesh(reconstruction, gt, g.eval);
+  const eval::MeshEvalResult m = evaluateMesh(reconstruction, gt.points, g.eval, gt.mesh ? &*gt.mesh : nullptr);
   r["mesh"] = m.toJson(class_names);
   if (g.pictures) {
     std::lock_guard<std::mutex> lock(g_render_mutex);
@@ -311,8 +328,15 @@ int cmdAblate(const Args& args) {
   std::unique_ptr<view::Display> display;
   if (g.pictures) display = view::Display::acquire("ablate pictures", true);
   // Ground truths once, shared read-only by the workers.
-  std::map<std::string, std::vector<eval::SamplePoint>> gts;
-  for (const Named& r : g.recordings) gts[r.name] = eval::loadGroundTruth(r.gt, g.eval.samples, g.eval.seed);
+  std::map<std::string, GroundTruth> gts;
+  for (const Named& r : g.recordings) {
+    GroundTruth& gt = gts[r.name];
+    gt.points = eval::loadGroundTruth(r.gt, g.eval.samples, g.eval.seed);
+    if (g.eval.distance == eval::DistanceMode::Surface) {
+      gt.mesh = eval::loadGroundTruthMesh(r.gt);
+      if (!gt.mesh) throw DataError(r.gt, "eval.distance: surface needs recording '" + r.name + "'s gt to be a mesh (a PLY with faces)");
+    }
+  }
   struct Task {
     const Named* rec;
     const Named* var;

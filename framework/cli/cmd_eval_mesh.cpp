@@ -32,6 +32,9 @@ const char* kEvalMeshUsage =
     "  --dmax D             outlier radius D_max [m] (default 1.0)\n"
     "  --tau T              the headline threshold [m] (default 0.30)\n"
     "  --thresholds LIST    thresholds [m] (default 0.03,0.05,0.10,0.20,0.30)\n"
+    "  --distance MODE      points (default: to the other side's nearest sample, the paper's way) or\n"
+    "                       surface (to its nearest triangle; needs a ground-truth mesh; no floor\n"
+    "                       from the sampling density, see docs/evaluation.md)\n"
     "  --gt-voxel V         downsample the ground truth to one point per V-metre voxel\n"
     "  --crop               drop mesh samples outside the ground truth's box (+ --crop-margin M, default 0.5)\n"
     "  --observed-voxel V   drop mesh samples whose V-metre voxel and neighbours hold no ground truth\n"
@@ -106,6 +109,7 @@ int evalMesh(const Args& args) {
       o.thresholds.clear();
       for (const std::string& t : splitList(value())) o.thresholds.push_back(std::stod(t));
     } else if (a == "--gt-voxel") o.gt_voxel = std::stod(value());
+    else if (a == "--distance") o.distance = eval::distanceModeFromString(value());
     else if (a == "--crop") o.crop_to_gt_box = true;
     else if (a == "--crop-margin") o.crop_margin = std::stod(value());
     else if (a == "--observed-voxel") o.observed_voxel = std::stod(value());
@@ -133,10 +137,15 @@ int evalMesh(const Args& args) {
   std::map<std::uint16_t, std::string> names;
   for (const ClassInfo& c : table.all()) names[c.id] = c.name;
   const SemanticMesh mesh = readSemanticMeshPly(mesh_path);
-  const eval::MeshEvalResult r = evaluateMesh(mesh, eval::loadGroundTruth(gt_path, o.samples, o.seed), o);
+  std::optional<SemanticMesh> gt_mesh;
+  if (o.distance == eval::DistanceMode::Surface) {
+    gt_mesh = eval::loadGroundTruthMesh(gt_path);
+    if (!gt_mesh) throw DataError(gt_path, "--distance surface needs the ground truth as a mesh (a PLY with faces)");
+  }
+  const eval::MeshEvalResult r = evaluateMesh(mesh, eval::loadGroundTruth(gt_path, o.samples, o.seed), o, gt_mesh ? &*gt_mesh : nullptr);
   const std::string table_md = r.markdown(names);
-  std::printf("%zu reconstruction samples, %zu ground-truth points, D_max %.2f m\n\n%s", r.reconstruction_points, r.gt_points, o.d_max,
-              table_md.c_str());
+  std::printf("%zu reconstruction samples, %zu ground-truth points, D_max %.2f m, distances to the nearest %s\n\n%s", r.reconstruction_points,
+              r.gt_points, o.d_max, o.distance == eval::DistanceMode::Surface ? "triangle" : "sample", table_md.c_str());
   if (!json.empty()) {
     std::ofstream out(json);
     out << r.toJson(names).dump(2) << "\n";
