@@ -41,6 +41,7 @@ semesh_add_test(test_framework
   framework/test_text_match.cpp
   framework/test_params.cpp
   framework/test_config_errors.cpp
+  framework/test_class_table.cpp
   framework/test_voxel_block_map.cpp
   framework/test_plugins.cpp
   framework/test_pipeline.cpp

@@ -71,12 +71,16 @@ ClassTable ClassTable::ade20k() {
     c.is_thing = !isStuff(c.name);
     t.classes_[i] = c;
   }
-  // METHOD.md section 3: tight truncation for thin structures, wide for large planes.
+  // Tight truncation where surfaces lie close together (thin parts, furniture, steps);
+  // mu0 elsewhere. The paper widens walls and floors (x 1.2) for noise averaging; with a
+  // LiDAR's centimetre noise that only blurs corners, measured in docs/label_aware_tsdf.md
+  // (configs/classes/paper_multipliers.yaml restores the paper's values).
   auto mult = [&](const char* name, double m) { t.classes_[*t.idOf(name)].truncation_multiplier = m; };
-  mult("railing", 0.5);
-  mult("bannister", 0.5);
-  mult("wall", 1.2);
-  mult("floor", 1.2);
+  for (const char* thin : {"railing", "bannister", "column", "stairs", "stairway", "step", "bench"}) mult(thin, 0.5);
+  // Floors and ceilings have nothing thin behind them within a band: the behind-surface
+  // drop-off (eq. 4a) only skews their zero crossing there (grazing rays weigh less behind
+  // the surface than in front), so they fuse without it.
+  for (const char* plane : {"floor", "ceiling"}) t.classes_[*t.idOf(plane)].drop_off = false;
   // A few colours people expect to recognise at a glance.
   t.classes_[0].rgb = {{150, 150, 150}};   // wall
   t.classes_[3].rgb = {{140, 100, 70}};    // floor
@@ -122,6 +126,13 @@ ClassTable ClassTable::load(const std::string& path) {
       if (c["truncation"]) {
         info.truncation_multiplier = c["truncation"].as<double>();
         if (!(info.truncation_multiplier > 0)) throw fail(c["truncation"], "'" + key + ".truncation': must be positive");
+      }
+      if (const YAML::Node d = c["drop_off"]) {
+        try {
+          info.drop_off = d.as<bool>();
+        } catch (const YAML::Exception&) {
+          throw fail(d, "'" + key + ".drop_off': expected true or false");
+        }
       }
       if (c["color"]) {
         const auto rgb = c["color"].as<std::vector<int>>();

@@ -34,6 +34,7 @@ struct PreparedPoint {
   bool valid = false;               ///< finite and within [min_range, max_range]
   bool cast = false;                ///< casts its band (strategy), along p, dir, weight
   bool carve = false;               ///< casts the free-space ray (one per hit voxel)
+  bool drop_off = true;             ///< eq. 4a behind this point's surface (its class's rule)
 };
 
 /// A hit block: the points whose hit falls in it and the blocks their bands reach.

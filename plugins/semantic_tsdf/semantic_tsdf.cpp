@@ -68,6 +68,7 @@ class SemanticTsdf : public Integrator {
     if (mu_min_ > mu_max_) throw p.error("truncation_min_voxels", "is larger than truncation_max_voxels");
     semantics_ = p.getBool("semantics");
     dynamic_ = p.getBool("dynamic_truncation");
+    class_drop_off_ = p.getBool("class_drop_off");
     const std::string weighting = p.getString("weighting");
     weighting_ = weighting == "inv_z2" ? 1 : (weighting == "inv_r2" ? 2 : 0);
     rules_.epsilon = p.getDouble("epsilon_voxels") * voxel_;
@@ -76,6 +77,8 @@ class SemanticTsdf : public Integrator {
     rules_.drop_off = p.getBool("drop_off");
     rules_.sparsity = rules_.gamma != 1.0;
     rules_.normalization = p.getString("normalization") == "paper" ? Normalization::Paper : Normalization::Standard;
+    rules_without_drop_off_ = rules_;
+    rules_without_drop_off_.drop_off = false;
     min_range_ = p.getDouble("min_range");
     max_range_ = p.getDouble("max_range");
     edges_ = p.getDoubleList("range_buckets");
@@ -104,7 +107,9 @@ class SemanticTsdf : public Integrator {
     // Truncation multipliers by label id, looked up per point without a map search.
     f_label_.assign(0x10000, 1.0f);
     known_.assign(0x10000, 0);
+    drop_off_by_label_.assign(0x10000, 1);
     for (const ClassInfo& c : classes_.all()) {
+      drop_off_by_label_[c.id] = !class_drop_off_ || c.drop_off;
       f_label_[c.id] = static_cast<float>(c.truncation_multiplier);
       known_[c.id] = 1;
     }
@@ -231,12 +236,14 @@ class SemanticTsdf : public Integrator {
         // eq. 3 with the voxel's current label at the hit, else the point's own.
         std::uint16_t l = v && v->label != kNoLabel ? v->label : P.label;
         const double f = l == kNoLabel ? 1.0 : f_label_[l];
+        P.drop_off = l == kNoLabel || drop_off_by_label_[l];
         P.mu = dynamic_ ? static_cast<float>(dynamicTruncation(mu0_, f, rangeMultiplier(P.range, edges_, mults_), mu_min_, mu_max_))
                         : static_cast<float>(mu0_);
         if (v && v->instance != 0 && P.label != kNoLabel && v->label == P.label && v->weight > 0 && std::abs(v->sdf) <= instance_band_)
           P.seen_instance = v->instance;
       } else {
         P.mu = static_cast<float>(mu0_);
+        P.drop_off = true;
       }
     }
     for (std::uint32_t s = 0; s < n;) {
@@ -362,7 +369,7 @@ class SemanticTsdf : public Integrator {
     const std::uint32_t n = g.end - g.begin;
     for (std::uint32_t k = 0; k < n; ++k) {
       const PreparedPoint& P = prepared_[idx[k]];
-      if (P.cast) castBand(g.nb, voxel_, P.p, P.dir, P.mu, P.weight, rules_);
+      if (P.cast) castBand(g.nb, voxel_, P.p, P.dir, P.mu, P.weight, P.drop_off ? rules_ : rules_without_drop_off_);
     }
     if (!semantics_) return;
     thread_local VoxelVote vote;
@@ -524,10 +531,11 @@ class SemanticTsdf : public Integrator {
 
   const ClassTable& classes_;
   double voxel_, mu0_, mu_min_, mu_max_, min_range_, max_range_, r0_, lmu_, lsigma_, instance_band_;
-  bool semantics_, dynamic_, use_scores_, carving_, origin_inside_ = false;
+  bool semantics_, dynamic_, class_drop_off_ = true, use_scores_, carving_, origin_inside_ = false;
   int weighting_ = 0, fast_rays_ = 1;
   Strategy strategy_ = Strategy::Simple;
-  FusionParams rules_;
+  FusionParams rules_, rules_without_drop_off_;
+  std::vector<std::uint8_t> drop_off_by_label_;
   std::vector<double> edges_, mults_;
   std::vector<float> f_label_;
   std::vector<std::uint8_t> known_;
@@ -551,11 +559,14 @@ std::vector<ParamSpec> schema() {
   return {ParamSpec::real("voxel_size", 0.1, "voxel edge length [m]").range(0.005, 5),
           ParamSpec::boolean("semantics", true, "label-aware fusion; false: the geometry-only baseline"),
           ParamSpec::boolean("dynamic_truncation", true, "eq. 3 (with semantics): class and range multipliers; false: always mu0"),
+          ParamSpec::boolean("class_drop_off", true, "with semantics: classes whose table entry says drop_off: false (floor, ceiling) fuse without eq. 4a"),
           ParamSpec::real("truncation_voxels", 3.0, "mu0, the base truncation, in voxels").range(0.5, 7),
           ParamSpec::real("truncation_min_voxels", 1.0, "mu_min in voxels").range(0.1, 7),
           ParamSpec::real("truncation_max_voxels", 6.0, "mu_max in voxels (below a block edge of 8)").range(0.1, 7),
           ParamSpec::realList("range_buckets", {10.0, 30.0}, "f_range bucket edges [m]").range(0, 10000),
-          ParamSpec::realList("range_multipliers", {1.0, 1.2, 1.5}, "f_range per bucket (one more than edges)").range(0.01, 100),
+          ParamSpec::realList("range_multipliers", {1.0, 1.0, 1.0},
+                              "f_range per bucket (one more than edges); 1: a LiDAR whose noise does not grow with range (the paper: 1, 1.2, 1.5)")
+              .range(0.01, 100),
           ParamSpec::text("weighting", "constant", "base weight: constant, inv_z2 (1/z^2 of the sensor z) or inv_r2 (1/range^2)")
               .oneOf({"constant", "inv_z2", "inv_r2"}),
           ParamSpec::boolean("drop_off", true, "eq. 4a: fade weights behind the surface"),

@@ -77,6 +77,52 @@ TEST(SemanticTsdf, PlaneSeenHeadOnGivesItsSignedDistance) {
   EXPECT_EQ(front->label, kNoLabel);
 }
 
+namespace {
+
+/// A square patch of points at x = 3 m, all of one label, seen from the origin three
+/// times; returns the weights of the voxels at x = 2.85 (in front) and 3.15 (behind).
+std::pair<float, float> frontAndBackWeights(const std::string& params, std::uint16_t label) {
+  auto tsdf = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", params);
+  RunReport report;
+  tsdf->start(report);
+  LabelledCloud pts;
+  for (int i = -20; i <= 20; ++i)
+    for (int j = -20; j <= 20; ++j) {
+      LabelledPoint p;
+      p.x = 3.0f;
+      p.y = 0.02f * i;
+      p.z = 0.02f * j;
+      p.label = label;
+      p.confidence = 0.9f;
+      pts.push_back(p);
+    }
+  SemanticMap map(0.1);
+  BlockIndexSet changed;
+  for (int k = 0; k < 3; ++k) tsdf->integrate(pts, Eigen::Isometry3d::Identity(), map, changed);
+  const SemanticVoxel* front = map.voxel(map.voxelIndexOf(Eigen::Vector3d(2.85, 0.05, 0.05)));
+  const SemanticVoxel* back = map.voxel(map.voxelIndexOf(Eigen::Vector3d(3.15, 0.05, 0.05)));
+  EXPECT_TRUE(front && back);
+  return front && back ? std::make_pair(front->weight, back->weight) : std::make_pair(0.0f, 0.0f);
+}
+
+}  // namespace
+
+TEST(SemanticTsdf, FloorsFuseWithoutTheDropOffAndWallsWithIt) {
+  // ADE20K: wall (0) keeps eq. 4a, floor (3) does not (its table entry says drop_off: false).
+  // Both at mu = mu0 = 0.3 m. The two voxels are crossed by different numbers of rays, so
+  // compare ratios: behind the surface at phi = -0.15 eq. 4a scales each update's weight
+  // by (0.3 - 0.15) / (0.3 - 0.1) = 0.75, which is what separates a wall from a floor.
+  auto ratio = [](const std::pair<float, float>& w) { return w.first > 0 ? w.second / w.first : 0.0f; };
+  const float wall = ratio(frontAndBackWeights("{voxel_size: 0.1}", 0));
+  const float floor = ratio(frontAndBackWeights("{voxel_size: 0.1}", 3));
+  ASSERT_GT(floor, 0.0f);
+  EXPECT_NEAR(wall / floor, 0.75, 0.03);
+  // The ablation switch puts the drop-off back for every class.
+  EXPECT_NEAR(ratio(frontAndBackWeights("{voxel_size: 0.1, class_drop_off: false}", 3)), wall, 1e-6);
+  // Without semantics labels are ignored: the baseline drops off everywhere.
+  EXPECT_NEAR(ratio(frontAndBackWeights("{voxel_size: 0.1, semantics: false}", 3)), wall, 1e-6);
+}
+
 TEST(SemanticTsdf, LabelsAccumulateAndAreNotOverwrittenByUnlabelledPoints) {
   auto tsdf = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", "{voxel_size: 0.1}");
   RunReport report;

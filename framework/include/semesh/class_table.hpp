@@ -19,17 +19,19 @@ struct ClassInfo {
   std::array<std::uint8_t, 3> rgb{{128, 128, 128}};
   bool is_thing = false;
   double truncation_multiplier = 1.0;  ///< f_label of the dynamic truncation
+  bool drop_off = true;                ///< eq. 4a behind this class's surfaces (false: nothing thin lies behind them)
 };
 
 class SEMESH_API ClassTable {
  public:
-  /// ADE20K-150 (ids 0..149) with semesh's colours and METHOD.md's multipliers.
+  /// ADE20K-150 (ids 0..149) with semesh's colours, truncation multipliers and drop-off
+  /// rules (docs/label_aware_tsdf.md says how they were chosen).
   static ClassTable ade20k();
   /// Reads a table file:
   ///   base: ade20k          # optional: start from the built-in table, then override
   ///   closed: true          # labels outside the table are errors (false: "unknown")
   ///   classes:
-  ///     - {id: 38, name: railing, color: [255, 0, 0], thing: true, truncation: 0.5}
+  ///     - {id: 38, name: railing, color: [255, 0, 0], thing: true, truncation: 0.5, drop_off: true}
   static ClassTable load(const std::string& path);
   /// "ade20k" or a file path.
   static ClassTable fromSpec(const std::string& spec);

@@ -1,0 +1,65 @@
+// The class table: the built-in ADE20K rules the label-aware TSDF reads (truncation
+// multipliers, which classes fuse without the behind-surface drop-off), overrides from a
+// file, and errors that name the file and line.
+#include <gtest/gtest.h>
+
+#include "semesh/class_table.hpp"
+#include "semesh/errors.hpp"
+#include "test_support.hpp"
+
+using namespace semesh;
+
+namespace {
+
+const ClassInfo& byName(const ClassTable& t, const std::string& name) {
+  const auto id = t.idOf(name);
+  EXPECT_TRUE(id.has_value()) << name;
+  return *t.find(*id);
+}
+
+}  // namespace
+
+TEST(ClassTable, BuiltInRulesTightenThinClassesAndSpareFloorsTheDropOff) {
+  const ClassTable t = ClassTable::ade20k();
+  for (const char* thin : {"railing", "bannister", "column", "stairs", "step", "bench"}) {
+    EXPECT_DOUBLE_EQ(byName(t, thin).truncation_multiplier, 0.5) << thin;
+    EXPECT_TRUE(byName(t, thin).drop_off) << thin;
+  }
+  EXPECT_DOUBLE_EQ(byName(t, "wall").truncation_multiplier, 1.0);
+  EXPECT_DOUBLE_EQ(byName(t, "floor").truncation_multiplier, 1.0);
+  EXPECT_TRUE(byName(t, "wall").drop_off);
+  EXPECT_FALSE(byName(t, "floor").drop_off);
+  EXPECT_FALSE(byName(t, "ceiling").drop_off);
+}
+
+TEST(ClassTable, AFileOverridesTheBuiltInRules) {
+  test::TempDir dir;
+  test::writeFile(dir.file("c.yaml"),
+                  "base: ade20k\nclasses:\n  - {id: 0, truncation: 1.2}\n  - {id: 3, truncation: 1.2, drop_off: true}\n"
+                  "  - {id: 69, drop_off: false}\n");
+  const ClassTable t = ClassTable::load(dir.file("c.yaml"));
+  EXPECT_DOUBLE_EQ(byName(t, "wall").truncation_multiplier, 1.2);
+  EXPECT_TRUE(byName(t, "floor").drop_off);
+  EXPECT_DOUBLE_EQ(byName(t, "bench").truncation_multiplier, 0.5);  // kept from the base
+  EXPECT_FALSE(byName(t, "bench").drop_off);
+  EXPECT_FALSE(byName(t, "ceiling").drop_off);  // untouched entries keep the built-in rule
+}
+
+TEST(ClassTable, BadRulesNameTheFileAndLine) {
+  test::TempDir dir;
+  auto message = [&](const std::string& text) {
+    test::writeFile(dir.file("bad.yaml"), text);
+    try {
+      ClassTable::load(dir.file("bad.yaml"));
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  const std::string drop = message("base: ade20k\nclasses:\n  - {id: 3, drop_off: sometimes}\n");
+  EXPECT_NE(drop.find("bad.yaml:3"), std::string::npos) << drop;
+  EXPECT_NE(drop.find("drop_off"), std::string::npos) << drop;
+  const std::string trunc = message("base: ade20k\nclasses:\n  - {id: 38, truncation: -1}\n");
+  EXPECT_NE(trunc.find("bad.yaml:3"), std::string::npos) << trunc;
+  EXPECT_NE(trunc.find("must be positive"), std::string::npos) << trunc;
+}
