@@ -14,3 +14,5 @@ for seed in 2 3 4; do
   fi
 done
 build/bin/semesh ablate configs/ablations/paper_table1_seeds.yaml --out build/bench/table1_seeds --jobs "${JOBS:-1}"
+# The same halls with the pipeline's own odometry (lio) instead of ground-truth poses.
+build/bin/semesh ablate configs/ablations/paper_table1_seeds_lio.yaml --out build/bench/table1_seeds_lio --jobs "${JOBS:-1}"

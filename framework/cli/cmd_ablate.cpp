@@ -41,6 +41,8 @@ const char* kAblateUsage =
     "    base: pipeline.yaml                 # relative to the grid file\n"
     "    recordings:\n"
     "      - {name: hall, set: [source.path=..., ...], gt: gt_points.ply, gt_trajectory: gt.tum}\n"
+    "      # gt_trajectory: the run's trajectory is evaluated, and its alignment brings the\n"
+    "      # mesh into the ground truth's frame before the mesh metrics\n"
     "    variants:\n"
     "      - {name: geometry_only, set: [integrator.semantics=false]}\n"
     "      - {name: semantic_full, set: []}\n"
@@ -204,16 +206,21 @@ nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const s
     r["error"] = "the run wrote no mesh.ply (does the base pipeline have a mesher and a ply exporter?)";
     return r;
   }
+  // With a ground-truth trajectory the run's frame (its odometry's) is brought into the
+  // ground truth's by the trajectory alignment before the mesh is compared, as
+  // scripts/demo.sh does with `eval mesh --align`.
+  eval::MeshEvalOptions mesh_options = g.eval;
+  if (!rec.gt_trajectory.empty()) {
+    const auto t = eval::evaluateTrajectory(readTumTrajectory(out_dir + "/trajectory.tum"), readTumTrajectory(rec.gt_trajectory), {});
+    r["ate_rmse_m"] = t.ate_rmse;
+    mesh_options.initial = t.alignment.matrix();
+  }
   const SemanticMesh reconstruction = readSemanticMeshPly(mesh);
-  const eval::MeshEvalResult m = evaluateMesh(reconstruction, gt.points, g.eval, gt.mesh ? &*gt.mesh : nullptr);
+  const eval::MeshEvalResult m = evaluateMesh(reconstruction, gt.points, mesh_options, gt.mesh ? &*gt.mesh : nullptr);
   r["mesh"] = m.toJson(class_names);
   if (g.pictures) {
     std::lock_guard<std::mutex> lock(g_render_mutex);
     r["pictures"] = writeEvalPictures(reconstruction, m, g.eval.tau, classes, out_dir + "/eval", g.pictures_camera);
-  }
-  if (!rec.gt_trajectory.empty()) {
-    const auto t = eval::evaluateTrajectory(readTumTrajectory(out_dir + "/trajectory.tum"), readTumTrajectory(rec.gt_trajectory), {});
-    r["ate_rmse_m"] = t.ate_rmse;
   }
   return r;
 }

@@ -1,5 +1,11 @@
-// `semesh ablate` end to end on a small simulated recording: runs, tables, plots, reuse.
+// `semesh ablate` end to end on a small simulated recording: runs, tables, plots, reuse,
+// and meshes from an odometry frame aligned to the ground truth's.
+#include <fstream>
+#include <sstream>
+
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "sim_recording.hpp"
 #include "test_support.hpp"
@@ -49,4 +55,60 @@ TEST(Ablate, RunsAGridWritesTablesAndPlotsAndReusesFinishedRuns) {
   const auto bad = runCommand(std::string("'") + SEMESH_CLI + "' ablate " + d.file("bad.yaml") + " --out " + d.file("bad_out"));
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
   EXPECT_NE(bad.output.find("nowhere.yaml"), std::string::npos) << bad.output;
+}
+
+TEST(Ablate, AnOdometryFrameIsAlignedToTheGroundTruthBeforeTheMeshIsCompared) {
+  const auto& rec = test::smallRecording();
+  TempDir d;
+  writeFile(d.file("base.yaml"), test::groundTruthPoseMeshPipeline(rec));
+  // The ground-truth poses in another world frame (turned 30 degrees about z, moved), as
+  // an odometry that starts at its own origin would give them.
+  const Eigen::Isometry3d T = Eigen::Translation3d(5, -3, 1) * Eigen::AngleAxisd(M_PI / 6, Eigen::Vector3d::UnitZ());
+  {
+    std::ifstream in(rec.file("gt_trajectory.tum"));
+    std::ofstream out(d.file("moved.tum"));
+    out.precision(17);
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      std::istringstream ss(line);
+      double t, x, y, z, qx, qy, qz, qw;
+      ss >> t >> x >> y >> z >> qx >> qy >> qz >> qw;
+      const Eigen::Vector3d p = T * Eigen::Vector3d(x, y, z);
+      const Eigen::Quaterniond q = Eigen::Quaterniond(T.rotation()) * Eigen::Quaterniond(qw, qx, qy, qz);
+      out << t << ' ' << p.x() << ' ' << p.y() << ' ' << p.z() << ' ' << q.x() << ' ' << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
+    }
+  }
+  auto writeGrid = [&](const std::string& distance) {
+    writeFile(d.file("grid.yaml"),
+              "base: base.yaml\n"
+              "recordings:\n"
+              "  - {name: same_frame, set: [], gt: " + rec.file("gt_mesh.ply") + ", gt_trajectory: " + rec.file("gt_trajectory.tum") + "}\n"
+              "  - {name: moved_frame, set: [odometry.path=" + d.file("moved.tum") + "], gt: " + rec.file("gt_mesh.ply") +
+              ", gt_trajectory: " + rec.file("gt_trajectory.tum") + "}\n"
+              "variants:\n"
+              "  - {name: geometry_only, set: [integrator.semantics=false]}\n"
+              "eval: {samples: 20000, thresholds: [0.05, 0.1, 0.3], distance: " + distance + "}\n");
+  };
+  writeGrid("surface");
+  const std::string cmd = std::string("'") + SEMESH_CLI + "' ablate " + d.file("grid.yaml") + " --out " + d.file("out") + " --jobs 2";
+  const auto run = runCommand(cmd);
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  auto result = [&](const std::string& name) {
+    return nlohmann::json::parse(readFile(d.file("out/" + name + "/geometry_only/ablate_result.json")));
+  };
+  const auto same = result("same_frame"), moved = result("moved_frame");
+  EXPECT_EQ(same["mesh"]["distance"], "surface");
+  EXPECT_LT(moved["ate_rmse_m"].get<double>(), 1e-3);  // the same poses, once aligned
+  EXPECT_GT(same["mesh"]["at_tau"]["f1_percent"].get<double>(), 50.0);
+  // Not equal: the voxel grid lies differently in the turned frame (about half a point
+  // of F1 here); unaligned, the meshes would hardly overlap.
+  EXPECT_NEAR(moved["mesh"]["at_tau"]["f1_percent"].get<double>(), same["mesh"]["at_tau"]["f1_percent"].get<double>(), 2.0);
+  EXPECT_NEAR(moved["mesh"]["at_tau"]["acc_rmse_m"].get<double>(), same["mesh"]["at_tau"]["acc_rmse_m"].get<double>(), 2e-3);
+  // An unknown distance mode names the grid file and the choices.
+  writeGrid("triangles");
+  const auto bad = runCommand(cmd);
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("grid.yaml"), std::string::npos) << bad.output;
+  EXPECT_NE(bad.output.find("points or surface"), std::string::npos) << bad.output;
 }
