@@ -64,7 +64,7 @@ semesh_add_test(test_io io/test_point_fields.cpp io/test_rosbag_source.cpp io/te
   io/test_onnx_segmenter.cpp LIBS semesh_sim opencv_imgcodecs)
 add_dependencies(test_io semesh_plugin_rosbag semesh_plugin_folder semesh_plugin_coco_panoptic semesh_plugin_label_image
   semesh_plugin_onnx_segmenter)
-semesh_add_test(test_sim sim/test_simulator.cpp LIBS semesh_sim)
+semesh_add_test(test_sim sim/test_simulator.cpp LIBS semesh_sim semesh_eval)
 
 # End to end: the semesh command on simulated recordings.
 semesh_add_test(test_e2e e2e/test_demo_pipeline.cpp e2e/test_persistence.cpp LIBS semesh_sim)

@@ -47,11 +47,10 @@ TEST(FusionRules, WeightsAndDistancesFollowEquations4aTo4e) {
   EXPECT_NEAR(phi3, (1.5 * 0.3 + 254 * 0.1) / 255.0, 1e-6);
 }
 
-TEST(SemanticTsdf, PlaneSeenHeadOnGivesItsSignedDistance) {
-  // A wall at x = 3 m seen from the origin; semantics off (the baseline).
-  auto tsdf = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", "{semantics: false, voxel_size: 0.1}");
-  RunReport report;
-  tsdf->start(report);
+namespace {
+
+/// A 0.8 m square of points 2 cm apart on the plane x = 3 m, all of one label.
+LabelledCloud patchAtX3(std::uint16_t label) {
   LabelledCloud pts;
   for (int i = -20; i <= 20; ++i)
     for (int j = -20; j <= 20; ++j) {
@@ -59,9 +58,21 @@ TEST(SemanticTsdf, PlaneSeenHeadOnGivesItsSignedDistance) {
       p.x = 3.0f;
       p.y = 0.02f * i;
       p.z = 0.02f * j;
-      p.label = kNoLabel;
+      p.label = label;
+      p.confidence = 0.9f;
       pts.push_back(p);
     }
+  return pts;
+}
+
+}  // namespace
+
+TEST(SemanticTsdf, PlaneSeenHeadOnGivesItsSignedDistance) {
+  // A wall at x = 3 m seen from the origin; semantics off (the baseline).
+  auto tsdf = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", "{semantics: false, voxel_size: 0.1}");
+  RunReport report;
+  tsdf->start(report);
+  const LabelledCloud pts = patchAtX3(kNoLabel);
   SemanticMap map(tsdf->voxelSize());
   BlockIndexSet changed;
   for (int k = 0; k < 3; ++k) tsdf->integrate(pts, Eigen::Isometry3d::Identity(), map, changed);
@@ -85,17 +96,7 @@ std::pair<float, float> frontAndBackWeights(const std::string& params, std::uint
   auto tsdf = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", params);
   RunReport report;
   tsdf->start(report);
-  LabelledCloud pts;
-  for (int i = -20; i <= 20; ++i)
-    for (int j = -20; j <= 20; ++j) {
-      LabelledPoint p;
-      p.x = 3.0f;
-      p.y = 0.02f * i;
-      p.z = 0.02f * j;
-      p.label = label;
-      p.confidence = 0.9f;
-      pts.push_back(p);
-    }
+  const LabelledCloud pts = patchAtX3(label);
   SemanticMap map(0.1);
   BlockIndexSet changed;
   for (int k = 0; k < 3; ++k) tsdf->integrate(pts, Eigen::Isometry3d::Identity(), map, changed);

@@ -1,6 +1,7 @@
 // The simulator's ground truth is right: LiDAR points lie on the ground-truth mesh, mask
 // pixels carry the class of the triangle their ray hits (both checked by brute force,
-// independently of Embree), the IMU is the trajectory's derivative, and a fixed seed
+// independently of Embree; closest points with eval's point-to-triangle code, itself
+// checked against brute force in test_surface_distance), the IMU is the trajectory's derivative, and a fixed seed
 // gives identical files.
 #include <fstream>
 
@@ -9,33 +10,13 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "semesh/ply.hpp"
+#include "surface_distance.hpp"
 #include "sim_recording.hpp"
 
 using namespace semesh;
 using namespace semesh::test;
 
 namespace {
-
-/// Closest point on triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5).
-Eigen::Vector3d closestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
-  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Eigen::Vector3d bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + d1 / (d1 - d3) * ab;
-  const Eigen::Vector3d cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
-  const double denom = 1.0 / (va + vb + vc);
-  return a + ab * (vb * denom) + ac * (vc * denom);
-}
 
 /// Möller-Trumbore: distance along the ray, or < 0 for a miss.
 double rayTriangle(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
@@ -78,7 +59,7 @@ TEST(Simulator, LidarPointsLieOnTheGroundTruthMesh) {
     std::uint16_t best_label = 0;
     for (std::size_t f = 0; f < gt.faces.size(); ++f) {
       const auto& tri = gt.faces[f];
-      const double d = (closestOnTriangle(p, vec(gt.vertices[tri[0]]), vec(gt.vertices[tri[1]]), vec(gt.vertices[tri[2]])) - p).norm();
+      const double d = (eval::closestPointOnTriangle(p, vec(gt.vertices[tri[0]]), vec(gt.vertices[tri[1]]), vec(gt.vertices[tri[2]])) - p).norm();
       if (d < best) {
         best = d;
         best_label = gt.face_label[f];
