@@ -13,8 +13,9 @@ fi
 build/bin/semesh run configs/demo.yaml --out "$out"
 build/bin/semesh eval traj --est "$out/trajectory.tum" --gt "$rec/gt_trajectory.tum" --json "$out/trajectory_eval.json"
 build/bin/semesh eval labels --labelled "$out/labelled" --gt "$rec/gt_labels" --json "$out/labels_eval.json"
-# The mesh against the ground truth, in its frame through the trajectory alignment.
-build/bin/semesh eval mesh --mesh "$out/mesh.ply" --gt "$rec/gt_points.ply" --align "$out/trajectory_eval.json" \
+# The mesh against the ground truth's triangles (no floor from a sampling density), in its
+# frame through the trajectory alignment.
+build/bin/semesh eval mesh --mesh "$out/mesh.ply" --gt "$rec/gt_mesh.ply" --distance surface --align "$out/trajectory_eval.json" \
   --samples 200000 --json "$out/mesh_eval.json" --md "$out/mesh_eval.md"
 echo
 echo "demo done: results in $out: mesh.ply, mesh.usda, mesh.usdz (+ mesh_eval.json / .md), report.json,"
