@@ -250,7 +250,9 @@ MeshEvalResult evaluateMesh(const SemanticMesh& reconstruction, std::vector<Samp
     if (!gt.empty()) rec_gt_label[i] = gt[nn_rec[i]].label;
   if (o.distance == DistanceMode::Surface) {
     std::vector<std::uint32_t> face;
-    refineToSurface(rec, TriangleSurface(*gt_mesh), o.d_max, r.d_rec, &face);
+    const TriangleSurface gt_surface(*gt_mesh);
+    r.gt_faces_skipped = gt_surface.skippedFaces();
+    refineToSurface(rec, gt_surface, o.d_max, r.d_rec, &face);
     for (std::size_t i = 0; i < rec.size(); ++i)
       if (face[i] < gt_mesh->face_label.size()) rec_gt_label[i] = gt_mesh->face_label[face[i]];
     SemanticMesh aligned = reconstruction;
@@ -259,7 +261,9 @@ MeshEvalResult evaluateMesh(const SemanticMesh& reconstruction, std::vector<Samp
       const Eigen::Vector3f t = r.alignment.topRightCorner<3, 1>().cast<float>();
       for (auto& v : aligned.vertices) v.getVector3fMap() = R * v.getVector3fMap() + t;
     }
-    refineToSurface(gt, TriangleSurface(aligned), o.d_max, r.d_gt, nullptr);
+    const TriangleSurface rec_surface(aligned);
+    r.reconstruction_faces_skipped = rec_surface.skippedFaces();
+    refineToSurface(gt, rec_surface, o.d_max, r.d_gt, nullptr);
   }
   r.reconstruction_points = rec.size();
   r.gt_points = gt.size();
@@ -316,6 +320,10 @@ nlohmann::json MeshEvalResult::toJson(const std::map<std::uint16_t, std::string>
   nlohmann::json j = {{"reconstruction_points", reconstruction_points}, {"gt_points", gt_points}, {"alignment", T},
                       {"distance", distance == DistanceMode::Surface ? "surface" : "points"},
                       {"at_tau", eval::toJson(at_tau)}, {"thresholds", thresholds}, {"per_class", classes}};
+  if (distance == DistanceMode::Surface) {
+    j["gt_faces_skipped"] = gt_faces_skipped;
+    j["reconstruction_faces_skipped"] = reconstruction_faces_skipped;
+  }
   if (label_accuracy >= 0) {
     j["label_accuracy_percent"] = label_accuracy;
     j["label_compared"] = label_compared;

@@ -80,6 +80,8 @@ struct MeshEvalOptions {
 struct MeshEvalResult {
   std::size_t reconstruction_points = 0, gt_points = 0;
   DistanceMode distance = DistanceMode::Points;
+  /// Surface distances: triangles left out for a non-finite corner (counted, reported).
+  std::size_t gt_faces_skipped = 0, reconstruction_faces_skipped = 0;
   Eigen::Matrix4d alignment = Eigen::Matrix4d::Identity();
   ThresholdMetrics at_tau;
   std::vector<ThresholdMetrics> by_threshold;

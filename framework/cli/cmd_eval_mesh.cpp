@@ -143,6 +143,9 @@ int evalMesh(const Args& args) {
     if (!gt_mesh) throw DataError(gt_path, "--distance surface needs the ground truth as a mesh (a PLY with faces)");
   }
   const eval::MeshEvalResult r = evaluateMesh(mesh, eval::loadGroundTruth(gt_path, o.samples, o.seed), o, gt_mesh ? &*gt_mesh : nullptr);
+  if (r.gt_faces_skipped || r.reconstruction_faces_skipped)
+    std::fprintf(stderr, "semesh eval mesh: warning: left out %zu ground-truth and %zu reconstruction triangles with a non-finite corner\n",
+                 r.gt_faces_skipped, r.reconstruction_faces_skipped);
   const std::string table_md = r.markdown(names);
   std::printf("%zu reconstruction samples, %zu ground-truth points, D_max %.2f m, distances to the nearest %s\n\n%s", r.reconstruction_points,
               r.gt_points, o.d_max, o.distance == eval::DistanceMode::Surface ? "triangle" : "sample", table_md.c_str());

@@ -138,6 +138,17 @@ TEST(SurfaceDistance, MetricsHaveNoSamplingFloor) {
   // tau = 0.03 completeness is the covered area's share, within sampling noise.
   EXPECT_NEAR(r.by_threshold[1].comp_percent, 50.0 + 100.0 * std::sqrt(0.03 * 0.03 - 0.02 * 0.02), 1.5);
   EXPECT_EQ(r.by_class.count(3), 1u);
+  EXPECT_EQ(r.gt_faces_skipped, 0u);
+  // A ground-truth triangle with a NaN corner is left out and counted, not a crash.
+  SemanticMesh broken = gt;
+  broken.vertices.push_back(vertexAt(NAN, 0, 0));
+  broken.faces.push_back({0, 1, static_cast<std::uint32_t>(broken.vertices.size() - 1)});
+  broken.face_label.push_back(3);
+  broken.face_instance.push_back(0);
+  const auto rb = eval::evaluateMesh(rec, eval::loadGroundTruth(dir.file("gt.ply"), o.samples, o.seed), o, &broken);
+  EXPECT_EQ(rb.gt_faces_skipped, 1u);
+  EXPECT_NEAR(rb.at_tau.acc_rmse, 0.02, 1e-6);
+  EXPECT_EQ(rb.toJson({})["gt_faces_skipped"], 1u);
   // The same samples measured to each other's points cannot get below the sampling's
   // floor: the point-to-point accuracy is well above 2 cm.
   o.distance = eval::DistanceMode::Points;
