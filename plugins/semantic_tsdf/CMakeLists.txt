@@ -1,1 +1,1 @@
-semesh_add_plugin(semantic_tsdf SOURCES semantic_tsdf.cpp LIBRARIES TBB::tbb)
+semesh_add_plugin(semantic_tsdf SOURCES semantic_tsdf.cpp parameters.cpp LIBRARIES TBB::tbb)

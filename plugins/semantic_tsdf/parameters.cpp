@@ -1,0 +1,48 @@
+#include "parameters.hpp"
+
+namespace semesh::tsdf {
+
+std::vector<ParamSpec> parameterSchema() {
+  return {ParamSpec::real("voxel_size", 0.1, "voxel edge length [m]").range(0.005, 5),
+          ParamSpec::boolean("semantics", true, "label-aware fusion; false: the geometry-only baseline"),
+          ParamSpec::boolean("dynamic_truncation", true, "eq. 3 (with semantics): class and range multipliers; false: always mu0"),
+          ParamSpec::boolean("class_drop_off", true, "with semantics: classes whose table entry says drop_off: false (floor, ceiling) fuse without eq. 4a"),
+          ParamSpec::real("truncation_voxels", 3.0, "mu0, the base truncation, in voxels").range(0.5, 7),
+          ParamSpec::real("truncation_min_voxels", 1.0, "mu_min in voxels").range(0.1, 7),
+          ParamSpec::real("truncation_max_voxels", 6.0, "mu_max in voxels (below a block edge of 8)").range(0.1, 7),
+          ParamSpec::realList("range_buckets", {10.0, 30.0}, "f_range bucket edges [m]").range(0, 10000),
+          ParamSpec::realList("range_multipliers", {1.0, 1.0, 1.0},
+                              "f_range per bucket (one more than edges); 1: a LiDAR whose noise does not grow with range (the paper: 1, 1.2, 1.5)")
+              .range(0.01, 100),
+          ParamSpec::text("weighting", "constant", "base weight: constant, inv_z2 (1/z^2 of the sensor z) or inv_r2 (1/range^2)")
+              .oneOf({"constant", "inv_z2", "inv_r2"}),
+          ParamSpec::boolean("drop_off", true, "eq. 4a: fade weights behind the surface"),
+          ParamSpec::real("epsilon_voxels", 1.0, "drop-off starts epsilon behind the surface, in voxels").range(0, 50),
+          ParamSpec::real("sparsity_gamma", 1.5, "eq. 4b: weight factor inside the band (1 = off)").range(0.1, 10),
+          ParamSpec::real("max_weight", 255.0, "eq. 4c: weight cap").range(1, 1e9),
+          ParamSpec::text("normalization", "standard", "eq. 4d: divide by the clamped weight (paper) or by w_v + w (standard)")
+              .oneOf({"paper", "standard"}),
+          ParamSpec::real("min_range", 0.3, "closer points are skipped [m]").range(0, 1000),
+          ParamSpec::real("max_range", 100.0, "farther points are skipped [m]").range(0.1, 100000),
+          ParamSpec::real("confidence_r0", 0.5, "eq. 2: short-range offset r0 [m]").range(0, 100),
+          ParamSpec::real("confidence_mu", 1.5, "eq. 2: log-normal mu").range(-10, 10),
+          ParamSpec::real("confidence_sigma", 1.0, "eq. 2: log-normal sigma").range(0.01, 10),
+          ParamSpec::boolean("use_scores", true, "scale label increments by the mask scores"),
+          ParamSpec::text("strategy", "simple",
+                          "simple: every point casts its band; merged: one band per voxel of points, from their mean (Voxblox); "
+                          "fast: at most fast_rays_per_voxel bands per hit voxel, the rest skipped")
+              .oneOf({"simple", "merged", "fast"}),
+          ParamSpec::integer("fast_rays_per_voxel", 1, "fast: bands cast per hit voxel and scan").range(1, 1000),
+          ParamSpec::boolean("space_carving", false, "fuse the free space from the sensor up to each band into existing blocks"),
+          ParamSpec::boolean("instances", true, "greedy assignment of mask segments to map instances"),
+          ParamSpec::boolean("consolidation", true, "merge map instances that segments keep covering together"),
+          ParamSpec::real("instance_min_overlap", 0.2, "share of a segment's points that must hit a map instance to match it").range(0.0, 1.0),
+          ParamSpec::integer("instance_min_points", 10, "unmatched segments with fewer points get no new instance").range(1, 1000000),
+          ParamSpec::integer("instance_merge_after", 3, "frames of co-occurrence before two instances merge").range(1, 100000),
+          ParamSpec::real("instance_band_voxels", 1.0, "a hit overlaps a voxel's instance when |phi| is within this many voxels").range(0, 7),
+          ParamSpec::integer("threads", 0, "worker threads (0: all cores); results do not depend on it").range(0, 1024),
+          ParamSpec::real("memory_budget_mb", 8192, "the map may not grow beyond this; the run stops with an error and exports what exists [MiB]")
+              .range(1, 1e7)};
+}
+
+}  // namespace semesh::tsdf
