@@ -189,23 +189,47 @@ std::optional<SingleRunOptions> parseSingleRunOptions(const Args& args, const st
   return o;
 }
 
+/// What the single-run benchmarks share: simulated scans, the semantic_tsdf integrator
+/// they are fed to, and the measured stage after it (with the --set overrides), both
+/// started on one report. Not copyable: the stages keep references to its members.
+struct IntegratorThenStage {
+  IntegratorThenStage(const SingleRunOptions& o, StageKind kind, const std::string& plugin)
+      : data(simulateBenchScans(o.beams, 1024, o.scans, 7)),
+        integrator_stage(makeBenchStage(StageKind::Integrator, "semantic_tsdf",
+                                        {"voxel_size=" + std::to_string(o.voxel), "threads=" + std::to_string(o.threads)}, calibration, classes)),
+        stage(makeBenchStage(kind, plugin, stageOverrides(o), calibration, classes)),
+        integrator(dynamic_cast<Integrator*>(integrator_stage.get())) {
+    integrator->start(report);
+    stage->start(report);
+  }
+  IntegratorThenStage(const IntegratorThenStage&) = delete;
+  IntegratorThenStage& operator=(const IntegratorThenStage&) = delete;
+
+  static std::vector<std::string> stageOverrides(const SingleRunOptions& o) {
+    std::vector<std::string> set = {"threads=" + std::to_string(o.threads)};
+    set.insert(set.end(), o.extra.begin(), o.extra.end());
+    return set;
+  }
+
+  const Calibration calibration;
+  const ClassTable classes = ClassTable::ade20k();
+  const std::vector<BenchScan> data;
+  RunReport report;
+  std::unique_ptr<Stage> integrator_stage, stage;
+  Integrator* integrator;
+};
+
 int benchMesh(const Args& args) {
   const auto opts = parseSingleRunOptions(args, "mesh", SingleRunOptions{64, 60, 0, 0.1, {}, ""});
   if (!opts) return kOk;
   const auto& [beams, scans, threads, voxel, extra, json_path] = *opts;
-  const Calibration calibration;
-  const ClassTable classes = ClassTable::ade20k();
-  const std::vector<BenchScan> data = simulateBenchScans(beams, 1024, scans, 7);
-  auto integrator_stage = makeBenchStage(StageKind::Integrator, "semantic_tsdf",
-                                         {"voxel_size=" + std::to_string(voxel), "threads=" + std::to_string(threads)}, calibration, classes);
-  std::vector<std::string> mesher_set = {"threads=" + std::to_string(threads)};
-  mesher_set.insert(mesher_set.end(), extra.begin(), extra.end());
-  auto mesher_stage = makeBenchStage(StageKind::Mesher, "marching_cubes", mesher_set, calibration, classes);
-  auto* integrator = dynamic_cast<Integrator*>(integrator_stage.get());
-  auto* mesher = dynamic_cast<Mesher*>(mesher_stage.get());
-  RunReport report;
-  integrator->start(report);
-  mesher->start(report);
+  IntegratorThenStage run(*opts, StageKind::Mesher, "marching_cubes");
+  const Calibration& calibration = run.calibration;
+  const ClassTable& classes = run.classes;
+  const std::vector<BenchScan>& data = run.data;
+  RunReport& report = run.report;
+  Integrator* integrator = run.integrator;
+  auto* mesher = dynamic_cast<Mesher*>(run.stage.get());
   SemanticMap map(integrator->voxelSize());
   std::vector<double> integrate_s, update_s, ratio;
   std::size_t changed_total = 0;
@@ -224,7 +248,7 @@ int benchMesh(const Args& args) {
   const std::size_t faces_incremental = mesher->mesh().faces.size();
   const double weld_s = secondsSince(t0);
   // A full extraction of the final map with a fresh mesher.
-  std::vector<std::string> full_set = mesher_set;
+  std::vector<std::string> full_set = IntegratorThenStage::stageOverrides(*opts);
   full_set.push_back("update_every=1");  // mesh at once, whatever the incremental settings
   auto full_stage = makeBenchStage(StageKind::Mesher, "marching_cubes", full_set, calibration, classes);
   auto* full = dynamic_cast<Mesher*>(full_stage.get());
@@ -266,19 +290,11 @@ int benchUncertainty(const Args& args) {
   const auto opts = parseSingleRunOptions(args, "uncertainty", SingleRunOptions{32, 100, 0, 0.1, {}, ""});
   if (!opts) return kOk;
   const auto& [beams, scans, threads, voxel, extra, json_path] = *opts;
-  const Calibration calibration;
-  const ClassTable classes = ClassTable::ade20k();
-  const std::vector<BenchScan> data = simulateBenchScans(beams, 1024, scans, 7);
-  auto integrator_stage = makeBenchStage(StageKind::Integrator, "semantic_tsdf",
-                                         {"voxel_size=" + std::to_string(voxel), "threads=" + std::to_string(threads)}, calibration, classes);
-  std::vector<std::string> set = {"threads=" + std::to_string(threads)};
-  set.insert(set.end(), extra.begin(), extra.end());
-  auto uncertainty_stage = makeBenchStage(StageKind::Uncertainty, "uncertainty", set, calibration, classes);
-  auto* integrator = dynamic_cast<Integrator*>(integrator_stage.get());
-  auto* uncertainty = dynamic_cast<Uncertainty*>(uncertainty_stage.get());
-  RunReport report;
-  integrator->start(report);
-  uncertainty->start(report);
+  IntegratorThenStage run(*opts, StageKind::Uncertainty, "uncertainty");
+  const std::vector<BenchScan>& data = run.data;
+  RunReport& report = run.report;
+  Integrator* integrator = run.integrator;
+  auto* uncertainty = dynamic_cast<Uncertainty*>(run.stage.get());
   SemanticMap map(integrator->voxelSize());
   std::vector<double> integrate_s, uncertainty_s;
   for (const BenchScan& s : data) {
