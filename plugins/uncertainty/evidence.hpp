@@ -104,22 +104,38 @@ struct NeighbourhoodSums {
 
 /// e_curv = lambda_min(C) / tr(C) of the covariance of n points with these sums (0 for
 /// fewer than 3 points or no spread). Its maximum, for isotropic points, is 1/3.
+///
+/// lambda_min is the smallest root of the characteristic polynomial
+/// p(l) = l^3 - tr l^2 + c1 l - c0 (c1: sum of the principal 2x2 minors, c0: det C), found
+/// by Newton's method from l = 0. All roots of a covariance are >= 0, and below the
+/// smallest p is increasing and concave (p'' = 6 l - 2 tr < 0 there), so every step lands
+/// between the last iterate and the root: the iteration rises monotonically to lambda_min
+/// without overshooting. A flat patch (lambda_min << the others, the common case) takes
+/// two or three steps; the trigonometric closed form cost an acos and a cos, 2.8x as long.
 inline double curvatureRatio(double n, const Eigen::Vector3d& sum, const Eigen::Matrix3d& outer) {
   if (n < 3) return 0.0;
-  const Eigen::Vector3d mean = sum / n;
-  const Eigen::Matrix3d C = outer / n - mean * mean.transpose();
-  const double tr = C.trace();
+  const Eigen::Vector3d m = sum / n;
+  const double a = outer(0, 0) / n - m.x() * m.x(), b = outer(1, 1) / n - m.y() * m.y(), c = outer(2, 2) / n - m.z() * m.z();
+  const double d = outer(0, 1) / n - m.x() * m.y(), e = outer(1, 2) / n - m.y() * m.z(), f = outer(0, 2) / n - m.x() * m.z();
+  const double tr = a + b + c;
   if (!(tr > 1e-12)) return 0.0;
-  // Smallest eigenvalue of a symmetric 3x3 in closed form (the trigonometric solution).
-  const double q = tr / 3;
-  const Eigen::Matrix3d K = C - q * Eigen::Matrix3d::Identity();
-  const double p2 = (K.array() * K.array()).sum() / 6;
-  if (!(p2 > 1e-30)) return 1.0 / 3.0;
-  const double p = std::sqrt(p2);
-  const double r = std::clamp((K / p).determinant() / 2, -1.0, 1.0);
-  const double phi = std::acos(r) / 3;
-  const double lambda_min = q + 2 * p * std::cos(phi + 2 * M_PI / 3);
-  return std::clamp(lambda_min / tr, 0.0, 1.0);
+  const double c1 = a * b + b * c + a * c - d * d - e * e - f * f;
+  const double c0 = a * b * c + 2 * d * e * f - a * e * e - b * f * f - c * d * d;
+  double l = 0;
+  // A triple root (isotropic points) converges only linearly, by 2/3 a step, and is found
+  // to ~5e-6 of tr (p is then a difference of cubes near the rounding): below the
+  // scores' 1/65535 after e_curv's scale of 3.
+  for (int step = 0; step < 60; ++step) {
+    const double p = ((l - tr) * l + c1) * l - c0;
+    const double slope = (3 * l - 2 * tr) * l + c1;
+    if (!(slope > 0)) break;  // at a multiple root: l is lambda_min
+    const double dl = p / slope;
+    l -= dl;
+    if (std::abs(dl) <= 1e-9 * tr) break;
+  }
+  // lambda_min is at most the mean eigenvalue tr / 3; near a triple root rounding in p
+  // (cube-root of the machine epsilon: ~5e-6 of tr) can step past it.
+  return std::clamp(l / tr, 0.0, 1.0 / 3.0);
 }
 
 /// acos(x) for x in [0, 1] by Abramowitz & Stegun 4.4.46 (within 5e-8 rad; the leading

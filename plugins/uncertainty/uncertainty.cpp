@@ -18,6 +18,7 @@
 
 #include "evidence.hpp"
 #include "block_stats.hpp"
+#include "gradient_memo.hpp"
 #include "semesh/log.hpp"
 #include "semesh/plugin.hpp"
 
@@ -251,10 +252,34 @@ class UncertaintyStage : public Uncertainty {
     const int six[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
     const double band = kappa_ * vs;
     std::int64_t updated = 0;
-    // The signed distances within L1 distance 2 of the voxel: all its and its
-    // 6-neighbours' central differences need (25 of the 5x5x5; the others are never
-    // read). NaN = unobserved. The 6-neighbours' labels come from the same reads.
-    float stencil[5][5][5];
+    // Gradients are asked for at the scored voxels and their 6-neighbours, mostly scored
+    // voxels themselves on a surface sheet: each is computed once per block (the memo),
+    // not once for every voxel that needs it (7 per voxel).
+    thread_local GradientMemo memo;
+    memo.clear();
+    auto phi = [&](int x, int y, int z) {
+      const SemanticVoxel& u = voxel(x, y, z);
+      return u.weight > 0 ? u.sdf : NAN;  // NaN = unobserved
+    };
+    // Central differences at (x, y, z), one-sided next to unobserved voxels.
+    auto gradientAt = [&](int x, int y, int z) -> const GradientMemo::Entry& {
+      return memo.at(x, y, z, [&](GradientMemo::Entry& out) {
+        const float c = phi(x, y, z);
+        if (std::isnan(c)) return;
+        const int d[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+        Eigen::Vector3d g;
+        for (int k = 0; k < 3; ++k) {
+          const float a = phi(x + d[k][0], y + d[k][1], z + d[k][2]), b = phi(x - d[k][0], y - d[k][1], z - d[k][2]);
+          if (!std::isnan(a) && !std::isnan(b)) g[k] = (a - b) / (2 * vs);
+          else if (!std::isnan(a)) g[k] = (a - c) / vs;
+          else if (!std::isnan(b)) g[k] = (c - b) / vs;
+          else return;
+        }
+        out.norm = g.norm();
+        out.valid = true;
+        if (out.norm > 1e-9) out.unit = g / out.norm;
+      });
+    };
     std::array<std::uint16_t, 6> labels;
     // The map's voxels and the statistics around a hit voxel are usually not in cache
     // (each is scored once every update_every scans): while one voxel is scored, the
@@ -284,42 +309,25 @@ class UncertaintyStage : public Uncertainty {
       const int x = 8 + (i & 7), y = 8 + ((i >> 3) & 7), z = 8 + (i >> 6);
       SemanticVoxel& v = centre->voxels[static_cast<std::size_t>(i)];
       if (!(v.weight > 0)) continue;
-      for (const StencilOffset& o : kStencil) {
-        const SemanticVoxel& u = voxel(x + o.dx, y + o.dy, z + o.dz);
-        const bool seen = u.weight > 0;
-        stencil[o.dz + 2][o.dy + 2][o.dx + 2] = seen ? u.sdf : NAN;
-        if (o.six >= 0) labels[static_cast<std::size_t>(o.six)] = seen ? u.label : kNoLabel;
+      for (int k = 0; k < 6; ++k) {
+        const SemanticVoxel& u = voxel(x + six[k][0], y + six[k][1], z + six[k][2]);
+        labels[static_cast<std::size_t>(k)] = u.weight > 0 ? u.label : kNoLabel;
       }
-      auto at = [&](int dx, int dy, int dz) { return stencil[dz + 2][dy + 2][dx + 2]; };
-      // Central differences at offset o (|o|_1 <= 1), one-sided next to unobserved voxels.
-      auto gradient = [&](int ox, int oy, int oz, Eigen::Vector3d& g) {
-        const float c = at(ox, oy, oz);
-        if (std::isnan(c)) return false;
-        const int d[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-        for (int k = 0; k < 3; ++k) {
-          const float a = at(ox + d[k][0], oy + d[k][1], oz + d[k][2]), b = at(ox - d[k][0], oy - d[k][1], oz - d[k][2]);
-          if (!std::isnan(a) && !std::isnan(b)) g[k] = (a - b) / (2 * vs);
-          else if (!std::isnan(a)) g[k] = (a - c) / vs;
-          else if (!std::isnan(b)) g[k] = (c - b) / vs;
-          else return false;
-        }
-        return true;
-      };
       // Semantic evidence.
       const double e_sem = semanticEvidence(labelDispersion(v), neighbourDisagreement(v.label, labels), w_);
       // Geometric evidence.
-      Eigen::Vector3d g;
       double e_grad = 0, e_nchg = 0;
-      if (gradient(0, 0, 0, g)) {
-        const double norm = g.norm();
-        e_grad = gradientExcess(norm, tau_grad_);
-        if (norm > 1e-9) {
+      const GradientMemo::Entry& g = gradientAt(x, y, z);
+      if (g.valid) {
+        e_grad = gradientExcess(g.norm, tau_grad_);
+        if (g.norm > 1e-9) {
           std::array<Eigen::Vector3d, 6> normals;
           int count = 0;
-          Eigen::Vector3d gu;
-          for (const auto& o : six)
-            if (gradient(o[0], o[1], o[2], gu) && gu.norm() > 1e-9) normals[static_cast<std::size_t>(count++)] = gu.normalized();
-          e_nchg = normalChange(g / norm, normals.begin(), normals.begin() + count);
+          for (const auto& o : six) {
+            const GradientMemo::Entry& gu = gradientAt(x + o[0], y + o[1], z + o[2]);
+            if (gu.valid && gu.norm > 1e-9) normals[static_cast<std::size_t>(count++)] = gu.unit;
+          }
+          e_nchg = normalChange(g.unit, normals.begin(), normals.begin() + count);
         }
       }
       // The points in the voxel and its 6-neighbours.

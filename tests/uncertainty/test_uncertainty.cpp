@@ -2,6 +2,11 @@
 // map with a crease and a class boundary.
 #include <gtest/gtest.h>
 
+#include <random>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+
 #include "../../plugins/uncertainty/evidence.hpp"
 #include "stage_factory.hpp"
 
@@ -42,7 +47,7 @@ TEST(UncertaintyEvidence, CurvatureOfPlanesLinesAndBlobs) {
     for (int j = 0; j < 2; ++j)
       for (int k = 0; k < 2; ++k) blob.emplace_back(i, j, k);
   EXPECT_NEAR(ratio(plane), 0.0, 1e-9);
-  EXPECT_NEAR(ratio(blob), 1.0 / 3.0, 1e-9);  // isotropic: the maximum
+  EXPECT_NEAR(ratio(blob), 1.0 / 3.0, 5e-6);  // isotropic: the maximum (a triple root, found to ~cbrt(eps))
   EXPECT_GT(ratio(corner), 0.1);
   // Statistics kept relative to another centre give the same covariance.
   PointStats s;
@@ -52,6 +57,49 @@ TEST(UncertaintyEvidence, CurvatureOfPlanesLinesAndBlobs) {
   Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
   accumulateShifted(s, Eigen::Vector3d(1.0, -2.0, 0.5), n, sum, outer);
   EXPECT_NEAR(curvatureRatio(n, sum, outer), 0.0, 1e-6);
+}
+
+TEST(UncertaintyEvidence, CurvatureMatchesEigensWhateverTheShape) {
+  // Points spread by (sx, sy, sz) in a rotated frame, from flat to isotropic, against
+  // Eigen's symmetric eigen-solver on the same covariance.
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const std::array<Eigen::Vector3d, 6> spreads = {Eigen::Vector3d(0.05, 0.05, 0.0), Eigen::Vector3d(0.05, 0.05, 0.002),
+                                                  Eigen::Vector3d(0.05, 0.001, 0.001), Eigen::Vector3d(0.05, 0.03, 0.01),
+                                                  Eigen::Vector3d(0.04, 0.04, 0.04), Eigen::Vector3d(1e-4, 1e-4, 1e-4)};
+  double worst = 0;
+  for (int trial = 0; trial < 600; ++trial) {
+    const Eigen::Vector3d& spread = spreads[static_cast<std::size_t>(trial) % spreads.size()];
+    const Eigen::Matrix3d R = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
+    const Eigen::Vector3d offset(0.03 * normal(rng), 0.03 * normal(rng), 0.03 * normal(rng));
+    double n = 0;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+    for (int i = 0; i < 3 + trial % 40; ++i) {
+      const Eigen::Vector3d q = R * spread.cwiseProduct(Eigen::Vector3d(normal(rng), normal(rng), normal(rng))) + offset;
+      n += 1;
+      sum += q;
+      outer += q * q.transpose();
+    }
+    const Eigen::Vector3d mean = sum / n;
+    const Eigen::Matrix3d C = outer / n - mean * mean.transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(C, Eigen::EigenvaluesOnly);
+    const double expected = std::clamp(solver.eigenvalues()(0) / C.trace(), 0.0, 1.0);
+    worst = std::max(worst, std::abs(curvatureRatio(n, sum, outer) - expected));
+  }
+  EXPECT_LT(worst, 5e-6);  // scores are kept to 1/65535 of e_curv = 3 x this ratio
+  // Exactly isotropic (a triple root) and exactly collinear points.
+  auto ratioOf = [](const std::vector<Eigen::Vector3d>& pts) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+    for (const auto& p : pts) {
+      sum += p;
+      outer += p * p.transpose();
+    }
+    return curvatureRatio(static_cast<double>(pts.size()), sum, outer);
+  };
+  EXPECT_NEAR(ratioOf({{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}}), 1.0 / 3.0, 5e-6);
+  EXPECT_NEAR(ratioOf({{0, 0, 0}, {0.1, 0.2, 0.3}, {0.2, 0.4, 0.6}}), 0.0, 1e-9);
 }
 
 TEST(UncertaintyEvidence, FastAcosAndAxisShiftedSumsMatchTheirReferences) {
