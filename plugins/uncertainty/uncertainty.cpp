@@ -17,6 +17,7 @@
 #include <tbb/task_arena.h>
 
 #include "evidence.hpp"
+#include "block_bucketing.hpp"
 #include "block_stats.hpp"
 #include "gradient_memo.hpp"
 #include "semesh/log.hpp"
@@ -99,56 +100,36 @@ class UncertaintyStage : public Uncertainty {
  private:
   /// The scan's points into the per-voxel statistics; marks the voxels they hit.
   /// Consecutive returns seldom share a voxel, so folding them in scan order missed the
-  /// cache on every point. The points are bucketed by block first (a counting sort keyed
-  /// by a small per-scan block table), then each block's points are folded while its
-  /// statistics are hot, blocks in parallel (a block's statistics belong to one bucket).
+  /// cache on every point. The points are grouped by block first (block_bucketing.hpp),
+  /// then each block's points are folded while its statistics are hot, blocks in parallel
+  /// (a block's statistics belong to one group).
   void accumulate(const SemanticMap& map) {
     const std::size_t n = points_W_.size();
     voxel_of_.resize(n);
-    bucket_of_.resize(n);
-    scan_blocks_.clear();
-    bucket_stats_.clear();
-    bucket_start_.assign(1, 0);
-    // Voxel of every point, in parallel; then one serial pass for the buckets, which
-    // looks a block up only where it differs from the previous point's.
     arena_->execute([&] {
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
         for (std::size_t k = r.begin(); k != r.end(); ++k) voxel_of_[k] = map.voxelIndexOf(points_W_[k].cast<double>());
       });
     });
-    std::uint32_t current = 0;
-    BlockIndex current_index(INT32_MIN, INT32_MIN, INT32_MIN);
-    for (std::size_t k = 0; k < n; ++k) {
-      const BlockIndex b = SemanticMap::blockOf(voxel_of_[k]);
-      if (b != current_index || bucket_stats_.empty()) {
-        bool fresh = false;
-        current = scan_blocks_.findOrAdd(b, static_cast<std::uint32_t>(bucket_stats_.size()), fresh);
-        if (fresh) {
-          BlockStatsTable::Entry& entry = stats_.at(b);
-          if (!entry.listed) {
-            entry.listed = true;
-            hit_blocks_.push_back(b);
-          }
-          bucket_stats_.push_back(entry.stats);
-          bucket_start_.push_back(0);
-        }
-        current_index = b;
+    buckets_.build(voxel_of_, *arena_);
+    bucket_stats_.clear();
+    for (const BlockIndex& b : buckets_.blocks) {
+      BlockStatsTable::Entry& entry = stats_.at(b);
+      if (!entry.listed) {
+        entry.listed = true;
+        hit_blocks_.push_back(b);
       }
-      bucket_of_[k] = current;
-      ++bucket_start_[current + 1];
+      bucket_stats_.push_back(entry.stats);
     }
-    for (std::size_t b = 1; b < bucket_start_.size(); ++b) bucket_start_[b] += bucket_start_[b - 1];
-    order_.resize(n);
-    std::vector<std::uint32_t> fill(bucket_start_.begin(), bucket_start_.end() - 1);
-    for (std::size_t k = 0; k < n; ++k) order_[fill[bucket_of_[k]]++] = static_cast<std::uint32_t>(k);
-
+    const std::vector<std::uint32_t>& start = buckets_.start;
+    const std::vector<std::uint32_t>& order = buckets_.order;
     arena_->execute([&] {
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, bucket_stats_.size(), 16), [&](const auto& r) {
         for (std::size_t b = r.begin(); b != r.end(); ++b) {
           BlockStats& stats = *bucket_stats_[b];
-          const std::uint32_t first = bucket_start_[b], last = bucket_start_[b + 1];
+          const std::uint32_t first = start[b], last = start[b + 1];
           auto local = [&](std::uint32_t j) {
-            const Eigen::Vector3i l = SemanticMap::localOf(voxel_of_[order_[j]]);
+            const Eigen::Vector3i l = SemanticMap::localOf(voxel_of_[order[j]]);
             return l.x() + 8 * (l.y() + 8 * l.z());
           };
           // Each new voxel's statistics are a cache miss; ask for them a few points early
@@ -157,7 +138,7 @@ class UncertaintyStage : public Uncertainty {
           for (std::uint32_t j = first; j < std::min(last, first + kAhead); ++j) __builtin_prefetch(&stats.voxels[static_cast<std::size_t>(local(j))]);
           for (std::uint32_t j = first; j < last; ++j) {
             if (j + kAhead < last) __builtin_prefetch(&stats.voxels[static_cast<std::size_t>(local(j + kAhead))]);
-            const std::uint32_t k = order_[j];
+            const std::uint32_t k = order[j];
             const VoxelIndex& v = voxel_of_[k];
             const int i = local(j);
             PointStats& ps = stats.voxels[static_cast<std::size_t>(i)];
@@ -360,9 +341,8 @@ class UncertaintyStage : public Uncertainty {
   std::vector<Eigen::Vector3f> points_W_;
   // Per-scan scratch of accumulate(), kept to reuse their memory.
   std::vector<VoxelIndex> voxel_of_;
-  std::vector<std::uint32_t> bucket_of_, bucket_start_, order_;
+  BlockBucketing buckets_;
   std::vector<BlockStats*> bucket_stats_;
-  ScanBlockBuckets scan_blocks_;
   BlockStatsTable stats_;
   std::vector<BlockIndex> hit_blocks_;
   SemanticMap* map_ = nullptr;
