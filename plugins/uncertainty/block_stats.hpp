@@ -12,12 +12,13 @@
 
 namespace semesh::unc {
 
-/// The statistics of one block's voxels and which of them points fell in since the last
-/// scoring.
+/// The statistics of one block's voxels, which of them points fell in since the last
+/// scoring, and in how many scans.
 struct BlockStats {
   static constexpr int kVoxels = SemanticMap::Block::kVoxels;
   std::array<PointStats, kVoxels> voxels{};
   std::array<std::uint64_t, kVoxels / 64> hit_bits{};
+  std::array<std::uint8_t, kVoxels> scans_hit{};  ///< since the last scoring, at most 255
 
   void markHit(int i) { hit_bits[static_cast<std::size_t>(i / 64)] |= 1ull << (i % 64); }
   bool hit(int i) const { return (hit_bits[static_cast<std::size_t>(i / 64)] >> (i % 64)) & 1u; }

@@ -6,6 +6,8 @@
 // evidence.hpp) and one EMA step. The points themselves are kept only as per-voxel
 // sufficient statistics (count, sum, sum of outer products) for e_curv, in dense
 // per-block arrays for the blocks points fell in (block_stats.hpp).
+#include <array>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -67,6 +69,7 @@ class UncertaintyStage : public Uncertainty {
     max_points_ = static_cast<float>(p.getDouble("max_points_per_voxel"));
     curvature_scale_ = p.getDouble("curvature_scale");
     update_every_ = static_cast<int>(p.getInt("update_every"));
+    for (std::size_t k = 0; k < keep_after_steps_.size(); ++k) keep_after_steps_[k] = std::pow(1 - beta_, static_cast<double>(k));
     const auto threads = p.getInt("threads");
     arena_ = std::make_unique<tbb::task_arena>(threads > 0 ? static_cast<int>(threads) : tbb::task_arena::automatic);
   }
@@ -136,6 +139,7 @@ class UncertaintyStage : public Uncertainty {
           // so that the misses overlap instead of queueing.
           constexpr std::uint32_t kAhead = 6;
           for (std::uint32_t j = first; j < std::min(last, first + kAhead); ++j) __builtin_prefetch(&stats.voxels[static_cast<std::size_t>(local(j))]);
+          std::array<std::uint64_t, BlockStats::kVoxels / 64> this_scan{};  // voxels hit by this scan so far
           for (std::uint32_t j = first; j < last; ++j) {
             if (j + kAhead < last) __builtin_prefetch(&stats.voxels[static_cast<std::size_t>(local(j + kAhead))]);
             const std::uint32_t k = order[j];
@@ -144,6 +148,12 @@ class UncertaintyStage : public Uncertainty {
             PointStats& ps = stats.voxels[static_cast<std::size_t>(i)];
             ps.add(points_W_[k] - map.voxelCenter(v).cast<float>());
             if (ps.n > max_points_) ps.halve();
+            std::uint64_t& word = this_scan[static_cast<std::size_t>(i / 64)];
+            if (!(word >> (i % 64) & 1u)) {
+              word |= 1ull << (i % 64);
+              std::uint8_t& scans = stats.scans_hit[static_cast<std::size_t>(i)];
+              if (scans < 255) ++scans;
+            }
             stats.markHit(i);
           }
         }
@@ -208,6 +218,7 @@ class UncertaintyStage : public Uncertainty {
     SemanticMap::Block* centre = map.find(index);
     const auto done = [&] {
       hits.hit_bits.fill(0);
+      hits.scans_hit.fill(0);
       entry.listed = false;
     };
     if (!centre) {
@@ -320,8 +331,12 @@ class UncertaintyStage : public Uncertainty {
       e_nchg *= gate;
       if (!soft_ && gate == 0) e_grad = 0;  // hard cut-off: no geometric evidence off the band
       const double e_geom = geometricEvidence(e_grad, e_curv, e_nchg, w_);
-      v.s_sem = toScore(ema(v.semanticScore(), e_sem, beta_));
-      v.s_geom = toScore(ema(v.geometricScore(), e_geom, beta_));
+      // One EMA step for each scan that hit the voxel since the last scoring, all toward
+      // the evidence of now: the same as scoring after every scan while the evidence
+      // holds, so update_every trades how fresh the scores are, not where they settle.
+      const double keep = keep_after_steps_[std::max<std::uint8_t>(1, hits.scans_hit[static_cast<std::size_t>(i)])];
+      v.s_sem = toScore(keep * v.semanticScore() + (1 - keep) * e_sem);
+      v.s_geom = toScore(keep * v.geometricScore() + (1 - keep) * e_geom);
       ++updated;
     }
     done();
@@ -337,6 +352,7 @@ class UncertaintyStage : public Uncertainty {
   float max_points_ = 1000;
   double curvature_scale_ = 3;
   int update_every_ = 1, scans_since_update_ = 0;
+  std::array<double, 256> keep_after_steps_{};  ///< (1 - beta)^k: what k EMA steps keep of a score
   std::unique_ptr<tbb::task_arena> arena_;
   std::vector<Eigen::Vector3f> points_W_;
   // Per-scan scratch of accumulate(), kept to reuse their memory.
@@ -364,7 +380,9 @@ std::vector<ParamSpec> schema() {
           ParamSpec::real("curvature_scale", 3.0,
                           "e_curv = min(1, scale * lambda_min / trace): lambda_min / trace is at most 1/3, 3 maps it onto [0, 1]")
               .range(0.01, 100),
-          ParamSpec::integer("update_every", 10, "score every N scans the voxels hit since the last time (one EMA step each)").range(1, 100000),
+          ParamSpec::integer("update_every", 10,
+                             "score every N scans the voxels hit since the last time (one EMA step per scan that hit the voxel)")
+              .range(1, 100000),
           ParamSpec::real("max_points_per_voxel", 1000, "point statistics are halved beyond this count (forgetting)").range(10, 1e9),
           ParamSpec::integer("threads", 0, "worker threads (0: all cores)").range(0, 1024)};
 }

@@ -220,3 +220,37 @@ TEST(UncertaintyStage, FlagsTheCreaseAndTheClassBoundaryNotTheFlatWall) {
   EXPECT_GT(boundary->semanticScore(), 0.45);  // e_neigh = 1, e_conc = 0: e_sem = 0.5
   stage->finish();
 }
+
+TEST(UncertaintyStage, ScoringEveryFewScansSettlesWhereScoringEveryScanDoes) {
+  // A static scene seen the same way 30 times: the evidence does not change, so one EMA
+  // step per scan that hit a voxel, taken every 5 (or 7: 30 is no multiple) scans, must
+  // land where 30 single steps do.
+  auto run = [](int every) {
+    CornerScene scene;
+    auto stage = test::makeStage<Uncertainty>(StageKind::Uncertainty, "uncertainty", "{update_every: " + std::to_string(every) + "}");
+    RunReport report;
+    stage->start(report);
+    for (int k = 0; k < 30; ++k) {
+      stage->observe(scene.points, Eigen::Isometry3d::Identity());
+      stage->update(scene.map, {});
+    }
+    stage->finish();  // scores the scans since the last scoring
+    std::vector<std::pair<double, double>> scores;
+    for (const Eigen::Vector3d& p : {Eigen::Vector3d(0.01, 0.01, 0.1), Eigen::Vector3d(0.3, 0.01, 0.1), Eigen::Vector3d(0.49, 0.01, 0.1),
+                                     Eigen::Vector3d(0.01, 0.4, 0.2)}) {
+      const SemanticVoxel* v = scene.map.voxel(scene.map.voxelIndexOf(p));
+      scores.emplace_back(v->semanticScore(), v->geometricScore());
+    }
+    return scores;
+  };
+  const auto every_scan = run(1);
+  EXPECT_GT(every_scan[0].second, 0.1);  // the crease has a geometric score to compare
+  EXPECT_GT(every_scan[2].first, 0.45);  // the class boundary a semantic one
+  for (int every : {5, 7}) {
+    const auto sparse = run(every);
+    for (std::size_t k = 0; k < every_scan.size(); ++k) {
+      EXPECT_NEAR(sparse[k].first, every_scan[k].first, 1e-3) << "update_every " << every << ", voxel " << k;
+      EXPECT_NEAR(sparse[k].second, every_scan[k].second, 1e-3) << "update_every " << every << ", voxel " << k;
+    }
+  }
+}
