@@ -20,16 +20,21 @@ namespace semesh::unc {
 class BlockBucketing {
  public:
   static constexpr std::size_t kChunk = 8192;
+  /// A point without a voxel (no return): left out of every group.
+  static inline const VoxelIndex kNoVoxel{INT32_MIN, INT32_MIN, INT32_MIN};
 
   std::vector<BlockIndex> blocks;    ///< group -> block
   std::vector<std::uint32_t> start;  ///< group -> first position in `order` (one more entry)
   std::vector<std::uint32_t> order;  ///< point indices, group after group
 
-  void build(const std::vector<VoxelIndex>& voxel_of, tbb::task_arena& arena) {
-    const std::size_t n = voxel_of.size();
+  /// Groups points 0..n-1; voxelOf(k) gives point k's voxel (kNoVoxel: none) and is
+  /// called once per point, in parallel; voxel_of receives them.
+  template <typename VoxelOf>
+  void build(std::size_t n, VoxelOf&& voxelOf, std::vector<VoxelIndex>& voxel_of, tbb::task_arena& arena) {
     const std::size_t chunks = (n + kChunk - 1) / kChunk;
     if (chunks_.size() < chunks) chunks_.resize(chunks);
     local_of_.resize(n);
+    voxel_of.resize(n);
     arena.execute([&] {
       tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
         Chunk& ch = chunks_[c];
@@ -39,6 +44,11 @@ class BlockBucketing {
         BlockIndex current(INT32_MIN, INT32_MIN, INT32_MIN);
         std::uint32_t local = 0;
         for (std::size_t k = c * kChunk, end = std::min(n, (c + 1) * kChunk); k < end; ++k) {
+          voxel_of[k] = voxelOf(k);
+          if (voxel_of[k].x() == INT32_MIN) {
+            local_of_[k] = kNone;
+            continue;
+          }
           const BlockIndex b = SemanticMap::blockOf(voxel_of[k]);
           if (b != current || ch.blocks.empty()) {  // consecutive returns mostly share a block
             bool fresh = false;
@@ -83,12 +93,12 @@ class BlockBucketing {
         fill_[ch.group[l]] += ch.counts[l];
       }
     }
-    order.resize(n);
+    order.resize(start.back());
     arena.execute([&] {
       tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
         Chunk& ch = chunks_[c];
         for (std::size_t k = c * kChunk, end = std::min(n, (c + 1) * kChunk); k < end; ++k)
-          order[ch.next[local_of_[k]]++] = static_cast<std::uint32_t>(k);
+          if (local_of_[k] != kNone) order[ch.next[local_of_[k]]++] = static_cast<std::uint32_t>(k);
       });
     });
   }
@@ -99,6 +109,7 @@ class BlockBucketing {
     std::vector<BlockIndex> blocks;
     std::vector<std::uint32_t> counts, group, next;
   };
+  static constexpr std::uint32_t kNone = UINT32_MAX;
   std::vector<Chunk> chunks_;
   std::vector<std::uint32_t> local_of_, fill_;
   ScanBlockBuckets table_;

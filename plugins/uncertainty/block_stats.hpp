@@ -13,12 +13,38 @@
 namespace semesh::unc {
 
 /// The statistics of one block's voxels, which of them points fell in since the last
-/// scoring, and in how many scans.
+/// scoring, and in how many scans. Only voxels that points fell in have statistics (a
+/// surface crosses a block in a sheet, a fifth of its voxels or less), packed in the order
+/// they were first hit: a dense 512-entry array per block was 88 MiB on the bench hall,
+/// and zeroing it a fifth of the folding time.
 struct BlockStats {
   static constexpr int kVoxels = SemanticMap::Block::kVoxels;
-  std::array<PointStats, kVoxels> voxels{};
+  std::array<std::uint16_t, kVoxels> slot{};  ///< 1 + the voxel's index in `entries`; 0: no points yet
+  std::vector<PointStats> entries;
   std::array<std::uint64_t, kVoxels / 64> hit_bits{};
   std::array<std::uint8_t, kVoxels> scans_hit{};  ///< since the last scoring, at most 255
+
+  /// The voxel's statistics (all zero when no point fell in it).
+  const PointStats& at(int i) const {
+    static const PointStats kNone{};
+    const std::uint16_t s = slot[static_cast<std::size_t>(i)];
+    return s ? entries[s - 1u] : kNone;
+  }
+  /// The voxel's statistics, created empty when absent (references to others may move).
+  PointStats& touch(int i) {
+    std::uint16_t& s = slot[static_cast<std::size_t>(i)];
+    if (!s) {
+      entries.emplace_back();
+      s = static_cast<std::uint16_t>(entries.size());
+    }
+    return entries[s - 1u];
+  }
+  /// Where the voxel's statistics are, for a prefetch (nullptr: none yet).
+  const PointStats* find(int i) const {
+    const std::uint16_t s = slot[static_cast<std::size_t>(i)];
+    return s ? &entries[s - 1u] : nullptr;
+  }
+  std::size_t bytes() const { return sizeof(BlockStats) + entries.capacity() * sizeof(PointStats); }
 
   void markHit(int i) { hit_bits[static_cast<std::size_t>(i / 64)] |= 1ull << (i % 64); }
   bool hit(int i) const { return (hit_bits[static_cast<std::size_t>(i / 64)] >> (i % 64)) & 1u; }
@@ -59,7 +85,11 @@ class BlockStatsTable {
     return nullptr;
   }
   std::size_t size() const { return size_; }
-  std::size_t bytes() const { return owned_.size() * sizeof(BlockStats) + slots_.size() * sizeof(Slot); }
+  std::size_t bytes() const {
+    std::size_t total = slots_.size() * sizeof(Slot);
+    for (const auto& b : owned_) total += b->bytes();
+    return total;
+  }
 
  private:
   struct Slot {

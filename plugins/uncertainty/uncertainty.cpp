@@ -74,15 +74,12 @@ class UncertaintyStage : public Uncertainty {
     arena_ = std::make_unique<tbb::task_arena>(threads > 0 ? static_cast<int>(threads) : tbb::task_arena::automatic);
   }
 
+  /// Keeps the scan; it is taken to the world frame while its points are grouped by block
+  /// (accumulate), in one parallel pass.
   void observe(const LabelledCloud& points_L, const Eigen::Isometry3d& T_W_L) override {
-    points_W_.clear();
-    points_W_.reserve(points_L.size());
-    const Eigen::Matrix3f R = T_W_L.linear().cast<float>();
-    const Eigen::Vector3f t = T_W_L.translation().cast<float>();
-    for (const auto& q : points_L.points) {
-      const Eigen::Vector3f p = q.getVector3fMap();
-      if (p.allFinite() && p.squaredNorm() > 0) points_W_.push_back(R * p + t);
-    }
+    points_L_.resize(points_L.size());
+    for (std::size_t k = 0; k < points_L.size(); ++k) points_L_[k] = points_L.points[k].getVector3fMap();
+    T_W_L_ = T_W_L;
   }
 
   void update(SemanticMap& map, const BlockIndexSet& /*changed*/) override {
@@ -107,14 +104,20 @@ class UncertaintyStage : public Uncertainty {
   /// then each block's points are folded while its statistics are hot, blocks in parallel
   /// (a block's statistics belong to one group).
   void accumulate(const SemanticMap& map) {
-    const std::size_t n = points_W_.size();
-    voxel_of_.resize(n);
-    arena_->execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
-        for (std::size_t k = r.begin(); k != r.end(); ++k) voxel_of_[k] = map.voxelIndexOf(points_W_[k].cast<double>());
-      });
-    });
-    buckets_.build(voxel_of_, *arena_);
+    const std::size_t n = points_L_.size();
+    points_W_.resize(n);
+    const Eigen::Matrix3f R = T_W_L_.linear().cast<float>();
+    const Eigen::Vector3f t = T_W_L_.translation().cast<float>();
+    // Points at NaN or at the origin (no return) have no voxel and are left out.
+    buckets_.build(
+        n,
+        [&](std::size_t k) {
+          const Eigen::Vector3f& p = points_L_[k];
+          if (!(p.allFinite() && p.squaredNorm() > 0)) return BlockBucketing::kNoVoxel;
+          points_W_[k] = R * p + t;
+          return map.voxelIndexOf(points_W_[k].cast<double>());
+        },
+        voxel_of_, *arena_);
     bucket_stats_.clear();
     for (const BlockIndex& b : buckets_.blocks) {
       BlockStatsTable::Entry& entry = stats_.at(b);
@@ -136,16 +139,23 @@ class UncertaintyStage : public Uncertainty {
             return l.x() + 8 * (l.y() + 8 * l.z());
           };
           // Each new voxel's statistics are a cache miss; ask for them a few points early
-          // so that the misses overlap instead of queueing.
-          constexpr std::uint32_t kAhead = 6;
-          for (std::uint32_t j = first; j < std::min(last, first + kAhead); ++j) __builtin_prefetch(&stats.voxels[static_cast<std::size_t>(local(j))]);
+          // so that the misses overlap instead of queueing. Half of the 40-byte entries
+          // straddle two cache lines: both are asked for.
+          constexpr std::uint32_t kAhead = 8;
+          auto prefetch = [&](std::uint32_t j) {
+            const char* entry = reinterpret_cast<const char*>(stats.find(local(j)));
+            if (!entry) return;  // created at the end of the block's entries, in cache
+            __builtin_prefetch(entry, 1);
+            __builtin_prefetch(entry + sizeof(PointStats) - 1, 1);
+          };
+          for (std::uint32_t j = first; j < std::min(last, first + kAhead); ++j) prefetch(j);
           std::array<std::uint64_t, BlockStats::kVoxels / 64> this_scan{};  // voxels hit by this scan so far
           for (std::uint32_t j = first; j < last; ++j) {
-            if (j + kAhead < last) __builtin_prefetch(&stats.voxels[static_cast<std::size_t>(local(j + kAhead))]);
+            if (j + kAhead < last) prefetch(j + kAhead);
             const std::uint32_t k = order[j];
             const VoxelIndex& v = voxel_of_[k];
             const int i = local(j);
-            PointStats& ps = stats.voxels[static_cast<std::size_t>(i)];
+            PointStats& ps = stats.touch(i);
             ps.add(points_W_[k] - map.voxelCenter(v).cast<float>());
             if (ps.n > max_points_) ps.halve();
             std::uint64_t& word = this_scan[static_cast<std::size_t>(i / 64)];
@@ -239,7 +249,7 @@ class UncertaintyStage : public Uncertainty {
       return blocks[(x >> 3) + 3 * ((y >> 3) + 3 * (z >> 3))]->voxels[static_cast<std::size_t>((x & 7) + 8 * ((y & 7) + 8 * (z & 7)))];
     };
     auto pointStats = [&](int x, int y, int z) -> const PointStats& {
-      return stats[(x >> 3) + 3 * ((y >> 3) + 3 * (z >> 3))]->voxels[static_cast<std::size_t>((x & 7) + 8 * ((y & 7) + 8 * (z & 7)))];
+      return stats[(x >> 3) + 3 * ((y >> 3) + 3 * (z >> 3))]->at((x & 7) + 8 * ((y & 7) + 8 * (z & 7)));
     };
     const int six[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
     const double band = kappa_ * vs;
@@ -289,7 +299,8 @@ class UncertaintyStage : public Uncertainty {
         const int block = (qx >> 3) + 3 * ((qy >> 3) + 3 * (qz >> 3));
         const auto local = static_cast<std::size_t>((qx & 7) + 8 * ((qy & 7) + 8 * (qz & 7)));
         __builtin_prefetch(&blocks[block]->voxels[local]);
-        if (o.six >= 0 || (o.dx == 0 && o.dy == 0 && o.dz == 0)) __builtin_prefetch(&stats[block]->voxels[local]);
+        if (o.six >= 0 || (o.dx == 0 && o.dy == 0 && o.dz == 0))
+          if (const PointStats* ps = stats[block]->find(static_cast<int>(local))) __builtin_prefetch(ps);
       }
     };
     int next = nextHit(0);
@@ -354,7 +365,8 @@ class UncertaintyStage : public Uncertainty {
   int update_every_ = 1, scans_since_update_ = 0;
   std::array<double, 256> keep_after_steps_{};  ///< (1 - beta)^k: what k EMA steps keep of a score
   std::unique_ptr<tbb::task_arena> arena_;
-  std::vector<Eigen::Vector3f> points_W_;
+  std::vector<Eigen::Vector3f> points_L_, points_W_;
+  Eigen::Isometry3d T_W_L_ = Eigen::Isometry3d::Identity();
   // Per-scan scratch of accumulate(), kept to reuse their memory.
   std::vector<VoxelIndex> voxel_of_;
   BlockBucketing buckets_;
