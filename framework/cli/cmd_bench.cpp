@@ -322,7 +322,8 @@ int benchUncertainty(const Args& args) {
               1e3 * report.stageTime("uncertainty.fold_points") / scans, 1e3 * report.stageTime("uncertainty.score_voxels") / scans);
   std::printf("voxel scorings: %.0f per scan; end of run (last scores + breakdown): %.1f ms\n",
               static_cast<double>(report.counter("uncertainty.voxel_updates")) / scans, 1e3 * finish_s);
-  std::printf("peak RSS: %.1f MiB\n", static_cast<double>(peakRssBytes()) / (1024.0 * 1024.0));
+  std::printf("point statistics: %.1f MiB; peak RSS: %.1f MiB\n", static_cast<double>(report.counter("uncertainty.statistics_bytes")) / (1024.0 * 1024.0),
+              static_cast<double>(peakRssBytes()) / (1024.0 * 1024.0));
   if (!json_path.empty()) {
     const nlohmann::json j = {{"beams", beams}, {"voxel_size", voxel}, {"scans", scans}, {"integrate_median_ms", ti.median_ms},
                               {"integrate_mean_ms", ti.mean_ms}, {"uncertainty_median_ms", tu.median_ms}, {"uncertainty_p95_ms", tu.p95_ms},

@@ -3,9 +3,9 @@
 //
 // Scores are updated for the voxels this scan's points fell in (the surface the scan
 // saw): each gets the evidence of eqs. e_conc, e_neigh, e_grad, e_curv, e_nchg (see
-// evidence.hpp) and one EMA step. The points themselves are kept only as per-voxel
-// sufficient statistics (count, sum, sum of outer products) for e_curv, in dense
-// per-block arrays for the blocks points fell in (block_stats.hpp).
+// evidence.hpp) and one EMA step per scan that hit it. The points themselves are kept
+// only as per-voxel sufficient statistics (count, sum, sum of outer products) for e_curv,
+// packed per block for the voxels points fell in (block_stats.hpp).
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -191,6 +191,7 @@ class UncertaintyStage : public Uncertainty {
     if (!map_) return;
     if (scans_since_update_ > 0) scoreHitVoxels(*map_, map_->voxelSize());  // the last scans' hits
     if (!report_) return;
+    report_->count("uncertainty.statistics_bytes", static_cast<std::int64_t>(stats_.bytes()));
     // The four-way breakdown over the surface voxels (observed, |phi| <= voxel / 2).
     std::array<std::int64_t, 4> counts{};
     const float half = static_cast<float>(map_->voxelSize() / 2);
