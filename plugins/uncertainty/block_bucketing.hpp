@@ -1,5 +1,6 @@
 #pragma once
 // A scan's points grouped by the map block their voxel lies in, in parallel.
+#include <algorithm>
 #include <climits>
 #include <cstdint>
 #include <vector>
@@ -11,11 +12,14 @@
 
 namespace semesh::unc {
 
-/// Groups point indices by block, each group in scan order. The scan is cut into fixed
-/// chunks (so that the result does not depend on the thread count); each chunk finds its
-/// points' blocks in a table of its own, in parallel; one serial pass over the chunks'
-/// distinct blocks (a few thousand, not one per point) numbers the groups in order of
-/// first appearance; then the chunks scatter their points into place, in parallel.
+/// Groups a scan's (or several scans') points by block, each group in scan order, and
+/// lays out one item per point group after group. The points are cut into fixed chunks
+/// (so that the result does not depend on the thread count); each chunk finds its points'
+/// blocks in a table of its own, in parallel; one serial pass over the chunks' distinct
+/// blocks (thousands, not one per point) numbers the groups in order of first appearance;
+/// then the chunks write their points' items into place, in parallel. Items are laid out
+/// rather than indices because reading the points through indices in group order missed
+/// the cache on nearly every point (a group's points are spread over all the scans).
 /// A serial pass over every point was a third of the fold's time.
 class BlockBucketing {
  public:
@@ -24,40 +28,53 @@ class BlockBucketing {
   static inline const VoxelIndex kNoVoxel{INT32_MIN, INT32_MIN, INT32_MIN};
 
   std::vector<BlockIndex> blocks;    ///< group -> block
-  std::vector<std::uint32_t> start;  ///< group -> first position in `order` (one more entry)
-  std::vector<std::uint32_t> order;  ///< point indices, group after group
+  std::vector<std::uint32_t> start;  ///< group -> first position in the items (one more entry)
 
-  /// Groups points 0..n-1; voxelOf(k) gives point k's voxel (kNoVoxel: none) and is
-  /// called once per point, in parallel; voxel_of receives them.
-  template <typename VoxelOf>
-  void build(std::size_t n, VoxelOf&& voxelOf, std::vector<VoxelIndex>& voxel_of, tbb::task_arena& arena) {
+  /// Groups points 0..n-1 into `items`: voxelOf(k) gives point k's voxel (kNoVoxel: none)
+  /// and itemOf(k, voxel) its item; each is called once per point, in parallel.
+  template <typename Item, typename VoxelOf, typename ItemOf>
+  void build(std::size_t n, VoxelOf&& voxelOf, ItemOf&& itemOf, std::vector<Item>& items, tbb::task_arena& arena) {
     const std::size_t chunks = (n + kChunk - 1) / kChunk;
     if (chunks_.size() < chunks) chunks_.resize(chunks);
     local_of_.resize(n);
-    voxel_of.resize(n);
+    voxel_of_.resize(n);
     arena.execute([&] {
       tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
         Chunk& ch = chunks_[c];
         ch.table.clear();
         ch.blocks.clear();
         ch.counts.clear();
-        BlockIndex current(INT32_MIN, INT32_MIN, INT32_MIN);
-        std::uint32_t local = 0;
+        // The last few blocks seen: returns along a ring stay in a block for a while and
+        // noise flips them across its faces, so most points need no table lookup.
+        constexpr int kRecent = 4;
+        std::uint64_t recent_key[kRecent];
+        std::uint32_t recent_local[kRecent];
+        int recent_count = 0, recent_next = 0;
         for (std::size_t k = c * kChunk, end = std::min(n, (c + 1) * kChunk); k < end; ++k) {
-          voxel_of[k] = voxelOf(k);
-          if (voxel_of[k].x() == INT32_MIN) {
+          const VoxelIndex v = voxelOf(k);
+          voxel_of_[k] = v;
+          if (v.x() == INT32_MIN) {
             local_of_[k] = kNone;
             continue;
           }
-          const BlockIndex b = SemanticMap::blockOf(voxel_of[k]);
-          if (b != current || ch.blocks.empty()) {  // consecutive returns mostly share a block
+          const BlockIndex b = SemanticMap::blockOf(v);
+          const std::uint64_t key = packBlockIndex(b);
+          int r = 0;
+          while (r < recent_count && recent_key[r] != key) ++r;
+          std::uint32_t local;
+          if (r < recent_count) {
+            local = recent_local[r];
+          } else {
             bool fresh = false;
             local = ch.table.findOrAdd(b, static_cast<std::uint32_t>(ch.blocks.size()), fresh);
             if (fresh) {
               ch.blocks.push_back(b);
               ch.counts.push_back(0);
             }
-            current = b;
+            recent_key[recent_next] = key;
+            recent_local[recent_next] = local;
+            recent_next = (recent_next + 1) % kRecent;
+            recent_count = std::min(recent_count + 1, kRecent);
           }
           local_of_[k] = local;
           ++ch.counts[local];
@@ -93,12 +110,12 @@ class BlockBucketing {
         fill_[ch.group[l]] += ch.counts[l];
       }
     }
-    order.resize(start.back());
+    items.resize(start.back());
     arena.execute([&] {
       tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
         Chunk& ch = chunks_[c];
         for (std::size_t k = c * kChunk, end = std::min(n, (c + 1) * kChunk); k < end; ++k)
-          if (local_of_[k] != kNone) order[ch.next[local_of_[k]]++] = static_cast<std::uint32_t>(k);
+          if (local_of_[k] != kNone) items[ch.next[local_of_[k]]++] = itemOf(k, voxel_of_[k]);
       });
     });
   }
@@ -112,6 +129,7 @@ class BlockBucketing {
   static constexpr std::uint32_t kNone = UINT32_MAX;
   std::vector<Chunk> chunks_;
   std::vector<std::uint32_t> local_of_, fill_;
+  std::vector<VoxelIndex> voxel_of_;
   ScanBlockBuckets table_;
 };
 

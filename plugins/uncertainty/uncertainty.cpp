@@ -6,6 +6,7 @@
 // evidence.hpp) and one EMA step per scan that hit it. The points themselves are kept
 // only as per-voxel sufficient statistics (count, sum, sum of outer products) for e_curv,
 // packed per block for the voxels points fell in (block_stats.hpp).
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -69,55 +70,65 @@ class UncertaintyStage : public Uncertainty {
     max_points_ = static_cast<float>(p.getDouble("max_points_per_voxel"));
     curvature_scale_ = p.getDouble("curvature_scale");
     update_every_ = static_cast<int>(p.getInt("update_every"));
+    max_waiting_ = static_cast<std::size_t>(p.getInt("max_waiting_points"));
     for (std::size_t k = 0; k < keep_after_steps_.size(); ++k) keep_after_steps_[k] = std::pow(1 - beta_, static_cast<double>(k));
     const auto threads = p.getInt("threads");
     arena_ = std::make_unique<tbb::task_arena>(threads > 0 ? static_cast<int>(threads) : tbb::task_arena::automatic);
   }
 
-  /// Keeps the scan; it is taken to the world frame while its points are grouped by block
-  /// (accumulate), in one parallel pass.
+  /// The scan, in the world frame, joins the points waiting to be folded (in parallel;
+  /// points at NaN or at the origin, no return, stay NaN and are left out).
   void observe(const LabelledCloud& points_L, const Eigen::Isometry3d& T_W_L) override {
-    points_L_.resize(points_L.size());
-    for (std::size_t k = 0; k < points_L.size(); ++k) points_L_[k] = points_L.points[k].getVector3fMap();
-    T_W_L_ = T_W_L;
+    const std::size_t first = window_W_.size(), n = points_L.size();
+    window_W_.resize(first + n);
+    scan_ends_.push_back(static_cast<std::uint32_t>(first + n));
+    const Eigen::Matrix3f R = T_W_L.linear().cast<float>();
+    const Eigen::Vector3f t = T_W_L.translation().cast<float>();
+    arena_->execute([&] {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
+        for (std::size_t k = r.begin(); k != r.end(); ++k) {
+          const Eigen::Vector3f p = points_L.points[k].getVector3fMap();
+          window_W_[first + k] = p.allFinite() && p.squaredNorm() > 0 ? Eigen::Vector3f(R * p + t) : Eigen::Vector3f::Constant(NAN);
+        }
+      });
+    });
   }
 
   void update(SemanticMap& map, const BlockIndexSet& /*changed*/) override {
     map_ = &map;
-    const double vs = map.voxelSize();
-    {
+    const bool score = ++scans_since_update_ >= update_every_;
+    if (score || window_W_.size() >= max_waiting_) {
       std::optional<StageTimer> timer;
       if (report_) timer.emplace(*report_, "uncertainty.fold_points");
-      accumulate(map);
+      foldWaitingPoints(map);
     }
-    if (++scans_since_update_ < update_every_) return;  // hits accumulate until then
+    if (!score) return;
     scans_since_update_ = 0;
     std::optional<StageTimer> timer;
     if (report_) timer.emplace(*report_, "uncertainty.score_voxels");
-    scoreHitVoxels(map, vs);
+    scoreHitVoxels(map, map.voxelSize());
   }
 
  private:
-  /// The scan's points into the per-voxel statistics; marks the voxels they hit.
-  /// Consecutive returns seldom share a voxel, so folding them in scan order missed the
-  /// cache on every point. The points are grouped by block first (block_bucketing.hpp),
-  /// then each block's points are folded while its statistics are hot, blocks in parallel
-  /// (a block's statistics belong to one group).
-  void accumulate(const SemanticMap& map) {
-    const std::size_t n = points_L_.size();
-    points_W_.resize(n);
-    const Eigen::Matrix3f R = T_W_L_.linear().cast<float>();
-    const Eigen::Vector3f t = T_W_L_.translation().cast<float>();
-    // Points at NaN or at the origin (no return) have no voxel and are left out.
+  /// The points of the scans since the last fold into the per-voxel statistics; marks the
+  /// voxels they hit and counts in how many scans. Folding waits for the scoring (or a
+  /// full buffer) because a block's statistics are then fetched once for all the scans'
+  /// points in it rather than once per scan: folding every scan was bound by one cache
+  /// miss per distinct voxel and scan. The result is the same: every voxel's points are
+  /// folded in scan order either way.
+  /// The points are grouped by block first (block_bucketing.hpp), then each block's
+  /// points are folded while its statistics are hot, blocks in parallel (a block's
+  /// statistics belong to one group).
+  void foldWaitingPoints(const SemanticMap& map) {
+    const std::size_t n = window_W_.size();
     buckets_.build(
-        n,
-        [&](std::size_t k) {
-          const Eigen::Vector3f& p = points_L_[k];
-          if (!(p.allFinite() && p.squaredNorm() > 0)) return BlockBucketing::kNoVoxel;
-          points_W_[k] = R * p + t;
-          return map.voxelIndexOf(points_W_[k].cast<double>());
+        n, [&](std::size_t k) { return std::isnan(window_W_[k].x()) ? BlockBucketing::kNoVoxel : map.voxelIndexOf(window_W_[k].cast<double>()); },
+        [&](std::size_t k, const VoxelIndex& v) {
+          const Eigen::Vector3i l = SemanticMap::localOf(v);
+          return FoldItem{window_W_[k] - map.voxelCenter(v).cast<float>(), static_cast<std::uint32_t>(k),
+                          static_cast<std::uint16_t>(l.x() + 8 * (l.y() + 8 * l.z()))};
         },
-        voxel_of_, *arena_);
+        fold_items_, *arena_);
     bucket_stats_.clear();
     for (const BlockIndex& b : buckets_.blocks) {
       BlockStatsTable::Entry& entry = stats_.at(b);
@@ -128,35 +139,37 @@ class UncertaintyStage : public Uncertainty {
       bucket_stats_.push_back(entry.stats);
     }
     const std::vector<std::uint32_t>& start = buckets_.start;
-    const std::vector<std::uint32_t>& order = buckets_.order;
     arena_->execute([&] {
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, bucket_stats_.size(), 16), [&](const auto& r) {
         for (std::size_t b = r.begin(); b != r.end(); ++b) {
           BlockStats& stats = *bucket_stats_[b];
           const std::uint32_t first = start[b], last = start[b + 1];
-          auto local = [&](std::uint32_t j) {
-            const Eigen::Vector3i l = SemanticMap::localOf(voxel_of_[order[j]]);
-            return l.x() + 8 * (l.y() + 8 * l.z());
-          };
           // Each new voxel's statistics are a cache miss; ask for them a few points early
           // so that the misses overlap instead of queueing. Half of the 40-byte entries
           // straddle two cache lines: both are asked for.
           constexpr std::uint32_t kAhead = 8;
           auto prefetch = [&](std::uint32_t j) {
-            const char* entry = reinterpret_cast<const char*>(stats.find(local(j)));
+            const char* entry = reinterpret_cast<const char*>(stats.find(fold_items_[j].local));
             if (!entry) return;  // created at the end of the block's entries, in cache
             __builtin_prefetch(entry, 1);
             __builtin_prefetch(entry + sizeof(PointStats) - 1, 1);
           };
           for (std::uint32_t j = first; j < std::min(last, first + kAhead); ++j) prefetch(j);
-          std::array<std::uint64_t, BlockStats::kVoxels / 64> this_scan{};  // voxels hit by this scan so far
+          // The group is in scan order: the scan of each point follows from the scans'
+          // end offsets by walking forward.
+          std::size_t scan =
+              static_cast<std::size_t>(std::upper_bound(scan_ends_.begin(), scan_ends_.end(), fold_items_[first].point) - scan_ends_.begin());
+          std::array<std::uint64_t, BlockStats::kVoxels / 64> this_scan{};  // voxels the current scan hit so far
           for (std::uint32_t j = first; j < last; ++j) {
             if (j + kAhead < last) prefetch(j + kAhead);
-            const std::uint32_t k = order[j];
-            const VoxelIndex& v = voxel_of_[k];
-            const int i = local(j);
+            const FoldItem& item = fold_items_[j];
+            if (item.point >= scan_ends_[scan]) {
+              while (item.point >= scan_ends_[scan]) ++scan;
+              this_scan.fill(0);
+            }
+            const int i = item.local;
             PointStats& ps = stats.touch(i);
-            ps.add(points_W_[k] - map.voxelCenter(v).cast<float>());
+            ps.add(item.offset);
             if (ps.n > max_points_) ps.halve();
             std::uint64_t& word = this_scan[static_cast<std::size_t>(i / 64)];
             if (!(word >> (i % 64) & 1u)) {
@@ -169,6 +182,8 @@ class UncertaintyStage : public Uncertainty {
         }
       });
     });
+    window_W_.clear();
+    scan_ends_.clear();
   }
 
   /// Evidence and one EMA step for every voxel hit since the last scoring, blocks in
@@ -189,7 +204,8 @@ class UncertaintyStage : public Uncertainty {
  public:
   void finish() override {
     if (!map_) return;
-    if (scans_since_update_ > 0) scoreHitVoxels(*map_, map_->voxelSize());  // the last scans' hits
+    if (!window_W_.empty()) foldWaitingPoints(*map_);
+    if (!hit_blocks_.empty()) scoreHitVoxels(*map_, map_->voxelSize());  // the last scans' hits
     if (!report_) return;
     report_->count("uncertainty.statistics_bytes", static_cast<std::int64_t>(stats_.bytes()));
     // The four-way breakdown over the surface voxels (observed, |phi| <= voxel / 2).
@@ -366,10 +382,20 @@ class UncertaintyStage : public Uncertainty {
   int update_every_ = 1, scans_since_update_ = 0;
   std::array<double, 256> keep_after_steps_{};  ///< (1 - beta)^k: what k EMA steps keep of a score
   std::unique_ptr<tbb::task_arena> arena_;
-  std::vector<Eigen::Vector3f> points_L_, points_W_;
-  Eigen::Isometry3d T_W_L_ = Eigen::Isometry3d::Identity();
-  // Per-scan scratch of accumulate(), kept to reuse their memory.
-  std::vector<VoxelIndex> voxel_of_;
+  /// Points waiting to be folded, in the world frame, scan after scan, and the end offset
+  /// of each scan among them; folded early once there are max_waiting_ of them.
+  std::size_t max_waiting_ = std::size_t{1} << 21;
+  std::vector<Eigen::Vector3f> window_W_;
+  std::vector<std::uint32_t> scan_ends_;
+  /// A waiting point as the fold reads it: its offset from its voxel's centre, its index
+  /// among the waiting points (for its scan) and its voxel within the block.
+  struct FoldItem {
+    Eigen::Vector3f offset;
+    std::uint32_t point;
+    std::uint16_t local;
+  };
+  // Scratch of foldWaitingPoints(), kept to reuse its memory.
+  std::vector<FoldItem> fold_items_;
   BlockBucketing buckets_;
   std::vector<BlockStats*> bucket_stats_;
   BlockStatsTable stats_;
@@ -396,6 +422,10 @@ std::vector<ParamSpec> schema() {
           ParamSpec::integer("update_every", 10,
                              "score every N scans the voxels hit since the last time (one EMA step per scan that hit the voxel)")
               .range(1, 100000),
+          ParamSpec::integer("max_waiting_points", 1 << 21,
+                             "points kept between scorings to be folded together (16 bytes each, 48 with the fold's scratch); "
+                             "more are folded early, with the same result")
+              .range(1, 1 << 26),
           ParamSpec::real("max_points_per_voxel", 1000, "point statistics are halved beyond this count (forgetting)").range(10, 1e9),
           ParamSpec::integer("threads", 0, "worker threads (0: all cores)").range(0, 1024)};
 }

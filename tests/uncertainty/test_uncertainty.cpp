@@ -225,9 +225,11 @@ TEST(UncertaintyStage, ScoringEveryFewScansSettlesWhereScoringEveryScanDoes) {
   // A static scene seen the same way 30 times: the evidence does not change, so one EMA
   // step per scan that hit a voxel, taken every 5 (or 7: 30 is no multiple) scans, must
   // land where 30 single steps do.
-  auto run = [](int every) {
+  auto run = [](int every, int max_waiting = 1 << 21) {
     CornerScene scene;
-    auto stage = test::makeStage<Uncertainty>(StageKind::Uncertainty, "uncertainty", "{update_every: " + std::to_string(every) + "}");
+    auto stage = test::makeStage<Uncertainty>(
+        StageKind::Uncertainty, "uncertainty",
+        "{update_every: " + std::to_string(every) + ", max_waiting_points: " + std::to_string(max_waiting) + "}");
     RunReport report;
     stage->start(report);
     for (int k = 0; k < 30; ++k) {
@@ -246,6 +248,9 @@ TEST(UncertaintyStage, ScoringEveryFewScansSettlesWhereScoringEveryScanDoes) {
   const auto every_scan = run(1);
   EXPECT_GT(every_scan[0].second, 0.1);  // the crease has a geometric score to compare
   EXPECT_GT(every_scan[2].first, 0.45);  // the class boundary a semantic one
+  // Points wait for the scoring to be folded, or are folded early when too many wait
+  // (here after every second scan): the same statistics, so exactly the same scores.
+  EXPECT_EQ(run(10), run(10, 3000));
   for (int every : {5, 7}) {
     const auto sparse = run(every);
     for (std::size_t k = 0; k < every_scan.size(); ++k) {
