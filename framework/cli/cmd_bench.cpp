@@ -43,7 +43,8 @@ const char* kBenchUsage =
     "\n"
     "usage: semesh bench uncertainty [options]\n"
     "  integrates simulator scans and runs the uncertainty stage after each one: its ms per\n"
-    "  scan (median, p95, mean) and its total time as a share of the integration's\n"
+    "  scan (median, p95, mean), its total time as a share of the integration's, and what\n"
+    "  it adds to a scan against the same scans integrated without it (run first)\n"
     "  --beams N            LiDAR beams (default 32)\n"
     "  --voxel S            voxel size in metres (default 0.1)\n"
     "  --scans N            scans (default 100)\n"
@@ -195,8 +196,7 @@ std::optional<SingleRunOptions> parseSingleRunOptions(const Args& args, const st
 struct IntegratorThenStage {
   IntegratorThenStage(const SingleRunOptions& o, StageKind kind, const std::string& plugin)
       : data(simulateBenchScans(o.beams, 1024, o.scans, 7)),
-        integrator_stage(makeBenchStage(StageKind::Integrator, "semantic_tsdf",
-                                        {"voxel_size=" + std::to_string(o.voxel), "threads=" + std::to_string(o.threads)}, calibration, classes)),
+        integrator_stage(makeBenchStage(StageKind::Integrator, "semantic_tsdf", integratorOverrides(o), calibration, classes)),
         stage(makeBenchStage(kind, plugin, stageOverrides(o), calibration, classes)),
         integrator(dynamic_cast<Integrator*>(integrator_stage.get())) {
     integrator->start(report);
@@ -205,6 +205,9 @@ struct IntegratorThenStage {
   IntegratorThenStage(const IntegratorThenStage&) = delete;
   IntegratorThenStage& operator=(const IntegratorThenStage&) = delete;
 
+  static std::vector<std::string> integratorOverrides(const SingleRunOptions& o) {
+    return {"voxel_size=" + std::to_string(o.voxel), "threads=" + std::to_string(o.threads)};
+  }
   static std::vector<std::string> stageOverrides(const SingleRunOptions& o) {
     std::vector<std::string> set = {"threads=" + std::to_string(o.threads)};
     set.insert(set.end(), o.extra.begin(), o.extra.end());
@@ -295,6 +298,27 @@ int benchUncertainty(const Args& args) {
   RunReport& report = run.report;
   Integrator* integrator = run.integrator;
   auto* uncertainty = dynamic_cast<Uncertainty*>(run.stage.get());
+  // The same scans integrated first without the stage, into a map of their own: what the
+  // stage adds to a scan is measured against this, because besides its own time it costs
+  // the integrator cache (its passes evict the map blocks the next scan would reuse).
+  // Twice, the first as a warm-up: the first pass of a process also pays for growing the
+  // heap (page faults) that the later passes reuse.
+  double sum_alone = 0;
+  for (int pass = 0; pass < 2; ++pass) {
+    const auto alone_stage = makeBenchStage(StageKind::Integrator, "semantic_tsdf", IntegratorThenStage::integratorOverrides(*opts),
+                                            run.calibration, run.classes);
+    auto* alone = dynamic_cast<Integrator*>(alone_stage.get());
+    RunReport alone_report;
+    alone->start(alone_report);
+    SemanticMap alone_map(alone->voxelSize());
+    sum_alone = 0;
+    for (const BenchScan& s : data) {
+      BlockIndexSet changed;
+      const auto t0 = std::chrono::steady_clock::now();
+      alone->integrate(s.points, s.T_W_L, alone_map, changed);
+      sum_alone += secondsSince(t0);
+    }
+  }
   SemanticMap map(integrator->voxelSize());
   std::vector<double> integrate_s, uncertainty_s;
   for (const BenchScan& s : data) {
@@ -318,6 +342,9 @@ int benchUncertainty(const Args& args) {
   std::printf("integration per scan: median %.2f ms, p95 %.2f ms, mean %.2f ms\n", ti.median_ms, ti.p95_ms, ti.mean_ms);
   std::printf("uncertainty per scan: median %.2f ms, p95 %.2f ms, mean %.2f ms; %.1f %% of the integration time (sums over scans)\n",
               tu.median_ms, tu.p95_ms, tu.mean_ms, 100 * sum_u / sum_i);
+  std::printf("added per scan, against the integration alone (%.2f ms mean): %.2f ms = %.1f %% (integration and stage %.2f ms)\n",
+              1e3 * sum_alone / scans, 1e3 * (sum_i + sum_u - sum_alone) / scans, 100 * (sum_i + sum_u - sum_alone) / sum_alone,
+              1e3 * (sum_i + sum_u) / scans);
   std::printf("of which folding points into statistics %.2f ms per scan, scoring voxels %.2f ms per scan (every update_every scans)\n",
               1e3 * report.stageTime("uncertainty.fold_points") / scans, 1e3 * report.stageTime("uncertainty.score_voxels") / scans);
   std::printf("voxel scorings: %.0f per scan; end of run (last scores + breakdown): %.1f ms\n",
@@ -328,6 +355,8 @@ int benchUncertainty(const Args& args) {
     const nlohmann::json j = {{"beams", beams}, {"voxel_size", voxel}, {"scans", scans}, {"integrate_median_ms", ti.median_ms},
                               {"integrate_mean_ms", ti.mean_ms}, {"uncertainty_median_ms", tu.median_ms}, {"uncertainty_p95_ms", tu.p95_ms},
                               {"uncertainty_mean_ms", tu.mean_ms}, {"uncertainty_over_integration", sum_u / sum_i},
+                              {"integrate_alone_mean_ms", 1e3 * sum_alone / scans},
+                              {"added_over_integration_alone", (sum_i + sum_u - sum_alone) / sum_alone},
                               {"finish_ms", 1e3 * finish_s}};
     std::ofstream(json_path) << j.dump(2) << "\n";
   }
