@@ -8,12 +8,12 @@
 // the same updates in the same order whatever the number of threads.
 #include <array>
 #include <cstdint>
-#include <stdexcept>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "band_caster.hpp"
+#include "semesh/block_bucketing.hpp"
 
 namespace semesh::tsdf {
 
@@ -64,50 +64,21 @@ inline int colourOf(const BlockIndex& b) {
 
 class ScanPartition {
  public:
-  /// Groups points by hit block; `order` lists point indices group by group, each group in
-  /// scan order (a counting sort, so grouping costs one hash lookup per block change).
-  /// Planning later sorts each group by hit voxel, stably.
+  /// Groups the valid points by hit block; `order` lists point indices group by group,
+  /// groups in order of first appearance, each in scan order (semesh/block_bucketing.hpp:
+  /// in parallel, the same result for any thread count). Planning later sorts each group
+  /// by hit voxel, stably. Runs in the calling thread's task arena.
   void build(const std::vector<PreparedPoint>& pts) {
-    groups.clear();
-    // Open addressing (packed block index -> group): at most one group per 8 points.
-    std::size_t cap = 1024;
-    while (cap < pts.size() / 2) cap *= 2;
-    keys_.assign(cap, kEmpty);
-    values_.resize(cap);
-    const std::size_t mask = cap - 1;
-    group_of_.resize(pts.size());
-    BlockIndex last(INT32_MIN, INT32_MIN, INT32_MIN);
-    std::uint32_t last_group = 0;
-    for (std::size_t i = 0; i < pts.size(); ++i) {
-      if (!pts[i].valid) continue;
-      const BlockIndex b = SemanticMap::blockOf(pts[i].voxel);
-      if (b != last) {
-        const std::uint64_t key = FlatBlockTable<SemanticMap::Block>::pack(b);
-        std::size_t h = static_cast<std::size_t>(mixBits(key)) & mask;
-        while (keys_[h] != kEmpty && keys_[h] != key) h = (h + 1) & mask;
-        if (keys_[h] == kEmpty) {
-          if (groups.size() * 2 >= cap) throw std::logic_error("scan partition table full");
-          keys_[h] = key;
-          values_[h] = static_cast<std::uint32_t>(groups.size());
-          groups.emplace_back();
-          groups.back().index = b;
-          groups.back().nb.centre = b;
-        }
-        last = b;
-        last_group = values_[h];
-      }
-      group_of_[i] = last_group;
-      ++groups[last_group].end;  // a count for now
+    bucketing_.build(
+        pts.size(), [&](std::size_t i) { return pts[i].valid ? VoxelIndex(pts[i].voxel) : BlockBucketing::kNoVoxel; },
+        [](std::size_t i, const VoxelIndex&) { return static_cast<std::uint32_t>(i); }, order);
+    const std::size_t n = bucketing_.blocks.size();
+    groups.assign(n, HitBlockGroup{});
+    for (std::size_t g = 0; g < n; ++g) {
+      groups[g].index = groups[g].nb.centre = bucketing_.blocks[g];
+      groups[g].begin = bucketing_.start[g];
+      groups[g].end = bucketing_.start[g + 1];
     }
-    std::uint32_t offset = 0;
-    for (HitBlockGroup& g : groups) {
-      const std::uint32_t n = g.end;
-      g.begin = g.end = offset;
-      offset += n;
-    }
-    order.resize(offset);
-    for (std::size_t i = 0; i < pts.size(); ++i)
-      if (pts[i].valid) order[groups[group_of_[i]].end++] = static_cast<std::uint32_t>(i);
     for (auto& c : by_colour) c.clear();
     for (std::uint32_t g = 0; g < groups.size(); ++g) by_colour[static_cast<std::size_t>(colourOf(groups[g].index))].push_back(g);
   }
@@ -117,10 +88,7 @@ class ScanPartition {
   std::array<std::vector<std::uint32_t>, 27> by_colour;
 
  private:
-  static constexpr std::uint64_t kEmpty = ~0ull;
-  std::vector<std::uint64_t> keys_;
-  std::vector<std::uint32_t> values_;
-  std::vector<std::uint32_t> group_of_;
+  BlockBucketing bucketing_;
 };
 
 }  // namespace semesh::tsdf

@@ -146,10 +146,14 @@ class SemanticTsdf : public Integrator {
     prepare(pts, T_W_L, map);
     clock.lap("integrator.prepare");
     partition_.build(prepared_);
-    for (HitBlockGroup& g : partition_.groups) g.nb.blocks[13] = map.find(g.index);
     clock.lap("integrator.partition");
+    // Lookups only (no block is added before allocateBlocks), so safe in parallel.
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, partition_.groups.size(), 8), [&](const auto& range) {
-      for (std::size_t gi = range.begin(); gi != range.end(); ++gi) planGroup(partition_.groups[gi]);
+      for (std::size_t gi = range.begin(); gi != range.end(); ++gi) {
+        HitBlockGroup& g = partition_.groups[gi];
+        g.nb.blocks[13] = map.find(g.index);
+        planGroup(g);
+      }
     });
     clock.lap("integrator.plan");
     if (semantics_) assignInstances();

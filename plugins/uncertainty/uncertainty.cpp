@@ -20,9 +20,9 @@
 #include <tbb/task_arena.h>
 
 #include "evidence.hpp"
-#include "block_bucketing.hpp"
 #include "block_stats.hpp"
 #include "gradient_memo.hpp"
+#include "semesh/block_bucketing.hpp"
 #include "semesh/log.hpp"
 #include "semesh/plugin.hpp"
 
@@ -121,14 +121,16 @@ class UncertaintyStage : public Uncertainty {
   /// statistics belong to one group).
   void foldWaitingPoints(const SemanticMap& map) {
     const std::size_t n = window_W_.size();
-    buckets_.build(
-        n, [&](std::size_t k) { return std::isnan(window_W_[k].x()) ? BlockBucketing::kNoVoxel : map.voxelIndexOf(window_W_[k].cast<double>()); },
-        [&](std::size_t k, const VoxelIndex& v) {
-          const Eigen::Vector3i l = SemanticMap::localOf(v);
-          return FoldItem{window_W_[k] - map.voxelCenter(v).cast<float>(), static_cast<std::uint32_t>(k),
-                          static_cast<std::uint16_t>(l.x() + 8 * (l.y() + 8 * l.z()))};
-        },
-        fold_items_, *arena_);
+    arena_->execute([&] {
+      buckets_.build(
+          n, [&](std::size_t k) { return std::isnan(window_W_[k].x()) ? BlockBucketing::kNoVoxel : map.voxelIndexOf(window_W_[k].cast<double>()); },
+          [&](std::size_t k, const VoxelIndex& v) {
+            const Eigen::Vector3i l = SemanticMap::localOf(v);
+            return FoldItem{window_W_[k] - map.voxelCenter(v).cast<float>(), static_cast<std::uint32_t>(k),
+                            static_cast<std::uint16_t>(l.x() + 8 * (l.y() + 8 * l.z()))};
+          },
+          fold_items_);
+    });
     bucket_stats_.clear();
     for (const BlockIndex& b : buckets_.blocks) {
       BlockStatsTable::Entry& entry = stats_.at(b);

@@ -1,16 +1,71 @@
 #pragma once
-// A scan's points grouped by the map block their voxel lies in, in parallel.
+// A scan's points grouped by the map block their voxel lies in, in parallel and
+// deterministically (the same groups in the same order whatever the thread count).
 #include <algorithm>
 #include <climits>
 #include <cstdint>
 #include <vector>
 
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
-#include "block_stats.hpp"
+#include "semesh/voxel_block_map.hpp"
 
-namespace semesh::unc {
+namespace semesh {
+
+/// Which bucket each block seen in the current scan has: an open-addressing table that
+/// is emptied in O(1) between scans (slots carry the scan's generation), because a
+/// node-based map cost more than the bucketing saved.
+class ScanBlockBuckets {
+ public:
+  /// Forgets every entry.
+  void clear() {
+    if (++generation_ == 0) {  // wrapped: really clear once every 2^32 scans
+      for (Slot& s : slots_) s.generation = 0;
+      generation_ = 1;
+    }
+    size_ = 0;
+  }
+  /// The bucket of block b; `fresh` tells whether it was just given `next_bucket`.
+  std::uint32_t findOrAdd(const BlockIndex& b, std::uint32_t next_bucket, bool& fresh) {
+    if ((size_ + 1) * 2 > slots_.size()) grow();
+    const std::uint64_t k = key(b);
+    std::size_t i = static_cast<std::size_t>(mixBits(k)) & mask_;
+    while (slots_[i].generation == generation_) {
+      if (slots_[i].key == k) {
+        fresh = false;
+        return slots_[i].bucket;
+      }
+      i = (i + 1) & mask_;
+    }
+    slots_[i] = Slot{k, next_bucket, generation_};
+    ++size_;
+    fresh = true;
+    return next_bucket;
+  }
+
+ private:
+  struct Slot {
+    std::uint64_t key = 0;
+    std::uint32_t bucket = 0, generation = 0;
+  };
+  static std::uint64_t key(const BlockIndex& b) { return FlatBlockTable<SemanticMap::Block>::pack(b); }
+  void grow() {
+    std::vector<Slot> old = std::move(slots_);
+    slots_.assign(old.empty() ? 4096 : old.size() * 2, Slot{});
+    mask_ = slots_.size() - 1;
+    size_ = 0;
+    for (const Slot& s : old)
+      if (s.generation == generation_) {
+        std::size_t i = static_cast<std::size_t>(mixBits(s.key)) & mask_;
+        while (slots_[i].generation == generation_) i = (i + 1) & mask_;
+        slots_[i] = s;
+        ++size_;
+      }
+  }
+  std::vector<Slot> slots_;
+  std::size_t mask_ = 0, size_ = 0;
+  std::uint32_t generation_ = 1;
+};
 
 /// Groups a scan's (or several scans') points by block, each group in scan order, and
 /// lays out one item per point group after group. The points are cut into fixed chunks
@@ -20,7 +75,9 @@ namespace semesh::unc {
 /// then the chunks write their points' items into place, in parallel. Items are laid out
 /// rather than indices because reading the points through indices in group order missed
 /// the cache on nearly every point (a group's points are spread over all the scans).
-/// A serial pass over every point was a third of the fold's time.
+/// Runs in the calling thread's task arena. Used by the integrator (hit blocks) and the
+/// uncertainty stage (point statistics); a serial pass over every point was a third of
+/// the latter's fold and all of the former's partition phase.
 class BlockBucketing {
  public:
   static constexpr std::size_t kChunk = 8192;
@@ -33,13 +90,12 @@ class BlockBucketing {
   /// Groups points 0..n-1 into `items`: voxelOf(k) gives point k's voxel (kNoVoxel: none)
   /// and itemOf(k, voxel) its item; each is called once per point, in parallel.
   template <typename Item, typename VoxelOf, typename ItemOf>
-  void build(std::size_t n, VoxelOf&& voxelOf, ItemOf&& itemOf, std::vector<Item>& items, tbb::task_arena& arena) {
+  void build(std::size_t n, VoxelOf&& voxelOf, ItemOf&& itemOf, std::vector<Item>& items) {
     const std::size_t chunks = (n + kChunk - 1) / kChunk;
     if (chunks_.size() < chunks) chunks_.resize(chunks);
     local_of_.resize(n);
     voxel_of_.resize(n);
-    arena.execute([&] {
-      tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
+    tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
         Chunk& ch = chunks_[c];
         ch.table.clear();
         ch.blocks.clear();
@@ -58,7 +114,7 @@ class BlockBucketing {
             continue;
           }
           const BlockIndex b = SemanticMap::blockOf(v);
-          const std::uint64_t key = packBlockIndex(b);
+          const std::uint64_t key = FlatBlockTable<SemanticMap::Block>::pack(b);
           int r = 0;
           while (r < recent_count && recent_key[r] != key) ++r;
           std::uint32_t local;
@@ -80,7 +136,6 @@ class BlockBucketing {
           ++ch.counts[local];
         }
       });
-    });
     table_.clear();
     blocks.clear();
     start.assign(1, 0);
@@ -111,13 +166,11 @@ class BlockBucketing {
       }
     }
     items.resize(start.back());
-    arena.execute([&] {
-      tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
+    tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
         Chunk& ch = chunks_[c];
         for (std::size_t k = c * kChunk, end = std::min(n, (c + 1) * kChunk); k < end; ++k)
           if (local_of_[k] != kNone) items[ch.next[local_of_[k]]++] = itemOf(k, voxel_of_[k]);
       });
-    });
   }
 
  private:
@@ -133,4 +186,4 @@ class BlockBucketing {
   ScanBlockBuckets table_;
 };
 
-}  // namespace semesh::unc
+}  // namespace semesh
