@@ -348,7 +348,7 @@ class SemanticTsdf : public Integrator {
         g.nb.blocks[static_cast<std::size_t>(slot)] = b;
         if (!b) {
           pending.push_back({gi, slot, key});
-          new_blocks_.try_emplace(key, NewBlock{});
+          new_blocks_.try_emplace(key).first->second.key = key;
         }
       }
     }
@@ -358,7 +358,18 @@ class SemanticTsdf : public Integrator {
                                            " bytes at voxel_size " + std::to_string(voxel_) +
                                            " m): raise the budget or the voxel size. The run stops here and exports what it has "
                                            "(with --save-map the map too, to continue with --load-map)");
-    for (auto& [key, nb] : new_blocks_) nb.block = &map.allocate(key);
+    // Making a block zeroes its 16 KiB (and faults its pages in): done in parallel, the
+    // blocks entered into the map one by one after.
+    made_.clear();
+    for (auto& [key, nb] : new_blocks_) made_.push_back(&nb);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, made_.size(), 16), [&](const auto& range) {
+      for (std::size_t k = range.begin(); k != range.end(); ++k) {
+        auto block = std::make_unique<SemanticMap::Block>();
+        block->index = made_[k]->key;
+        made_[k]->made = std::move(block);
+      }
+    });
+    for (NewBlock* nb : made_) nb->block = &map.adopt(std::move(nb->made));
     for (const Pending& pd : pending)
       partition_.groups[pd.group].nb.blocks[static_cast<std::size_t>(pd.slot)] = new_blocks_[pd.key].block;
     return pending;
@@ -530,6 +541,8 @@ class SemanticTsdf : public Integrator {
   }
 
   struct NewBlock {
+    BlockIndex key = BlockIndex::Zero();
+    std::unique_ptr<SemanticMap::Block> made;  ///< until the map takes it
     SemanticMap::Block* block = nullptr;
     bool used = false;
   };
@@ -554,6 +567,7 @@ class SemanticTsdf : public Integrator {
   std::vector<std::uint32_t> input_instance_;
   ScanPartition partition_;
   std::unordered_map<BlockIndex, NewBlock, BlockHash> new_blocks_;
+  std::vector<NewBlock*> made_;
   std::unordered_map<std::uint64_t, std::uint32_t> segment_ids_;
   std::vector<SegmentObservation> segments_;
   std::unordered_map<std::uint16_t, std::vector<BlockIndex>> blocks_of_instance_;

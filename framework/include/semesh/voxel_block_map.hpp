@@ -107,6 +107,15 @@ class FlatBlockTable {
     insert(pack(b), std::move(block));
     return ref;
   }
+  /// Takes a block made elsewhere (its index set, none at that index yet): blocks can be
+  /// made, and their memory zeroed, in parallel, and only entered here one by one.
+  BlockT& adopt(std::unique_ptr<BlockT> block) {
+    if ((size_ + 1) * 4 > slots_.size() * 3) grow();
+    BlockT& ref = *block;
+    const std::uint64_t key = pack(ref.index);  // before the move: argument order is unspecified
+    insert(key, std::move(block));
+    return ref;
+  }
   void erase(const BlockIndex& b) {
     if (slots_.empty()) return;
     const std::uint64_t key = pack(b);
@@ -195,6 +204,8 @@ class VoxelBlockMap {
   Block* find(const BlockIndex& b) { return blocks_.find(b); }
   const Block* find(const BlockIndex& b) const { return blocks_.find(b); }
   Block& allocate(const BlockIndex& b) { return blocks_.findOrCreate(b); }
+  /// Enters a block made by the caller (block->index set; none allocated there yet).
+  Block& adopt(std::unique_ptr<Block> block) { return blocks_.adopt(std::move(block)); }
   /// The voxel at global index v, or nullptr when its block is not allocated.
   const VoxelT* voxel(const VoxelIndex& v) const {
     const Block* blk = find(blockOf(v));
