@@ -27,8 +27,6 @@ struct PreparedPoint {
   float score = 0;      ///< mask score
   std::uint16_t label = 0xFFFF;
   std::uint16_t local = 0;          ///< hit voxel's linear index in its block
-  std::uint32_t segment = 0;        ///< compact segment index + 1 (0: none)
-  std::uint16_t seen_instance = 0;  ///< map instance at the hit voxel before this scan
   std::uint16_t instance = 0;       ///< map instance assigned to the point's segment
   Eigen::Vector3i voxel;            ///< hit voxel, global index
   bool valid = false;               ///< finite and within [min_range, max_range]

@@ -12,6 +12,7 @@
 //   6. colour by colour, hit blocks in parallel: cast bands, fuse label votes;
 //   7. bookkeeping: changed blocks, unused new blocks freed, instance merges, carving.
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -175,11 +176,17 @@ class SemanticTsdf : public Integrator {
   // Phase 1: every input point, in parallel, into prepared_ (same index).
   void prepare(const LabelledCloud& pts, const Eigen::Isometry3d& T_W_L, const SemanticMap& map) {
     prepared_.resize(pts.size());
-    input_instance_.resize(pts.size());
+    segment_key_.resize(pts.size());
+    seen_instance_.resize(pts.size());
+    segment_of_.resize(pts.size());
     const Eigen::Matrix3d R = T_W_L.linear();
     const Eigen::Vector3d t = T_W_L.translation();
     const double inv = 1.0 / voxel_;
+    // The skips are counted in the same pass: a second, serial pass over the prepared
+    // points (100 bytes each) cost a quarter of a millisecond on a 64-beam scan.
+    std::atomic<std::int64_t> skipped{0}, unknown{0};
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pts.size(), 2048), [&](const auto& range) {
+      std::int64_t skipped_here = 0, unknown_here = 0;
       for (std::size_t i = range.begin(); i != range.end(); ++i) {
         const LabelledPoint& q = pts.points[i];
         PreparedPoint& P = prepared_[i];
@@ -187,7 +194,13 @@ class SemanticTsdf : public Integrator {
         const double r = pL.norm();
         P.valid = r >= min_range_ && r <= max_range_;  // false for NaN too
         P.carve = P.cast = false;
-        if (!P.valid) continue;
+        segment_key_[i] = 0;
+        seen_instance_[i] = 0;
+        segment_of_[i] = 0;
+        if (!P.valid) {
+          ++skipped_here;
+          continue;
+        }
         P.dir = R * (pL / r);
         P.p = R * pL + t;
         P.range = static_cast<float>(r);
@@ -195,18 +208,16 @@ class SemanticTsdf : public Integrator {
                                                       : (weighting_ == 2 ? 1.0 / std::max(r * r, 1e-2) : 1.0));
         P.label = semantics_ ? q.label : kNoLabel;
         P.score = q.confidence;
-        input_instance_[i] = q.instance;
-        P.segment = 0;
-        P.seen_instance = P.instance = 0;
+        if (P.label != kNoLabel && !known_[P.label]) ++unknown_here;  // open class table: fused, counted
+        // A segment is a class and a mask instance (none without either).
+        if (P.label != kNoLabel && q.instance != 0) segment_key_[i] = (static_cast<std::uint64_t>(P.label) << 32) | q.instance;
+        P.instance = 0;
         P.voxel = (P.p * inv).array().floor().cast<int>();
         P.local = static_cast<std::uint16_t>((P.voxel.x() & 7) + 8 * ((P.voxel.y() & 7) + 8 * (P.voxel.z() & 7)));
       }
+      skipped += skipped_here;
+      unknown += unknown_here;
     });
-    std::int64_t skipped = 0, unknown = 0;
-    for (const PreparedPoint& P : prepared_) {
-      if (!P.valid) ++skipped;
-      else if (P.label != kNoLabel && !known_[P.label]) ++unknown;  // open class table: fused, counted
-    }
     if (skipped && report_) report_->count("integrator.points_out_of_range", skipped);
     if (unknown && report_) report_->count("integrator.labels_outside_class_table", unknown);
     const SemanticVoxel* at_origin = map.voxel(map.voxelIndexOf(origin_));
@@ -245,7 +256,7 @@ class SemanticTsdf : public Integrator {
         P.mu = dynamic_ ? static_cast<float>(dynamicTruncation(mu0_, f, rangeMultiplier(P.range, edges_, mults_), mu_min_, mu_max_))
                         : static_cast<float>(mu0_);
         if (v && v->instance != 0 && P.label != kNoLabel && v->label == P.label && v->weight > 0 && std::abs(v->sdf) <= instance_band_)
-          P.seen_instance = v->instance;
+          seen_instance_[idx[k]] = v->instance;
       } else {
         P.mu = static_cast<float>(mu0_);
         P.drop_off = true;
@@ -295,37 +306,41 @@ class SemanticTsdf : public Integrator {
   }
 
   // Phase 4: this frame's segments (class + mask instance) matched to map instances.
+  // Serial (segments are numbered in order of first appearance), over compact per-point
+  // arrays rather than the prepared points, whose 100 bytes each made this phase a
+  // memory stream.
   void assignInstances() {
     segment_ids_.clear();
     segments_.clear();
-    std::uint64_t last_key = ~0ull;
+    std::uint64_t last_key = 0;
     std::uint32_t last_seg = 0;
-    for (std::size_t i = 0; i < prepared_.size(); ++i) {
-      PreparedPoint& P = prepared_[i];
-      if (!P.valid || P.label == kNoLabel || input_instance_[i] == 0) continue;
-      const std::uint64_t key = (static_cast<std::uint64_t>(P.label) << 32) | input_instance_[i];
+    for (std::size_t i = 0; i < segment_key_.size(); ++i) {
+      const std::uint64_t key = segment_key_[i];
+      if (key == 0) continue;  // invalid, unlabelled or no mask instance
       if (key != last_key) {
         auto [it, fresh] = segment_ids_.try_emplace(key, static_cast<std::uint32_t>(segments_.size()));
         if (fresh) {
           segments_.emplace_back();
-          segments_.back().label = P.label;
+          segments_.back().label = static_cast<std::uint16_t>(key >> 32);
         }
         last_key = key;
         last_seg = it->second;
       }
-      P.segment = last_seg + 1;
+      segment_of_[i] = last_seg + 1;
       SegmentObservation& s = segments_[last_seg];
       ++s.points;
-      if (P.seen_instance != 0) {
+      if (const std::uint16_t seen = seen_instance_[i]; seen != 0) {
         auto& ov = s.overlaps;
-        auto it = std::find_if(ov.begin(), ov.end(), [&](const auto& e) { return e.first == P.seen_instance; });
-        if (it == ov.end()) ov.emplace_back(P.seen_instance, 1);
+        auto it = std::find_if(ov.begin(), ov.end(), [&](const auto& e) { return e.first == seen; });
+        if (it == ov.end()) ov.emplace_back(seen, 1);
         else ++it->second;
       }
     }
     const std::vector<std::uint16_t> assigned = tracker_.assign(segments_);
-    for (PreparedPoint& P : prepared_)
-      if (P.segment) P.instance = assigned[P.segment - 1];
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, prepared_.size(), 4096), [&](const auto& range) {
+      for (std::size_t i = range.begin(); i != range.end(); ++i)
+        if (segment_of_[i]) prepared_[i].instance = assigned[segment_of_[i] - 1];
+    });
   }
 
   struct Pending {
@@ -564,7 +579,12 @@ class SemanticTsdf : public Integrator {
   // Per-scan scratch, kept to reuse its memory.
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
   std::vector<PreparedPoint> prepared_;
-  std::vector<std::uint32_t> input_instance_;
+  // Per point, beside prepared_ (same index), compact for the serial instance phase:
+  // class << 32 | mask instance (0: no segment), the map instance seen at the hit voxel,
+  // the point's segment + 1 (0: none).
+  std::vector<std::uint64_t> segment_key_;
+  std::vector<std::uint16_t> seen_instance_;
+  std::vector<std::uint32_t> segment_of_;
   ScanPartition partition_;
   std::unordered_map<BlockIndex, NewBlock, BlockHash> new_blocks_;
   std::vector<NewBlock*> made_;
