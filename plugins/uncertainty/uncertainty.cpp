@@ -8,6 +8,7 @@
 // packed per block for the voxels points fell in (block_stats.hpp).
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -84,14 +85,29 @@ class UncertaintyStage : public Uncertainty {
     scan_ends_.push_back(static_cast<std::uint32_t>(first + n));
     const Eigen::Matrix3f R = T_W_L.linear().cast<float>();
     const Eigen::Vector3f t = T_W_L.translation().cast<float>();
+    // Points more than kFarthest from the world origin (a broken pose or return) would
+    // overflow voxel indices: left out and counted, like those without a return.
+    constexpr float kFarthest = 1e5f;
+    std::atomic<std::int64_t> too_far{0};
     arena_->execute([&] {
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
+        std::int64_t far_here = 0;
         for (std::size_t k = r.begin(); k != r.end(); ++k) {
           const Eigen::Vector3f p = points_L.points[k].getVector3fMap();
-          window_W_[first + k] = p.allFinite() && p.squaredNorm() > 0 ? Eigen::Vector3f(R * p + t) : Eigen::Vector3f::Constant(NAN);
+          Eigen::Vector3f w = Eigen::Vector3f::Constant(NAN);
+          if (p.allFinite() && p.squaredNorm() > 0) {
+            w = R * p + t;
+            if (!(w.cwiseAbs().maxCoeff() <= kFarthest)) {
+              w = Eigen::Vector3f::Constant(NAN);
+              ++far_here;
+            }
+          }
+          window_W_[first + k] = w;
         }
+        too_far += far_here;
       });
     });
+    if (too_far && report_) report_->count("uncertainty.points_too_far", too_far);
   }
 
   void update(SemanticMap& map, const BlockIndexSet& /*changed*/) override {

@@ -259,3 +259,23 @@ TEST(UncertaintyStage, ScoringEveryFewScansSettlesWhereScoringEveryScanDoes) {
     }
   }
 }
+
+TEST(UncertaintyStage, PointsWithoutAReturnOrFarAwayAreLeftOutAndCounted) {
+  CornerScene scene;
+  LabelledCloud points = scene.points;
+  LabelledPoint bad;
+  bad.x = NAN;  // no return
+  points.push_back(bad);
+  bad.x = bad.y = bad.z = 0;  // at the sensor: no return either
+  points.push_back(bad);
+  bad.x = 3e5f;  // would overflow voxel indices
+  points.push_back(bad);
+  auto stage = test::makeStage<Uncertainty>(StageKind::Uncertainty, "uncertainty", "{update_every: 1}");
+  RunReport report;
+  stage->start(report);
+  stage->observe(points, Eigen::Isometry3d::Identity());
+  stage->update(scene.map, {});
+  stage->finish();
+  EXPECT_EQ(report.counter("uncertainty.points_too_far"), 1);
+  EXPECT_GT(report.counter("uncertainty.voxel_updates"), 0);
+}
