@@ -13,7 +13,6 @@
 //   7. bookkeeping: changed blocks, unused new blocks freed, instance merges, carving.
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <memory>
 #include <set>
@@ -29,6 +28,7 @@
 #include "instance_tracker.hpp"
 #include "label_histogram.hpp"
 #include "parameters.hpp"
+#include "phase_clock.hpp"
 #include "scan_partition.hpp"
 #include "semesh/plugin.hpp"
 
@@ -41,22 +41,6 @@ enum class Strategy { Simple, Merged, Fast };
 
 struct BlockHash {
   std::size_t operator()(const BlockIndex& b) const noexcept { return BlockIndexHash{}(b); }
-};
-
-/// Times consecutive phases into the run report (nothing without a report).
-class PhaseClock {
- public:
-  explicit PhaseClock(RunReport* report) : report_(report), last_(std::chrono::steady_clock::now()) {}
-  void lap(const char* phase) {
-    if (!report_) return;
-    const auto now = std::chrono::steady_clock::now();
-    report_->addStageTime(phase, std::chrono::duration<double>(now - last_).count());
-    last_ = now;
-  }
-
- private:
-  RunReport* report_;
-  std::chrono::steady_clock::time_point last_;
 };
 
 class SemanticTsdf : public Integrator {
