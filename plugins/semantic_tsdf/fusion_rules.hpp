@@ -16,6 +16,34 @@ inline double lognormalIncrement(double r, double r0, double mu, double sigma) {
   return std::exp(-0.5 * z * z) / (x * sigma * std::sqrt(2.0 * M_PI));
 }
 
+/// eq. 2's increment, tabulated: one label vote per hit voxel and scan made the log and
+/// exp of lognormalIncrement half of the label fusion's time. Linear interpolation at
+/// 4 mm over the first 64 m (64 KiB; error below a tenth of the histogram's fixed-point
+/// unit, tested); ranges beyond the table are computed exactly.
+class ConfidenceTable {
+ public:
+  ConfidenceTable() = default;
+  ConfidenceTable(double r0, double mu, double sigma, double step = 0.004, double span = 64.0)
+      : r0_(r0), mu_(mu), sigma_(sigma), inv_step_(1.0 / step) {
+    const auto n = static_cast<std::size_t>(std::ceil(span / step)) + 1;
+    table_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) table_[i] = static_cast<float>(lognormalIncrement(r0 + static_cast<double>(i) * step, r0, mu, sigma));
+    last_ = static_cast<double>(n - 1);
+  }
+  double operator()(double r) const {
+    const double x = (r - r0_) * inv_step_;
+    if (!(x > 0)) return 0.0;
+    if (!(x < last_)) return lognormalIncrement(r, r0_, mu_, sigma_);
+    const auto i = static_cast<std::size_t>(x);
+    const double f = x - static_cast<double>(i);
+    return table_[i] + f * (static_cast<double>(table_[i + 1]) - table_[i]);
+  }
+
+ private:
+  double r0_ = 0, mu_ = 0, sigma_ = 1, inv_step_ = 1, last_ = 0;
+  std::vector<float> table_;
+};
+
 /// f_range: the multiplier of the first bucket whose upper edge exceeds r (edges sorted,
 /// multipliers one longer than edges: the last applies beyond the last edge).
 inline double rangeMultiplier(double r, const std::vector<double>& edges, const std::vector<double>& multipliers) {

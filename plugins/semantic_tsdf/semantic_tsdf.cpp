@@ -71,9 +71,7 @@ class SemanticTsdf : public Integrator {
     mults_ = p.getDoubleList("range_multipliers");
     if (mults_.size() != edges_.size() + 1)
       throw p.error("range_multipliers", "needs one more entry than range_buckets (" + std::to_string(edges_.size() + 1) + ")");
-    r0_ = p.getDouble("confidence_r0");
-    lmu_ = p.getDouble("confidence_mu");
-    lsigma_ = p.getDouble("confidence_sigma");
+    confidence_ = ConfidenceTable(p.getDouble("confidence_r0"), p.getDouble("confidence_mu"), p.getDouble("confidence_sigma"));
     use_scores_ = p.getBool("use_scores");
     const std::string strategy = p.getString("strategy");
     strategy_ = strategy == "merged" ? Strategy::Merged : (strategy == "fast" ? Strategy::Fast : Strategy::Simple);
@@ -391,12 +389,24 @@ class SemanticTsdf : public Integrator {
     for (std::uint32_t s = 0; s < n;) {
       std::uint32_t e = s;
       const std::uint16_t local = prepared_[idx[s]].local;
-      vote.clear();
-      for (; e < n && prepared_[idx[e]].local == local; ++e) {
-        const PreparedPoint& P = prepared_[idx[e]];
-        if (P.label != kNoLabel) vote.add(P.label, P.range, P.score, P.instance);
+      // Most hit voxels hold one labelled point in a scan: its vote needs no tally.
+      const PreparedPoint* single = nullptr;
+      int labelled = 0;
+      for (; e < n && prepared_[idx[e]].local == local; ++e)
+        if (prepared_[idx[e]].label != kNoLabel) {
+          single = &prepared_[idx[e]];
+          ++labelled;
+        }
+      if (labelled == 1) {
+        fuseVote(g, local, VoxelVote::Result{single->label, 1, single->range, single->score, single->instance});
+      } else if (labelled > 1) {
+        vote.clear();
+        for (std::uint32_t k = s; k < e; ++k) {
+          const PreparedPoint& P = prepared_[idx[k]];
+          if (P.label != kNoLabel) vote.add(P.label, P.range, P.score, P.instance);
+        }
+        fuseVote(g, local, vote.winner());
       }
-      if (!vote.empty()) fuseVote(g, local, vote.winner());
       s = e;
     }
   }
@@ -404,7 +414,7 @@ class SemanticTsdf : public Integrator {
   /// eq. 2: one increment eta(r) (times the mean mask score with use_scores) to the
   /// voxel's winning label.
   void fuseVote(HitBlockGroup& g, std::uint16_t local, const VoxelVote::Result& win) {
-    double inc = lognormalIncrement(win.mean_range, r0_, lmu_, lsigma_);
+    double inc = confidence_(win.mean_range);
     if (use_scores_) inc *= win.mean_score;
     if (!(inc > 0)) return;
     SemanticVoxel& v = g.nb.blocks[13]->voxels[local];
@@ -547,7 +557,8 @@ class SemanticTsdf : public Integrator {
   };
 
   const ClassTable& classes_;
-  double voxel_, mu0_, mu_min_, mu_max_, min_range_, max_range_, r0_, lmu_, lsigma_, instance_band_;
+  double voxel_, mu0_, mu_min_, mu_max_, min_range_, max_range_, instance_band_;
+  ConfidenceTable confidence_;
   bool semantics_, dynamic_, class_drop_off_ = true, use_scores_, carving_, origin_inside_ = false;
   int weighting_ = 0, fast_rays_ = 1;
   Strategy strategy_ = Strategy::Simple;

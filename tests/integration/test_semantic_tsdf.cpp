@@ -19,6 +19,25 @@ TEST(FusionRules, LognormalIncrementMatchesTheDensity) {
   EXPECT_GT(lognormalIncrement(3.0, 0.5, 1.5, 1.0), lognormalIncrement(40.0, 0.5, 1.5, 1.0));
 }
 
+TEST(FusionRules, TabulatedIncrementFollowsTheDensityWithinATenthOfAHistogramUnit) {
+  // Over ranges inside and beyond the table, for the default and a narrow, near peak.
+  for (const auto& [r0, mu, sigma] : {std::tuple{0.5, 1.5, 1.0}, std::tuple{0.0, 0.0, 0.3}, std::tuple{2.0, 2.5, 0.5}}) {
+    const ConfidenceTable table(r0, mu, sigma);
+    double worst = 0;
+    for (int i = 0; i <= 200000; ++i) {
+      const double r = i * 1e-3 + 1e-7 * (i % 7);  // 0 .. 200 m, off the table's knots
+      const double exact = lognormalIncrement(r, r0, mu, sigma);
+      worst = std::max(worst, std::abs(table(r) - exact));
+      if (r <= r0) {
+        ASSERT_EQ(table(r), 0.0) << r;
+      }
+    }
+    const double unit = 1.0 / SemanticVoxel::kHistScale;
+    EXPECT_LT(worst, 0.1 * unit) << "r0 " << r0 << " mu " << mu << " sigma " << sigma;
+  }
+  EXPECT_EQ(ConfidenceTable(0.5, 1.5, 1.0)(std::nan("")), 0.0);
+}
+
 TEST(FusionRules, DynamicTruncationClipsTheProduct) {
   EXPECT_DOUBLE_EQ(rangeMultiplier(5, {10, 30}, {1.0, 1.2, 1.5}), 1.0);
   EXPECT_DOUBLE_EQ(rangeMultiplier(20, {10, 30}, {1.0, 1.2, 1.5}), 1.2);
