@@ -1,5 +1,4 @@
 add_library(semesh SHARED
-  src/block_memory.cpp
   src/calibration.cpp
   src/camera_model.cpp
   src/class_table.cpp

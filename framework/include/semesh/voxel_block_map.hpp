@@ -11,8 +11,6 @@
 
 #include <Eigen/Core>
 
-#include "semesh/block_memory.hpp"
-
 namespace semesh {
 
 using BlockIndex = Eigen::Vector3i;
@@ -60,10 +58,6 @@ struct VoxelBlock {
   static constexpr int kVoxels = kEdge * kEdge * kEdge;
   BlockIndex index = BlockIndex::Zero();
   std::array<VoxelT, kVoxels> voxels{};
-
-  // Blocks live in huge-page chunks (block_memory.hpp: why).
-  static void* operator new(std::size_t bytes) { return allocateBlockMemory(bytes); }
-  static void operator delete(void* memory, std::size_t bytes) noexcept { releaseBlockMemory(memory, bytes); }
 
   static int linear(int x, int y, int z) { return x + kEdge * (y + kEdge * z); }
   VoxelT& at(int x, int y, int z) { return voxels[linear(x, y, z)]; }
