@@ -130,12 +130,15 @@ class SemanticTsdf : public Integrator {
     clock.lap("integrator.prepare");
     partition_.build(prepared_);
     clock.lap("integrator.partition");
-    // Lookups only (no block is added before allocateBlocks), so safe in parallel.
+    // Software-pipelined by one group: the next group is sorted and its hit voxels asked
+    // for before this one is planned, because planning reads each hit voxel's label and
+    // most are not in cache (they were last touched scans ago).
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, partition_.groups.size(), 8), [&](const auto& range) {
+      if (range.empty()) return;
+      sortGroup(map, partition_.groups[range.begin()]);
       for (std::size_t gi = range.begin(); gi != range.end(); ++gi) {
-        HitBlockGroup& g = partition_.groups[gi];
-        g.nb.blocks[13] = map.find(g.index);
-        planGroup(g);
+        if (gi + 1 != range.end()) sortGroup(map, partition_.groups[gi + 1]);
+        planGroup(partition_.groups[gi]);
       }
     });
     clock.lap("integrator.plan");
@@ -215,16 +218,26 @@ class SemanticTsdf : public Integrator {
   // Phase 3: per hit block, before any voxel changes this scan: the points sorted into
   // runs per hit voxel (stable, so each run stays in scan order), each point's truncation,
   // which points cast a band (the strategy), and the blocks those bands reach.
-  void planGroup(HitBlockGroup& g) {
-    const SemanticMap::Block* hit = g.nb.blocks[13];
+  /// The hit block looked up (lookups only: no block is added before allocateBlocks, so
+  /// safe in parallel) and the points sorted by (hit voxel, scan position): unique keys,
+  /// so the order is fully determined. Their hit voxels are prefetched for planGroup.
+  void sortGroup(SemanticMap& map, HitBlockGroup& g) {
+    const SemanticMap::Block* hit = g.nb.blocks[13] = map.find(g.index);
     std::uint32_t* idx = partition_.order.data() + g.begin;
     const std::uint32_t n = g.end - g.begin;
-    // Sort by (hit voxel, scan position): unique keys, so the order is fully determined.
     thread_local std::vector<std::uint64_t> keys;
     keys.resize(n);
     for (std::uint32_t k = 0; k < n; ++k) keys[k] = static_cast<std::uint64_t>(prepared_[idx[k]].local) << 32 | idx[k];
     std::sort(keys.begin(), keys.end());
     for (std::uint32_t k = 0; k < n; ++k) idx[k] = static_cast<std::uint32_t>(keys[k]);
+    if (hit && semantics_)
+      for (std::uint32_t k = 0; k < n; ++k) __builtin_prefetch(&hit->voxels[static_cast<std::size_t>(keys[k] >> 32)]);
+  }
+
+  void planGroup(HitBlockGroup& g) {
+    const SemanticMap::Block* hit = g.nb.blocks[13];
+    std::uint32_t* idx = partition_.order.data() + g.begin;
+    const std::uint32_t n = g.end - g.begin;
     g.needed = 0;
     g.skipped_rays = 0;
     for (std::uint32_t k = 0; k != n; ++k) {
