@@ -45,11 +45,22 @@ inline std::uint32_t bandBlockMask(const Eigen::Vector3i& va, const Eigen::Vecto
   return mask;
 }
 
-/// Fuses the band [p - mu dir, p + mu dir] of the point p (world) seen along the unit
-/// direction dir, with base weight w, into every crossed voxel whose centre's projective
-/// distance phi = (p - centre) . dir lies within [-mu, mu] (positive in front).
-inline void castBand(BlockNeighbourhood& nb, double voxel_size, const Eigen::Vector3d& p, const Eigen::Vector3d& dir,
-                     double mu, double w, const FusionParams& rules) {
+/// The voxels of one band and their projective distances, gathered (and prefetched) by
+/// walkBand and fused later by fuseBand. Splitting the two lets the caller walk several
+/// bands ahead of the one it fuses: the voxels are mostly not in cache (first touched
+/// this scan), and one band's walk is shorter than the wait for them.
+struct WalkedBand {
+  static constexpr int kMaxVoxels = 96;
+  int count = 0;
+  SemanticVoxel* voxels[kMaxVoxels];
+  double phis[kMaxVoxels];
+};
+
+/// Gathers the voxels of the band [p - mu dir, p + mu dir] of the point p (world) seen
+/// along the unit direction dir whose centre's projective distance phi = (p - centre) .
+/// dir lies within [-mu, mu] (positive in front), prefetching each.
+inline void walkBand(BlockNeighbourhood& nb, double voxel_size, const Eigen::Vector3d& p, const Eigen::Vector3d& dir,
+                     double mu, WalkedBand& band) {
   const Eigen::Vector3d a = p - mu * dir;
   const double inv = 1.0 / voxel_size, len = 2.0 * mu;
   const Eigen::Vector3i start = (a * inv).array().floor().cast<int>();
@@ -70,25 +81,20 @@ inline void castBand(BlockNeighbourhood& nb, double voxel_size, const Eigen::Vec
   }
   const Eigen::Vector3d centre0 = (start.cast<double>().array() + 0.5).matrix() * voxel_size;
   double phi = (p - centre0).dot(dir);
-  // Walk first, fuse second: the walk gathers the band's voxels and prefetches them, so
-  // their cache misses (the cost of this loop: most voxels are first touched this scan)
-  // overlap instead of queueing one after another.
-  constexpr int kMaxBand = 96;
-  SemanticVoxel* voxels[kMaxBand];
-  double phis[kMaxBand];
   int count = 0;
+  std::uint32_t touched = 0;
   int x = v.x(), y = v.y(), z = v.z();
   const int lx = last.x(), ly = last.y(), lz = last.z();
-  const int max_steps = std::min(kMaxBand - 1, 3 * (static_cast<int>(len * inv) + 2));
+  const int max_steps = std::min(WalkedBand::kMaxVoxels - 1, 3 * (static_cast<int>(len * inv) + 2));
   for (int s = 0; s <= max_steps; ++s) {
     if (std::abs(phi) <= mu) {
       const int slot = (x >> 3) + 3 * ((y >> 3) + 3 * (z >> 3));
       SemanticVoxel* vox = &nb.blocks[static_cast<std::size_t>(slot)]->voxels[static_cast<std::size_t>((x & 7) + kEdge * ((y & 7) + kEdge * (z & 7)))];
       __builtin_prefetch(vox, 1);
-      voxels[count] = vox;
-      phis[count] = phi;
+      band.voxels[count] = vox;
+      band.phis[count] = phi;
       ++count;
-      nb.touched |= 1u << slot;
+      touched |= 1u << slot;
     }
     if (x == lx && y == ly && z == lz) break;
     const int k = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
@@ -99,8 +105,22 @@ inline void castBand(BlockNeighbourhood& nb, double voxel_size, const Eigen::Vec
     t_max[k] += t_delta[k];
     phi -= dphi[k];
   }
-  for (int i = 0; i < count; ++i) fuse(voxels[i]->sdf, voxels[i]->weight, phis[i], w, mu, rules);
-  nb.updates += static_cast<std::uint64_t>(count);
+  band.count = count;
+  nb.touched |= touched;
+}
+
+/// Fuses a walked band with base weight w and truncation mu into its voxels.
+inline void fuseBand(BlockNeighbourhood& nb, const WalkedBand& band, double w, double mu, const FusionParams& rules) {
+  for (int i = 0; i < band.count; ++i) fuse(band.voxels[i]->sdf, band.voxels[i]->weight, band.phis[i], w, mu, rules);
+  nb.updates += static_cast<std::uint64_t>(band.count);
+}
+
+/// Walks and fuses one band at once (see walkBand).
+inline void castBand(BlockNeighbourhood& nb, double voxel_size, const Eigen::Vector3d& p, const Eigen::Vector3d& dir,
+                     double mu, double w, const FusionParams& rules) {
+  WalkedBand band;
+  walkBand(nb, voxel_size, p, dir, mu, band);
+  fuseBand(nb, band, w, mu, rules);
 }
 
 }  // namespace semesh::tsdf

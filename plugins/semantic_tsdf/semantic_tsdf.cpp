@@ -393,10 +393,28 @@ class SemanticTsdf : public Integrator {
     g.instances_overflow = false;
     const std::uint32_t* idx = partition_.order.data() + g.begin;
     const std::uint32_t n = g.end - g.begin;
+    // Bands are walked kAhead casts before they are fused, so that the misses on their
+    // voxels overlap with other work (walkBand); the fusions keep the points' order, so
+    // the result is the same as casting one band at a time. (Measured: 4 ahead took 7-10 %
+    // off the one-thread cast, 8 less; see docs/benchmarks.md.)
+    constexpr int kAhead = 4, kRing = kAhead + 1;
+    thread_local std::array<WalkedBand, kRing> ring;
+    thread_local std::array<const PreparedPoint*, kRing> ring_point;
+    int walked = 0, fused = 0;
+    auto fuseOldest = [&] {
+      const PreparedPoint& P = *ring_point[static_cast<std::size_t>(fused % kRing)];
+      fuseBand(g.nb, ring[static_cast<std::size_t>(fused % kRing)], P.weight, P.mu, P.drop_off ? rules_ : rules_without_drop_off_);
+      ++fused;
+    };
     for (std::uint32_t k = 0; k < n; ++k) {
       const PreparedPoint& P = prepared_[idx[k]];
-      if (P.cast) castBand(g.nb, voxel_, P.p, P.dir, P.mu, P.weight, P.drop_off ? rules_ : rules_without_drop_off_);
+      if (!P.cast) continue;
+      walkBand(g.nb, voxel_, P.p, P.dir, P.mu, ring[static_cast<std::size_t>(walked % kRing)]);
+      ring_point[static_cast<std::size_t>(walked % kRing)] = &P;
+      ++walked;
+      if (walked - fused > kAhead) fuseOldest();
     }
+    while (fused < walked) fuseOldest();
     if (!semantics_) return;
     thread_local VoxelVote vote;
     for (std::uint32_t s = 0; s < n;) {
