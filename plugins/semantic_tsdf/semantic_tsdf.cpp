@@ -148,7 +148,12 @@ class SemanticTsdf : public Integrator {
     clock.lap("integrator.allocate");
     for (const auto& colour : partition_.by_colour)
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, colour.size(), 1), [&](const auto& range) {
-        for (std::size_t k = range.begin(); k != range.end(); ++k) castGroup(partition_.groups[colour[k]]);
+        for (std::size_t k = range.begin(); k != range.end(); ++k) {
+          // The next hit block's points are read in hit-voxel order, each a cache miss of
+          // its own: asked for now, they arrive while this block is cast.
+          if (k + 1 < colour.size()) prefetchPoints(partition_.groups[colour[k + 1]]);
+          castGroup(partition_.groups[colour[k]]);
+        }
       });
     clock.lap("integrator.cast");
     finishScan(map, changed, pending);
@@ -383,6 +388,15 @@ class SemanticTsdf : public Integrator {
     for (const Pending& pd : pending)
       partition_.groups[pd.group].nb.blocks[static_cast<std::size_t>(pd.slot)] = new_blocks_[pd.key].block;
     return pending;
+  }
+
+  void prefetchPoints(const HitBlockGroup& g) const {
+    const std::uint32_t* idx = partition_.order.data() + g.begin;
+    for (std::uint32_t k = 0, n = g.end - g.begin; k < n; ++k) {
+      const char* q = reinterpret_cast<const char*>(&prepared_[idx[k]]);
+      __builtin_prefetch(q);
+      __builtin_prefetch(q + sizeof(PreparedPoint) - 1);
+    }
   }
 
   // Phase 6, one hit block: bands, then the label votes of its voxels.
