@@ -115,6 +115,42 @@ inline void fuseBand(BlockNeighbourhood& nb, const WalkedBand& band, double w, d
   nb.updates += static_cast<std::uint64_t>(band.count);
 }
 
+/// Casts bands kAhead walks ahead of their fusion: push() walks a band (prefetching its
+/// voxels) and fuses the one walked kAhead pushes before; drain() fuses the rest. The
+/// fusions keep the push order, so the result is that of casting one band at a time.
+/// Four ahead took 7-10 % off a one-thread cast; eight was slower (docs/benchmarks.md).
+template <int kAhead>
+class BandRing {
+ public:
+  void push(BlockNeighbourhood& nb, double voxel_size, const Eigen::Vector3d& p, const Eigen::Vector3d& dir, double mu, double w,
+            const FusionParams& rules) {
+    Slot& s = slots_[walked_ % kSlots];
+    walkBand(nb, voxel_size, p, dir, mu, s.band);
+    s.w = w;
+    s.mu = mu;
+    s.rules = &rules;
+    if (++walked_ - fused_ > kAhead) fuseOldest(nb);
+  }
+  void drain(BlockNeighbourhood& nb) {
+    while (fused_ < walked_) fuseOldest(nb);
+    walked_ = fused_ = 0;
+  }
+
+ private:
+  static constexpr unsigned kSlots = kAhead + 1;
+  struct Slot {
+    WalkedBand band;
+    double w = 0, mu = 0;
+    const FusionParams* rules = nullptr;
+  };
+  void fuseOldest(BlockNeighbourhood& nb) {
+    const Slot& s = slots_[fused_++ % kSlots];
+    fuseBand(nb, s.band, s.w, s.mu, *s.rules);
+  }
+  std::array<Slot, kSlots> slots_;
+  unsigned walked_ = 0, fused_ = 0;
+};
+
 /// Walks and fuses one band at once (see walkBand).
 inline void castBand(BlockNeighbourhood& nb, double voxel_size, const Eigen::Vector3d& p, const Eigen::Vector3d& dir,
                      double mu, double w, const FusionParams& rules) {

@@ -30,6 +30,7 @@
 #include "parameters.hpp"
 #include "phase_clock.hpp"
 #include "scan_partition.hpp"
+#include "space_carver.hpp"
 #include "semesh/plugin.hpp"
 
 namespace {
@@ -159,7 +160,10 @@ class SemanticTsdf : public Integrator {
     finishScan(map, changed, pending);
     applyMerges(map, changed);
     clock.lap("integrator.finish");
-    if (carving_) carve(map, changed);
+    if (carving_ && !origin_inside_) {
+      const std::int64_t updates = carveFreeSpace(map, prepared_, origin_, rules_, changed);
+      if (report_) report_->count("integrator.carving_updates", updates);
+    }
     clock.lap("integrator.carve");
   }
 
@@ -407,28 +411,13 @@ class SemanticTsdf : public Integrator {
     g.instances_overflow = false;
     const std::uint32_t* idx = partition_.order.data() + g.begin;
     const std::uint32_t n = g.end - g.begin;
-    // Bands are walked kAhead casts before they are fused, so that the misses on their
-    // voxels overlap with other work (walkBand); the fusions keep the points' order, so
-    // the result is the same as casting one band at a time. (Measured: 4 ahead took 7-10 %
-    // off the one-thread cast, 8 less; see docs/benchmarks.md.)
-    constexpr int kAhead = 4, kRing = kAhead + 1;
-    thread_local std::array<WalkedBand, kRing> ring;
-    thread_local std::array<const PreparedPoint*, kRing> ring_point;
-    int walked = 0, fused = 0;
-    auto fuseOldest = [&] {
-      const PreparedPoint& P = *ring_point[static_cast<std::size_t>(fused % kRing)];
-      fuseBand(g.nb, ring[static_cast<std::size_t>(fused % kRing)], P.weight, P.mu, P.drop_off ? rules_ : rules_without_drop_off_);
-      ++fused;
-    };
+    // Bands walked four ahead of their fusion, so that the misses on their voxels overlap.
+    thread_local BandRing<4> ring;
     for (std::uint32_t k = 0; k < n; ++k) {
       const PreparedPoint& P = prepared_[idx[k]];
-      if (!P.cast) continue;
-      walkBand(g.nb, voxel_, P.p, P.dir, P.mu, ring[static_cast<std::size_t>(walked % kRing)]);
-      ring_point[static_cast<std::size_t>(walked % kRing)] = &P;
-      ++walked;
-      if (walked - fused > kAhead) fuseOldest();
+      if (P.cast) ring.push(g.nb, voxel_, P.p, P.dir, P.mu, P.weight, P.drop_off ? rules_ : rules_without_drop_off_);
     }
-    while (fused < walked) fuseOldest();
+    ring.drain(g.nb);
     if (!semantics_) return;
     thread_local VoxelVote vote;
     for (std::uint32_t s = 0; s < n;) {
@@ -542,56 +531,6 @@ class SemanticTsdf : public Integrator {
         }
       }
     }
-  }
-
-  /// Optional space carving: the free space from the sensor to the start of each band
-  /// (one ray per hit voxel) is fused as +mu into blocks that already exist; it clears
-  /// surfaces that have moved away. Serial, in scan order, so deterministic.
-  void carve(SemanticMap& map, BlockIndexSet& changed) {
-    if (origin_inside_) return;
-    const double inv = 1.0 / voxel_;
-    SemanticMap::Block* block = nullptr;
-    BlockIndex block_index(INT32_MIN, INT32_MIN, INT32_MIN);
-    std::int64_t updates = 0;
-    for (const PreparedPoint& P : prepared_) {
-      if (!P.valid || !P.carve) continue;
-      const double len = (P.p - origin_).norm() - P.mu;
-      if (!(len > 0)) continue;
-      Eigen::Vector3i v = (origin_ * inv).array().floor().cast<int>();
-      const Eigen::Vector3i last = ((origin_ + len * P.dir) * inv).array().floor().cast<int>();
-      int step[3];
-      double t_max[3], t_delta[3];
-      for (int k = 0; k < 3; ++k) {
-        const double d = P.dir[k];
-        step[k] = d > 0 ? 1 : (d < 0 ? -1 : 0);
-        t_max[k] = d != 0 ? ((v[k] + (d > 0 ? 1 : 0)) * voxel_ - origin_[k]) / d : INFINITY;
-        t_delta[k] = d != 0 ? voxel_ / std::abs(d) : INFINITY;
-      }
-      for (int s = 0; s < 1000000; ++s) {
-        const Eigen::Vector3d c = map.voxelCenter(v);
-        const double phi = (P.p - c).dot(P.dir);
-        if (phi > P.mu) {
-          const BlockIndex bi = SemanticMap::blockOf(v);
-          if (bi != block_index) {
-            block = map.find(bi);
-            block_index = bi;
-            if (block) changed.insert(bi);
-          }
-          if (block) {
-            const Eigen::Vector3i l = SemanticMap::localOf(v);
-            SemanticVoxel& vox = block->at(l.x(), l.y(), l.z());
-            fuse(vox.sdf, vox.weight, P.mu, P.weight, P.mu, rules_);
-            ++updates;
-          }
-        }
-        if (v == last) break;
-        const int k = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
-        if (t_max[k] > len) break;
-        v[k] += step[k];
-        t_max[k] += t_delta[k];
-      }
-    }
-    if (report_) report_->count("integrator.carving_updates", updates);
   }
 
   struct NewBlock {
