@@ -19,7 +19,7 @@
 namespace semesh::tsdf {
 
 constexpr int kEdge = SemanticMap::kBlockEdge;
-static_assert(kEdge == 8, "castBand indexes voxels with shifts by 3 and masks of 7");
+static_assert(kEdge == 8, "walkBand indexes voxels with shifts by 3 and masks of 7");
 
 /// The 27 blocks around a hit block (index (dx+1) + 3 (dy+1) + 9 (dz+1)); nullptr where
 /// none is needed.
@@ -150,13 +150,5 @@ class BandRing {
   std::array<Slot, kSlots> slots_;
   unsigned walked_ = 0, fused_ = 0;
 };
-
-/// Walks and fuses one band at once (see walkBand).
-inline void castBand(BlockNeighbourhood& nb, double voxel_size, const Eigen::Vector3d& p, const Eigen::Vector3d& dir,
-                     double mu, double w, const FusionParams& rules) {
-  WalkedBand band;
-  walkBand(nb, voxel_size, p, dir, mu, band);
-  fuseBand(nb, band, w, mu, rules);
-}
 
 }  // namespace semesh::tsdf
