@@ -298,6 +298,9 @@ int benchUncertainty(const Args& args) {
   RunReport& report = run.report;
   Integrator* integrator = run.integrator;
   auto* uncertainty = dynamic_cast<Uncertainty*>(run.stage.get());
+  // As the pipeline does: the integrator's grouped points, when both sides support it
+  // (the integration times below then include keeping them).
+  const UncertaintyFeed feed(integrator, uncertainty);
   // The same scans integrated first without the stage, into a map of their own: what the
   // stage adds to a scan is measured against this, because besides its own time it costs
   // the integrator cache (its passes evict the map blocks the next scan would reuse).
@@ -327,7 +330,7 @@ int benchUncertainty(const Args& args) {
     integrator->integrate(s.points, s.T_W_L, map, changed);
     integrate_s.push_back(secondsSince(t0));
     t0 = std::chrono::steady_clock::now();
-    uncertainty->observe(s.points, s.T_W_L);
+    feed(s.points, s.T_W_L);
     uncertainty->update(map, changed);
     uncertainty_s.push_back(secondsSince(t0));
   }
@@ -345,8 +348,9 @@ int benchUncertainty(const Args& args) {
   std::printf("added per scan, against the integration alone (%.2f ms mean): %.2f ms = %.1f %% (integration and stage %.2f ms)\n",
               1e3 * sum_alone / scans, 1e3 * (sum_i + sum_u - sum_alone) / scans, 100 * (sum_i + sum_u - sum_alone) / sum_alone,
               1e3 * (sum_i + sum_u) / scans);
-  std::printf("of which folding points into statistics %.2f ms per scan, scoring voxels %.2f ms per scan (every update_every scans)\n",
-              1e3 * report.stageTime("uncertainty.fold_points") / scans, 1e3 * report.stageTime("uncertainty.score_voxels") / scans);
+  std::printf("of which folding points into statistics %.2f ms per scan (grouped by %s), scoring voxels %.2f ms per scan (every update_every scans)\n",
+              1e3 * report.stageTime("uncertainty.fold_points") / scans, feed.grouped() ? "the integrator" : "the stage",
+              1e3 * report.stageTime("uncertainty.score_voxels") / scans);
   std::printf("voxel scorings: %.0f per scan; end of run (last scores + breakdown): %.1f ms\n",
               static_cast<double>(report.counter("uncertainty.voxel_updates")) / scans, 1e3 * finish_s);
   std::printf("point statistics: %.1f MiB; peak RSS: %.1f MiB\n", static_cast<double>(report.counter("uncertainty.statistics_bytes")) / (1024.0 * 1024.0),
@@ -357,7 +361,7 @@ int benchUncertainty(const Args& args) {
                               {"uncertainty_mean_ms", tu.mean_ms}, {"uncertainty_over_integration", sum_u / sum_i},
                               {"integrate_alone_mean_ms", 1e3 * sum_alone / scans},
                               {"added_over_integration_alone", (sum_i + sum_u - sum_alone) / sum_alone},
-                              {"finish_ms", 1e3 * finish_s}};
+                              {"finish_ms", 1e3 * finish_s}, {"grouped_by_integrator", feed.grouped()}};
     std::ofstream(json_path) << j.dump(2) << "\n";
   }
   return kOk;

@@ -6,7 +6,8 @@
 
 namespace semesh::detail {
 
-ScanProcessor::ScanProcessor(Pipeline& pipeline, RunReport& report) : p_(pipeline), report_(report) {
+ScanProcessor::ScanProcessor(Pipeline& pipeline, RunReport& report)
+    : p_(pipeline), report_(report), feed_uncertainty_(p_.integrator.get(), p_.uncertainty.get()) {
   for (auto& f : p_.filters) filter_ptrs_.push_back(f.get());
   if (p_.integrator) map_ = std::make_unique<SemanticMap>(p_.integrator->voxelSize());
 }
@@ -61,7 +62,8 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
   }
   if (p_.uncertainty) {
     StageTimer t(report_, "uncertainty", true);
-    p_.uncertainty->observe(labelled, T_W_L);
+    feed_uncertainty_(labelled, T_W_L);
+    if (feed_uncertainty_.grouped()) report_.count("uncertainty.scans_grouped_by_integrator");
     p_.uncertainty->update(*map_, changed);
   }
   if (p_.mesher) {

@@ -42,6 +42,7 @@ class ScanProcessor {
   std::unique_ptr<SemanticMap> map_;
   std::vector<StampedPose> trajectory_;
   std::vector<ProjectionFilter*> filter_ptrs_;
+  UncertaintyFeed feed_uncertainty_;  ///< the integrator's grouped points, when both sides can
   std::size_t scans_processed_ = 0;
   const std::atomic<bool>* stop_ = nullptr;
   BlockIndexSet carried_;  ///< loaded blocks the first scan reports as changed

@@ -14,6 +14,7 @@
 
 #include "band_caster.hpp"
 #include "semesh/block_bucketing.hpp"
+#include "semesh/stages.hpp"
 
 namespace semesh::tsdf {
 
@@ -79,6 +80,19 @@ class ScanPartition {
     }
     for (auto& c : by_colour) c.clear();
     for (std::uint32_t g = 0; g < groups.size(); ++g) by_colour[static_cast<std::size_t>(colourOf(groups[g].index))].push_back(g);
+  }
+
+  /// The groups' blocks and bounds in `out`, with room for one point per entry of `order`
+  /// (the points themselves are written while each group is planned).
+  void layOutGroups(GroupedScanPoints& out) const {
+    out.blocks.resize(groups.size());
+    out.starts.resize(groups.size() + 1);
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+      out.blocks[g] = groups[g].index;
+      out.starts[g] = groups[g].begin;
+    }
+    out.starts.back() = static_cast<std::uint32_t>(order.size());
+    out.points.resize(order.size());
   }
 
   std::vector<HitBlockGroup> groups;

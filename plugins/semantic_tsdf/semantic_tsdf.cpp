@@ -122,6 +122,14 @@ class SemanticTsdf : public Integrator {
     arena_->execute([&] { integrateScan(pts, T_W_L, map, changed); });
   }
 
+  /// The points are grouped by hit block and sorted by hit voxel for planning anyway:
+  /// copying them out as offsets costs a 16-byte write per point in the plan phase.
+  bool keepGroupedPoints() override {
+    keep_grouped_ = true;
+    return true;
+  }
+  const GroupedScanPoints* groupedPoints() const override { return keep_grouped_ ? &grouped_ : nullptr; }
+
  private:
   void integrateScan(const LabelledCloud& pts, const Eigen::Isometry3d& T_W_L, SemanticMap& map, BlockIndexSet& changed) {
     origin_ = T_W_L.translation();
@@ -130,6 +138,7 @@ class SemanticTsdf : public Integrator {
     prepare(pts, T_W_L, map);
     clock.lap("integrator.prepare");
     partition_.build(prepared_);
+    if (keep_grouped_) partition_.layOutGroups(grouped_);  // the points follow in planGroup
     clock.lap("integrator.partition");
     // Software-pipelined by one group: the next group is sorted and its hit voxels asked
     // for before this one is planned, because planning reads each hit voxel's label and
@@ -251,6 +260,9 @@ class SemanticTsdf : public Integrator {
     g.skipped_rays = 0;
     for (std::uint32_t k = 0; k != n; ++k) {
       PreparedPoint& P = prepared_[idx[k]];
+      // Before mergeRun() moves a run's first point to the run's mean.
+      if (keep_grouped_)
+        grouped_.points[g.begin + k] = {(P.p - (P.voxel.cast<double>().array() + 0.5).matrix() * voxel_).cast<float>(), P.local};
       const SemanticVoxel* v = hit ? &hit->voxels[P.local] : nullptr;
       if (semantics_) {
         // eq. 3 with the voxel's current label at the hit, else the point's own.
@@ -565,6 +577,8 @@ class SemanticTsdf : public Integrator {
   std::vector<std::uint16_t> seen_instance_;
   std::vector<std::uint32_t> segment_of_;
   ScanPartition partition_;
+  bool keep_grouped_ = false;   ///< a later stage takes the scan's grouped points
+  GroupedScanPoints grouped_;   ///< in partition_.order's order
   std::unordered_map<BlockIndex, NewBlock, BlockHash> new_blocks_;
   std::vector<NewBlock*> made_;
   std::unordered_map<std::uint64_t, std::uint32_t> segment_ids_;

@@ -72,16 +72,28 @@ class UncertaintyStage : public Uncertainty {
     curvature_scale_ = p.getDouble("curvature_scale");
     update_every_ = static_cast<int>(p.getInt("update_every"));
     max_waiting_ = static_cast<std::size_t>(p.getInt("max_waiting_points"));
+    grouped_points_ = p.getBool("grouped_points");
     for (std::size_t k = 0; k < keep_after_steps_.size(); ++k) keep_after_steps_[k] = std::pow(1 - beta_, static_cast<double>(k));
     const auto threads = p.getInt("threads");
     arena_ = std::make_unique<tbb::task_arena>(threads > 0 ? static_cast<int>(threads) : tbb::task_arena::automatic);
   }
 
-  /// The scan, in the world frame, joins the points waiting to be folded (in parallel;
-  /// points at NaN or at the origin, no return, stay NaN and are left out).
+  bool takesGroupedPoints() const override { return grouped_points_; }
+
+  /// The scan as the integrator grouped it (by block, then voxel): its points join the
+  /// waiting ones as they are, one run per block.
+  void observeGrouped(const GroupedScanPoints& scan) override {
+    const auto base = static_cast<std::uint32_t>(waiting_.size());
+    waiting_.insert(waiting_.end(), scan.points.begin(), scan.points.end());
+    for (std::size_t g = 0; g < scan.blocks.size(); ++g)
+      runs_.push_back(Run{scan.blocks[g], base + scan.starts[g], base + scan.starts[g + 1]});
+  }
+
+  /// The scan, in the world frame, joins the points waiting to be grouped and folded (in
+  /// parallel; points at NaN or at the origin, no return, stay NaN and are left out).
   void observe(const LabelledCloud& points_L, const Eigen::Isometry3d& T_W_L) override {
-    const std::size_t first = window_W_.size(), n = points_L.size();
-    window_W_.resize(first + n);
+    const std::size_t first = world_W_.size(), n = points_L.size();
+    world_W_.resize(first + n);
     scan_ends_.push_back(static_cast<std::uint32_t>(first + n));
     const Eigen::Matrix3f R = T_W_L.linear().cast<float>();
     const Eigen::Vector3f t = T_W_L.translation().cast<float>();
@@ -102,7 +114,7 @@ class UncertaintyStage : public Uncertainty {
               ++far_here;
             }
           }
-          window_W_[first + k] = w;
+          world_W_[first + k] = w;
         }
         too_far += far_here;
       });
@@ -113,7 +125,7 @@ class UncertaintyStage : public Uncertainty {
   void update(SemanticMap& map, const BlockIndexSet& /*changed*/) override {
     map_ = &map;
     const bool score = ++scans_since_update_ >= update_every_;
-    if (score || window_W_.size() >= max_waiting_) {
+    if (score || waiting_.size() + world_W_.size() >= max_waiting_) {
       std::optional<StageTimer> timer;
       if (report_) timer.emplace(*report_, "uncertainty.fold_points");
       foldWaitingPoints(map);
@@ -126,82 +138,119 @@ class UncertaintyStage : public Uncertainty {
   }
 
  private:
-  /// The points of the scans since the last fold into the per-voxel statistics; marks the
-  /// voxels they hit and counts in how many scans. Folding waits for the scoring (or a
-  /// full buffer) because a block's statistics are then fetched once for all the scans'
-  /// points in it rather than once per scan: folding every scan was bound by one cache
-  /// miss per distinct voxel and scan. The result is the same: every voxel's points are
-  /// folded in scan order either way.
-  /// The points are grouped by block first (block_bucketing.hpp), then each block's
-  /// points are folded while its statistics are hot, blocks in parallel (a block's
-  /// statistics belong to one group).
-  void foldWaitingPoints(const SemanticMap& map) {
-    const std::size_t n = window_W_.size();
-    arena_->execute([&] {
-      buckets_.build(
-          n, [&](std::size_t k) { return std::isnan(window_W_[k].x()) ? BlockBucketing::kNoVoxel : map.voxelIndexOf(window_W_[k].cast<double>()); },
-          [&](std::size_t k, const VoxelIndex& v) {
-            const Eigen::Vector3i l = SemanticMap::localOf(v);
-            return FoldItem{window_W_[k] - map.voxelCenter(v).cast<float>(), static_cast<std::uint32_t>(k),
-                            static_cast<std::uint16_t>(l.x() + 8 * (l.y() + 8 * l.z()))};
-          },
-          fold_items_);
-    });
-    bucket_stats_.clear();
-    for (const BlockIndex& b : buckets_.blocks) {
-      BlockStatsTable::Entry& entry = stats_.at(b);
-      if (!entry.listed) {
-        entry.listed = true;
-        hit_blocks_.push_back(b);
-      }
-      bucket_stats_.push_back(entry.stats);
+  /// Points handed over by observe() grouped here as the integrator groups its own: scan
+  /// by scan, by block (semesh/block_bucketing.hpp), each block's points a run.
+  void groupWorldPoints(const SemanticMap& map) {
+    std::uint32_t first = 0;
+    for (const std::uint32_t end : scan_ends_) {
+      arena_->execute([&] {
+        buckets_.build(
+            end - first,
+            [&](std::size_t k) {
+              const Eigen::Vector3f& w = world_W_[first + k];
+              return std::isnan(w.x()) ? BlockBucketing::kNoVoxel : map.voxelIndexOf(w.cast<double>());
+            },
+            [&](std::size_t k, const VoxelIndex& v) {
+              const Eigen::Vector3i l = SemanticMap::localOf(v);
+              return GroupedScanPoints::Point{world_W_[first + k] - map.voxelCenter(v).cast<float>(),
+                                              static_cast<std::uint16_t>(l.x() + 8 * (l.y() + 8 * l.z()))};
+            },
+            grouped_scratch_);
+      });
+      const auto base = static_cast<std::uint32_t>(waiting_.size());
+      waiting_.insert(waiting_.end(), grouped_scratch_.begin(), grouped_scratch_.end());
+      for (std::size_t g = 0; g < buckets_.blocks.size(); ++g)
+        runs_.push_back(Run{buckets_.blocks[g], base + buckets_.start[g], base + buckets_.start[g + 1]});
+      first = end;
     }
-    const std::vector<std::uint32_t>& start = buckets_.start;
-    arena_->execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, bucket_stats_.size(), 16), [&](const auto& r) {
-        for (std::size_t b = r.begin(); b != r.end(); ++b) {
-          BlockStats& stats = *bucket_stats_[b];
-          const std::uint32_t first = start[b], last = start[b + 1];
-          // Each new voxel's statistics are a cache miss; ask for them a few points early
-          // so that the misses overlap instead of queueing. Half of the 40-byte entries
-          // straddle two cache lines: both are asked for.
-          constexpr std::uint32_t kAhead = 8;
-          auto prefetch = [&](std::uint32_t j) {
-            const char* entry = reinterpret_cast<const char*>(stats.find(fold_items_[j].local));
-            if (!entry) return;  // created at the end of the block's entries, in cache
-            __builtin_prefetch(entry, 1);
-            __builtin_prefetch(entry + sizeof(PointStats) - 1, 1);
-          };
-          for (std::uint32_t j = first; j < std::min(last, first + kAhead); ++j) prefetch(j);
-          // The group is in scan order: the scan of each point follows from the scans'
-          // end offsets by walking forward.
-          std::size_t scan =
-              static_cast<std::size_t>(std::upper_bound(scan_ends_.begin(), scan_ends_.end(), fold_items_[first].point) - scan_ends_.begin());
-          std::array<std::uint64_t, BlockStats::kVoxels / 64> this_scan{};  // voxels the current scan hit so far
-          for (std::uint32_t j = first; j < last; ++j) {
-            if (j + kAhead < last) prefetch(j + kAhead);
-            const FoldItem& item = fold_items_[j];
-            if (item.point >= scan_ends_[scan]) {
-              while (item.point >= scan_ends_[scan]) ++scan;
-              this_scan.fill(0);
-            }
-            const int i = item.local;
-            PointStats& ps = stats.touch(i);
-            ps.add(item.offset);
-            if (ps.n > max_points_) ps.halve();
-            std::uint64_t& word = this_scan[static_cast<std::size_t>(i / 64)];
-            if (!(word >> (i % 64) & 1u)) {
-              word |= 1ull << (i % 64);
-              std::uint8_t& scans = stats.scans_hit[static_cast<std::size_t>(i)];
-              if (scans < 255) ++scans;
-            }
-            stats.markHit(i);
-          }
+    world_W_.clear();
+    scan_ends_.clear();
+  }
+
+  /// The waiting points into the per-voxel statistics; marks the voxels they hit and
+  /// counts in how many scans. Folding waits for the scoring (or a full buffer) because a
+  /// block's statistics are then fetched once for all the scans' points in it rather than
+  /// once per scan: folding every scan was bound by one cache miss per distinct voxel and
+  /// scan. The result is the same: every voxel's points are folded in scan order either
+  /// way. The runs (one scan's points in one block) are put together block by block, in
+  /// scan order, and each block's runs folded while its statistics are hot, blocks in
+  /// parallel (a block's statistics belong to one of them).
+  void foldWaitingPoints(const SemanticMap& map) {
+    if (!world_W_.empty()) groupWorldPoints(map);
+    // Runs bucketed by block (a counting sort, stable: each block's runs stay in scan order).
+    run_table_.clear();
+    bucket_stats_.clear();
+    bucket_first_.assign(1, 0);
+    run_bucket_.resize(runs_.size());
+    for (std::size_t r = 0; r < runs_.size(); ++r) {
+      bool fresh = false;
+      const std::uint32_t b = run_table_.findOrAdd(runs_[r].block, static_cast<std::uint32_t>(bucket_stats_.size()), fresh);
+      if (fresh) {
+        BlockStatsTable::Entry& entry = stats_.at(runs_[r].block);
+        if (!entry.listed) {
+          entry.listed = true;
+          hit_blocks_.push_back(runs_[r].block);
         }
+        bucket_stats_.push_back(entry.stats);
+        bucket_first_.push_back(0);
+      }
+      run_bucket_[r] = b;
+      ++bucket_first_[b + 1];
+    }
+    for (std::size_t b = 1; b < bucket_first_.size(); ++b) bucket_first_[b] += bucket_first_[b - 1];
+    bucket_fill_.assign(bucket_first_.begin(), bucket_first_.end() - 1);
+    runs_by_bucket_.resize(runs_.size());
+    for (std::size_t r = 0; r < runs_.size(); ++r) runs_by_bucket_[bucket_fill_[run_bucket_[r]]++] = static_cast<std::uint32_t>(r);
+    arena_->execute([&] {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, bucket_stats_.size(), 16), [&](const auto& range) {
+        for (std::size_t b = range.begin(); b != range.end(); ++b) foldBlock(*bucket_stats_[b], bucket_first_[b], bucket_first_[b + 1]);
       });
     });
-    window_W_.clear();
-    scan_ends_.clear();
+    waiting_.clear();
+    runs_.clear();
+  }
+
+  /// One block's runs (runs_by_bucket_[first, last), in scan order) into its statistics.
+  void foldBlock(BlockStats& stats, std::uint32_t first, std::uint32_t last) {
+    // Each new voxel's statistics are a cache miss; they are asked for a few points early
+    // (across runs) so that the misses overlap instead of queueing. Half of the 40-byte
+    // entries straddle two cache lines: both are asked for.
+    constexpr int kAhead = 8;
+    std::uint32_t ahead_run = first, ahead_point = runs_[runs_by_bucket_[first]].begin;
+    auto prefetchNext = [&] {
+      while (ahead_run < last) {
+        const Run& run = runs_[runs_by_bucket_[ahead_run]];
+        if (ahead_point < run.end) {
+          if (const char* entry = reinterpret_cast<const char*>(stats.find(waiting_[ahead_point].local))) {
+            __builtin_prefetch(entry, 1);
+            __builtin_prefetch(entry + sizeof(PointStats) - 1, 1);
+          }  // else created at the end of the block's entries, in cache
+          ++ahead_point;
+          return;
+        }
+        if (++ahead_run < last) ahead_point = runs_[runs_by_bucket_[ahead_run]].begin;
+      }
+    };
+    for (int k = 0; k < kAhead; ++k) prefetchNext();
+    for (std::uint32_t r = first; r < last; ++r) {
+      const Run& run = runs_[runs_by_bucket_[r]];
+      std::array<std::uint64_t, BlockStats::kVoxels / 64> this_scan{};  // voxels this run (scan) hit so far
+      for (std::uint32_t j = run.begin; j < run.end; ++j) {
+        prefetchNext();
+        const GroupedScanPoints::Point& point = waiting_[j];
+        const int i = point.local;
+        PointStats& ps = stats.touch(i);
+        ps.add(point.offset);
+        if (ps.n > max_points_) ps.halve();
+        std::uint64_t& word = this_scan[static_cast<std::size_t>(i / 64)];
+        if (!(word >> (i % 64) & 1u)) {
+          word |= 1ull << (i % 64);
+          std::uint8_t& scans = stats.scans_hit[static_cast<std::size_t>(i)];
+          if (scans < 255) ++scans;
+        }
+        stats.markHit(i);
+      }
+    }
   }
 
   /// Evidence and one EMA step for every voxel hit since the last scoring, blocks in
@@ -222,7 +271,7 @@ class UncertaintyStage : public Uncertainty {
  public:
   void finish() override {
     if (!map_) return;
-    if (!window_W_.empty()) foldWaitingPoints(*map_);
+    if (!waiting_.empty() || !world_W_.empty()) foldWaitingPoints(*map_);
     if (!hit_blocks_.empty()) scoreHitVoxels(*map_, map_->voxelSize());  // the last scans' hits
     if (!report_) return;
     report_->count("uncertainty.statistics_bytes", static_cast<std::int64_t>(stats_.bytes()));
@@ -400,22 +449,26 @@ class UncertaintyStage : public Uncertainty {
   int update_every_ = 1, scans_since_update_ = 0;
   std::array<double, 256> keep_after_steps_{};  ///< (1 - beta)^k: what k EMA steps keep of a score
   std::unique_ptr<tbb::task_arena> arena_;
-  /// Points waiting to be folded, in the world frame, scan after scan, and the end offset
-  /// of each scan among them; folded early once there are max_waiting_ of them.
-  std::size_t max_waiting_ = std::size_t{1} << 21;
-  std::vector<Eigen::Vector3f> window_W_;
-  std::vector<std::uint32_t> scan_ends_;
-  /// A waiting point as the fold reads it: its offset from its voxel's centre, its index
-  /// among the waiting points (for its scan) and its voxel within the block.
-  struct FoldItem {
-    Eigen::Vector3f offset;
-    std::uint32_t point;
-    std::uint16_t local;
+  /// Points waiting to be folded, grouped: one run per scan and block, in scan order.
+  /// observe()'s points wait in the world frame (and their scans' end offsets) until the
+  /// fold groups them; observeGrouped()'s are grouped already. Folded early once there are
+  /// max_waiting_ of them.
+  struct Run {
+    BlockIndex block;
+    std::uint32_t begin, end;  ///< in waiting_
   };
-  // Scratch of foldWaitingPoints(), kept to reuse its memory.
-  std::vector<FoldItem> fold_items_;
+  bool grouped_points_ = true;
+  std::size_t max_waiting_ = std::size_t{1} << 21;
+  std::vector<GroupedScanPoints::Point> waiting_;
+  std::vector<Run> runs_;
+  std::vector<Eigen::Vector3f> world_W_;
+  std::vector<std::uint32_t> scan_ends_;
+  // Scratch of the grouping and the fold, kept to reuse its memory.
   BlockBucketing buckets_;
+  std::vector<GroupedScanPoints::Point> grouped_scratch_;
+  ScanBlockBuckets run_table_;
   std::vector<BlockStats*> bucket_stats_;
+  std::vector<std::uint32_t> bucket_first_, bucket_fill_, run_bucket_, runs_by_bucket_;
   BlockStatsTable stats_;
   std::vector<BlockIndex> hit_blocks_;
   SemanticMap* map_ = nullptr;
@@ -444,6 +497,9 @@ std::vector<ParamSpec> schema() {
                              "points kept between scorings to be folded together (16 bytes each, 48 with the fold's scratch); "
                              "more are folded early, with the same result")
               .range(1, 1 << 26),
+          ParamSpec::boolean("grouped_points", true,
+                             "take the scan's points as the integrator grouped them (by block and voxel), when it offers "
+                             "them, instead of grouping them again; the same statistics either way"),
           ParamSpec::real("max_points_per_voxel", 1000, "point statistics are halved beyond this count (forgetting)").range(10, 1e9),
           ParamSpec::integer("threads", 0, "worker threads (0: all cores)").range(0, 1024)};
 }

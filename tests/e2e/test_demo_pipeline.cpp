@@ -47,6 +47,8 @@ TEST(DemoPipeline, RunsOnASimulatedRecordingAndReportsEverything) {
   EXPECT_NEAR(report["recording_seconds"].get<double>(), 2.0, 0.01);
   EXPECT_GT(report["real_time_factor"].get<double>(), 0.0);
   EXPECT_EQ(report["stages"]["masks"]["plugin"], "coco_panoptic");
+  // The uncertainty stage took each scan's points as the integrator grouped them.
+  EXPECT_EQ(report["counters"]["uncertainty.scans_grouped_by_integrator"], 20);
   // The written trajectory is the ground truth at each scan's end.
   const auto est = readTumTrajectory(d.file("out/trajectory.tum"));
   const PoseTrack gt(readTumTrajectory(rec.file("gt_trajectory.tum")));

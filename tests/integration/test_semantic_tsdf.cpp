@@ -1,6 +1,8 @@
 // The label-aware TSDF: fusion rules against hand-computed values (eqs. 2-4) and a plane
 // seen head-on.
+#include <cmath>
 #include <map>
+#include <set>
 #include <tuple>
 
 #include <gtest/gtest.h>
@@ -308,4 +310,78 @@ TEST(SemanticTsdf, RefusesToGrowBeyondTheMemoryBudget) {
     EXPECT_NE(std::string(e.what()).find("memory_budget_mb"), std::string::npos) << e.what();
   }
   EXPECT_LE(map.blockCount() * sizeof(SemanticMap::Block), 1024u * 1024u);
+}
+
+TEST(SemanticTsdf, HandsOnItsPointsGroupedByBlockAndVoxel) {
+  // Two walls (x = 3 and y = -2.5, across several blocks) seen from a moved, turned
+  // sensor, plus points it must leave out: no return, too close, too far. `merged` moves
+  // each voxel's first point to the voxel's mean for its band; what it hands on must
+  // still be the points themselves.
+  for (const char* strategy : {"simple", "merged", "fast"}) {
+    SCOPED_TRACE(strategy);
+    auto tsdf = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf",
+                                            std::string("{voxel_size: 0.1, strategy: ") + strategy + "}");
+    EXPECT_EQ(tsdf->groupedPoints(), nullptr);  // not kept unless asked for
+    ASSERT_TRUE(tsdf->keepGroupedPoints());
+    RunReport report;
+    tsdf->start(report);
+    LabelledCloud pts = patchAtX3(3);
+    for (int i = -30; i <= 30; ++i)
+      for (int j = -10; j <= 10; ++j) {
+        LabelledPoint p;
+        p.x = 0.03f * i;
+        p.y = -2.5f;
+        p.z = 0.03f * j;
+        pts.push_back(p);
+      }
+    const std::size_t valid = pts.size();
+    for (const Eigen::Vector3f& q : {Eigen::Vector3f(NAN, 0, 0), Eigen::Vector3f(0.1f, 0, 0), Eigen::Vector3f(500, 0, 0)}) {
+      LabelledPoint p;
+      p.getVector3fMap() = q;
+      pts.push_back(p);
+    }
+    Eigen::Isometry3d T_W_L = Eigen::Isometry3d::Identity();
+    T_W_L.linear() = Eigen::AngleAxisd(0.4, Eigen::Vector3d(0.2, 0.3, 1).normalized()).toRotationMatrix();
+    T_W_L.translation() = Eigen::Vector3d(1.3, -0.7, 0.45);
+    SemanticMap map(tsdf->voxelSize());
+    BlockIndexSet changed;
+    tsdf->integrate(pts, T_W_L, map, changed);
+    const GroupedScanPoints* g = tsdf->groupedPoints();
+    ASSERT_NE(g, nullptr);
+    ASSERT_EQ(g->points.size(), valid);
+    ASSERT_EQ(g->starts.size(), g->blocks.size() + 1);
+    EXPECT_GT(g->blocks.size(), 4u);
+    EXPECT_EQ(g->starts.front(), 0u);
+    EXPECT_EQ(g->starts.back(), valid);
+    // Every valid point once, in its voxel: each world point is found (within float
+    // rounding) as its group's block + its voxel's centre + its offset, inside the voxel.
+    std::vector<Eigen::Vector3d> expected;
+    for (std::size_t k = 0; k < valid; ++k) expected.push_back(T_W_L * pts.points[k].getVector3fMap().cast<double>());
+    std::vector<Eigen::Vector3d> found;
+    std::set<std::tuple<int, int, int>> blocks;
+    for (std::size_t b = 0; b < g->blocks.size(); ++b) {
+      EXPECT_TRUE(blocks.insert({g->blocks[b].x(), g->blocks[b].y(), g->blocks[b].z()}).second) << "block listed twice";
+      for (std::uint32_t k = g->starts[b]; k < g->starts[b + 1]; ++k) {
+        const GroupedScanPoints::Point& p = g->points[k];
+        if (k > g->starts[b]) {
+          EXPECT_LE(g->points[k - 1].local, p.local) << "a group's points are sorted by voxel";
+        }
+        EXPECT_LE(p.offset.cwiseAbs().maxCoeff(), 0.05f + 1e-6f);
+        const Eigen::Vector3i voxel = g->blocks[b] * 8 + Eigen::Vector3i(p.local & 7, (p.local >> 3) & 7, p.local >> 6);
+        found.push_back(map.voxelCenter(voxel) + p.offset.cast<double>());
+      }
+    }
+    // Each expected point has a found one within rounding, and no found point is used twice.
+    std::vector<char> used(found.size(), 0);
+    double worst = 0;
+    for (const Eigen::Vector3d& e : expected) {
+      std::size_t best = 0;
+      double best_d = INFINITY;
+      for (std::size_t k = 0; k < found.size(); ++k)
+        if (!used[k] && (found[k] - e).squaredNorm() < best_d) best_d = (found[k] - e).squaredNorm(), best = k;
+      used[best] = 1;
+      worst = std::max(worst, std::sqrt(best_d));
+    }
+    EXPECT_LT(worst, 1e-6);
+  }
 }

@@ -279,3 +279,70 @@ TEST(UncertaintyStage, PointsWithoutAReturnOrFarAwayAreLeftOutAndCounted) {
   EXPECT_EQ(report.counter("uncertainty.points_too_far"), 1);
   EXPECT_GT(report.counter("uncertainty.voxel_updates"), 0);
 }
+
+TEST(UncertaintyStage, PointsGroupedByTheIntegratorGiveTheScoresOfPointsGroupedHere) {
+  // The corner's points seen from a sensor 1 m off, integrated by semantic_tsdf. Once
+  // the uncertainty stage takes the integrator's grouped points (UncertaintyFeed, as the
+  // pipeline connects them), once it groups the points itself: the same voxels scored,
+  // with the same scores up to the rounding of the points' offsets (float in the world
+  // frame here, double in the integrator).
+  const CornerScene scene;
+  Eigen::Isometry3d T_W_L = Eigen::Isometry3d::Identity();
+  T_W_L.translation() = Eigen::Vector3d(1.0, 0.9, 0.1);
+  LabelledCloud points_L = scene.points;
+  for (auto& p : points_L.points) {
+    p.label = p.x < 0.5f ? 1 : 2;  // the map's classes
+    p.confidence = 0.9f;
+    p.getVector3fMap() = (T_W_L.inverse() * p.getVector3fMap().cast<double>()).cast<float>();
+  }
+  struct Run {
+    SemanticMap map{0.05};
+    std::int64_t voxel_updates = 0;
+    bool grouped = false;
+  };
+  auto run = [&](bool grouped) {
+    Run out;
+    auto tsdf = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", "{voxel_size: 0.05}");
+    auto stage = test::makeStage<Uncertainty>(StageKind::Uncertainty, "uncertainty",
+                                              std::string("{update_every: 4, grouped_points: ") + (grouped ? "true" : "false") + "}");
+    const UncertaintyFeed feed(tsdf.get(), stage.get());
+    out.grouped = feed.grouped();
+    RunReport report;
+    tsdf->start(report);
+    stage->start(report);
+    for (int k = 0; k < 10; ++k) {
+      BlockIndexSet changed;
+      tsdf->integrate(points_L, T_W_L, out.map, changed);
+      feed(points_L, T_W_L);
+      stage->update(out.map, changed);
+    }
+    stage->finish();
+    out.voxel_updates = report.counter("uncertainty.voxel_updates");
+    return out;
+  };
+  const Run here = run(false), handed = run(true);
+  EXPECT_FALSE(here.grouped);
+  EXPECT_TRUE(handed.grouped);
+  EXPECT_GT(here.voxel_updates, 100);
+  EXPECT_EQ(here.voxel_updates, handed.voxel_updates);
+  int compared = 0, scored = 0, worst = 0;
+  float top_geom = 0, top_sem = 0;
+  here.map.forEachBlock([&](const SemanticMap::Block& b) {
+    const SemanticMap::Block* other = handed.map.find(b.index);
+    ASSERT_NE(other, nullptr);
+    for (int i = 0; i < SemanticMap::Block::kVoxels; ++i) {
+      const SemanticVoxel &u = b.voxels[static_cast<std::size_t>(i)], &v = other->voxels[static_cast<std::size_t>(i)];
+      ASSERT_EQ(u.sdf, v.sdf);  // the same integration
+      worst = std::max({worst, std::abs(int(u.s_sem) - int(v.s_sem)), std::abs(int(u.s_geom) - int(v.s_geom))});
+      scored += u.s_geom > 0 || u.s_sem > 0;
+      top_geom = std::max(top_geom, u.geometricScore());
+      top_sem = std::max(top_sem, u.semanticScore());
+      ++compared;
+    }
+  });
+  std::printf("%d voxels with scores, highest s_geom %.3f, s_sem %.3f; largest difference %d / 65535\n", scored, top_geom, top_sem, worst);
+  EXPECT_GT(scored, 100);
+  EXPECT_GT(top_geom, 0.1);  // the crease: scores worth comparing
+  EXPECT_GT(top_sem, 0.1);   // the class boundary
+  EXPECT_LE(worst, 2) << "score units of 1/65535, over " << compared << " voxels";
+}

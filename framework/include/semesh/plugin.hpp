@@ -16,7 +16,7 @@
 namespace semesh {
 
 /// Bumped whenever a stage interface or the descriptor changes layout.
-constexpr int kPluginAbiVersion = 3;  // 2: Uncertainty::observe; 3: Mesher block access, ScanUpdate::mesher, Observer::runEnded, Integrator::mapLoaded
+constexpr int kPluginAbiVersion = 4;  // 2: Uncertainty::observe; 3: Mesher block access, ScanUpdate::mesher, Observer::runEnded, Integrator::mapLoaded; 4: grouped points from the integrator to the uncertainty stage
 
 struct PluginDescriptor {
   int abi_version;
