@@ -494,7 +494,7 @@ std::vector<ParamSpec> schema() {
                              "score every N scans the voxels hit since the last time (one EMA step per scan that hit the voxel)")
               .range(1, 100000),
           ParamSpec::integer("max_waiting_points", 1 << 21,
-                             "points kept between scorings to be folded together (16 bytes each, 48 with the fold's scratch); "
+                             "points kept between scorings to be folded together (16 bytes each, grouped; 12 more while waiting to be grouped here); "
                              "more are folded early, with the same result")
               .range(1, 1 << 26),
           ParamSpec::boolean("grouped_points", true,
