@@ -114,9 +114,10 @@ struct NeighbourhoodSums {
 /// two or three steps; the trigonometric closed form cost an acos and a cos, 2.8x as long.
 inline double curvatureRatio(double n, const Eigen::Vector3d& sum, const Eigen::Matrix3d& outer) {
   if (n < 3) return 0.0;
-  const Eigen::Vector3d m = sum / n;
-  const double a = outer(0, 0) / n - m.x() * m.x(), b = outer(1, 1) / n - m.y() * m.y(), c = outer(2, 2) / n - m.z() * m.z();
-  const double d = outer(0, 1) / n - m.x() * m.y(), e = outer(1, 2) / n - m.y() * m.z(), f = outer(0, 2) / n - m.x() * m.z();
+  const double inv_n = 1.0 / n;  // one division, not nine
+  const Eigen::Vector3d m = sum * inv_n;
+  const double a = outer(0, 0) * inv_n - m.x() * m.x(), b = outer(1, 1) * inv_n - m.y() * m.y(), c = outer(2, 2) * inv_n - m.z() * m.z();
+  const double d = outer(0, 1) * inv_n - m.x() * m.y(), e = outer(1, 2) * inv_n - m.y() * m.z(), f = outer(0, 2) * inv_n - m.x() * m.z();
   const double tr = a + b + c;
   if (!(tr > 1e-12)) return 0.0;
   const double c1 = a * b + b * c + a * c - d * d - e * e - f * f;
@@ -156,7 +157,7 @@ double normalChange(const Eigen::Vector3d& n, It begin, It end) {
   for (It it = begin; it != end; ++it) {
     const Eigen::Vector3d& u = *it;
     const double c = std::clamp(std::abs(n.dot(u)), 0.0, 1.0);
-    sum += std::min(1.0, acosUnit(c) / (M_PI / 2));
+    sum += std::min(1.0, acosUnit(c) * (2 / M_PI));  // a product: six per voxel, a division cost several times as much
     ++count;
   }
   return count ? sum / count : 0.0;

@@ -348,22 +348,25 @@ class UncertaintyStage : public Uncertainty {
       return u.weight > 0 ? u.sdf : NAN;  // NaN = unobserved
     };
     // Central differences at (x, y, z), one-sided next to unobserved voxels.
+    const double inv_vs = 1.0 / vs, half_inv_vs = 0.5 / vs;
     auto gradientAt = [&](int x, int y, int z) -> const GradientMemo::Entry& {
       return memo.at(x, y, z, [&](GradientMemo::Entry& out) {
         const float c = phi(x, y, z);
         if (std::isnan(c)) return;
         const int d[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
         Eigen::Vector3d g;
+        // Reciprocals, not divisions: a scored voxel needs about three gradients, and the
+        // divisions were a good part of their cost.
         for (int k = 0; k < 3; ++k) {
           const float a = phi(x + d[k][0], y + d[k][1], z + d[k][2]), b = phi(x - d[k][0], y - d[k][1], z - d[k][2]);
-          if (!std::isnan(a) && !std::isnan(b)) g[k] = (a - b) / (2 * vs);
-          else if (!std::isnan(a)) g[k] = (a - c) / vs;
-          else if (!std::isnan(b)) g[k] = (c - b) / vs;
+          if (!std::isnan(a) && !std::isnan(b)) g[k] = (a - b) * half_inv_vs;
+          else if (!std::isnan(a)) g[k] = (a - c) * inv_vs;
+          else if (!std::isnan(b)) g[k] = (c - b) * inv_vs;
           else return;
         }
         out.norm = g.norm();
         out.valid = true;
-        if (out.norm > 1e-9) out.unit = g / out.norm;
+        if (out.norm > 1e-9) out.unit = g * (1.0 / out.norm);
       });
     };
     std::array<std::uint16_t, 6> labels;
