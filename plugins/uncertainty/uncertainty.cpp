@@ -24,6 +24,7 @@
 #include "block_stats.hpp"
 #include "gradient_memo.hpp"
 #include "semesh/block_bucketing.hpp"
+#include "semesh/errors.hpp"
 #include "semesh/log.hpp"
 #include "semesh/plugin.hpp"
 
@@ -83,10 +84,29 @@ class UncertaintyStage : public Uncertainty {
   /// The scan as the integrator grouped it (by block, then voxel): its points join the
   /// waiting ones as they are, one run per block.
   void observeGrouped(const GroupedScanPoints& scan) override {
+    checkGrouping(scan);
     const auto base = static_cast<std::uint32_t>(waiting_.size());
     waiting_.insert(waiting_.end(), scan.points.begin(), scan.points.end());
     for (std::size_t g = 0; g < scan.blocks.size(); ++g)
       runs_.push_back(Run{scan.blocks[g], base + scan.starts[g], base + scan.starts[g + 1]});
+  }
+
+  /// Another integrator plugin may hand on groups that do not hold together; they are
+  /// refused with what is wrong rather than read out of bounds (O(points), a few us).
+  static void checkGrouping(const GroupedScanPoints& scan) {
+    auto refuse = [](const std::string& what) {
+      throw Error("uncertainty: the integrator's grouped points are malformed: " + what + " (a bug in the integrator plugin)");
+    };
+    if (scan.starts.size() != scan.blocks.size() + 1) refuse("starts has " + std::to_string(scan.starts.size()) + " entries for " +
+                                                              std::to_string(scan.blocks.size()) + " blocks (one more expected)");
+    if (scan.starts.front() != 0 || scan.starts.back() != scan.points.size())
+      refuse("starts must run from 0 to the number of points (" + std::to_string(scan.points.size()) + ")");
+    for (std::size_t g = 0; g < scan.blocks.size(); ++g)
+      if (scan.starts[g] > scan.starts[g + 1]) refuse("starts decrease at group " + std::to_string(g));
+    for (const GroupedScanPoints::Point& p : scan.points) {
+      if (p.local >= BlockStats::kVoxels) refuse("a point's voxel index " + std::to_string(p.local) + " is outside a block");
+      if (!p.offset.allFinite()) refuse("a point's offset is not finite");
+    }
   }
 
   /// The scan, in the world frame, joins the points waiting to be grouped and folded (in

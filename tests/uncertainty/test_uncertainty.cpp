@@ -346,3 +346,40 @@ TEST(UncertaintyStage, PointsGroupedByTheIntegratorGiveTheScoresOfPointsGroupedH
   EXPECT_GT(top_sem, 0.1);   // the class boundary
   EXPECT_LE(worst, 2) << "score units of 1/65535, over " << compared << " voxels";
 }
+
+TEST(UncertaintyStage, RefusesGroupedPointsThatDoNotHoldTogether) {
+  // What another integrator plugin hands on is checked before it is read: a clear error,
+  // not an out-of-bounds read.
+  auto stage = test::makeStage<Uncertainty>(StageKind::Uncertainty, "uncertainty", "{update_every: 1}");
+  RunReport report;
+  stage->start(report);
+  GroupedScanPoints good;
+  good.blocks = {BlockIndex(0, 0, 0), BlockIndex(1, 0, 0)};
+  good.starts = {0, 2, 3};
+  good.points = {{Eigen::Vector3f(0.01f, 0, 0), 9}, {Eigen::Vector3f(0, 0.01f, 0), 10}, {Eigen::Vector3f(0, 0, 0.01f), 0}};
+  EXPECT_NO_THROW(stage->observeGrouped(good));
+  auto refused = [&](GroupedScanPoints bad, const std::string& why) {
+    try {
+      stage->observeGrouped(bad);
+      ADD_FAILURE() << "accepted: " << why;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("integrator"), std::string::npos) << e.what();
+    }
+  };
+  GroupedScanPoints bad = good;
+  bad.starts = {0, 3};
+  refused(bad, "one more expected");
+  bad = good;
+  bad.starts = {0, 2, 5};
+  refused(bad, "from 0 to the number of points");
+  bad = good;
+  bad.starts = {0, 4, 3};
+  refused(bad, "decrease at group 1");
+  bad = good;
+  bad.points[1].local = 512;
+  refused(bad, "voxel index 512");
+  bad = good;
+  bad.points[2].offset.x() = NAN;
+  refused(bad, "not finite");
+}
