@@ -197,7 +197,10 @@ class UncertaintyStage : public Uncertainty {
   /// parallel (a block's statistics belong to one of them).
   void foldWaitingPoints(const SemanticMap& map) {
     if (!world_W_.empty()) groupWorldPoints(map);
-    // Runs bucketed by block (a counting sort, stable: each block's runs stay in scan order).
+    // Runs bucketed by block (a counting sort, stable: each block's runs stay in scan
+    // order). BlockBucketing could do it with a voxel of each run's block as the key, but
+    // its parallel chunks cost more than this serial pass over a few thousand runs a scan
+    // (fold 0.44-0.46 against 0.40-0.41 ms per scan).
     run_table_.clear();
     bucket_stats_.clear();
     bucket_first_.assign(1, 0);
