@@ -67,9 +67,12 @@ class ScanPartition {
   /// groups in order of first appearance, each in scan order (semesh/block_bucketing.hpp:
   /// in parallel, the same result for any thread count). Planning later sorts each group
   /// by hit voxel, stably. Runs in the calling thread's task arena.
-  void build(const std::vector<PreparedPoint>& pts) {
+  /// `hit_voxels`: each point's hit voxel, BlockBucketing::kNoVoxel for points left out
+  /// (a compact copy written by the prepare phase: reading the voxel out of the 88-byte
+  /// prepared points missed the cache once a point).
+  void build(const std::vector<VoxelIndex>& hit_voxels) {
     bucketing_.build(
-        pts.size(), [&](std::size_t i) { return pts[i].valid ? VoxelIndex(pts[i].voxel) : BlockBucketing::kNoVoxel; },
+        hit_voxels.size(), [&](std::size_t i) { return hit_voxels[i]; },
         [](std::size_t i, const VoxelIndex&) { return static_cast<std::uint32_t>(i); }, order);
     const std::size_t n = bucketing_.blocks.size();
     groups.assign(n, HitBlockGroup{});

@@ -7,7 +7,7 @@
 //   2. group them by hit block; look up the hit blocks that exist;
 //   3. per hit block (parallel): truncation from the voxel's label, the blocks the bands
 //      reach, the map instance already at each hit;
-//   4. segment -> map instance assignment (serial, small);
+//   4. segment -> map instance assignment (serial, small), side by side with
 //   5. allocate missing blocks (serial; the memory budget is checked before any);
 //   6. colour by colour, hit blocks in parallel: cast bands, fuse label votes;
 //   7. bookkeeping: changed blocks, unused new blocks freed, instance merges, carving.
@@ -21,6 +21,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #include <tbb/task_arena.h>
 
 #include "band_caster.hpp"
@@ -137,7 +138,7 @@ class SemanticTsdf : public Integrator {
     PhaseClock clock(report_);
     prepare(pts, T_W_L, map);
     clock.lap("integrator.prepare");
-    partition_.build(prepared_);
+    partition_.build(hit_voxel_);
     if (keep_grouped_) partition_.layOutGroups(grouped_);  // the points follow in planGroup
     clock.lap("integrator.partition");
     // Software-pipelined by one group: the next group is sorted and its hit voxels asked
@@ -152,10 +153,12 @@ class SemanticTsdf : public Integrator {
       }
     });
     clock.lap("integrator.plan");
-    if (semantics_) assignInstances();
-    clock.lap("integrator.instances");
-    std::vector<Pending> pending = allocateBlocks(map);
-    clock.lap("integrator.allocate");
+    // Phases 4 and 5 share no data (segments and points' instances; blocks and their
+    // neighbourhoods), and both are mostly serial: run side by side, on two cores they
+    // cost the longer of the two instead of both.
+    std::vector<Pending> pending;
+    tbb::parallel_invoke([&] { if (semantics_) assignInstances(); }, [&] { pending = allocateBlocks(map); });
+    clock.lap("integrator.instances_and_allocate");
     for (const auto& colour : partition_.by_colour)
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, colour.size(), 1), [&](const auto& range) {
         for (std::size_t k = range.begin(); k != range.end(); ++k) {
@@ -182,6 +185,7 @@ class SemanticTsdf : public Integrator {
     segment_key_.resize(pts.size());
     seen_instance_.resize(pts.size());
     segment_of_.resize(pts.size());
+    hit_voxel_.resize(pts.size());
     const Eigen::Matrix3d R = T_W_L.linear();
     const Eigen::Vector3d t = T_W_L.translation();
     const double inv = 1.0 / voxel_;
@@ -201,6 +205,7 @@ class SemanticTsdf : public Integrator {
         seen_instance_[i] = 0;
         segment_of_[i] = 0;
         if (!P.valid) {
+          hit_voxel_[i] = BlockBucketing::kNoVoxel;
           ++skipped_here;
           continue;
         }
@@ -217,6 +222,7 @@ class SemanticTsdf : public Integrator {
         P.instance = 0;
         P.voxel = (P.p * inv).array().floor().cast<int>();
         P.local = static_cast<std::uint16_t>((P.voxel.x() & 7) + 8 * ((P.voxel.y() & 7) + 8 * (P.voxel.z() & 7)));
+        hit_voxel_[i] = P.voxel;
       }
       skipped += skipped_here;
       unknown += unknown_here;
@@ -476,33 +482,41 @@ class SemanticTsdf : public Integrator {
     g.nb.touched |= 1u << 13;
   }
 
-  // Phase 7.
+  // Phase 7. Three serial chores: the changed set (the framework's node-based set, a
+  // cache miss an insert), the instance -> blocks index, and freeing blocks allocated for
+  // a band's bounding box but never written. The first shares nothing with the other two,
+  // so they run side by side.
   void finishScan(SemanticMap& map, BlockIndexSet& changed, const std::vector<Pending>& pending) {
-    std::uint64_t updates = 0, skipped = 0;
-    for (const HitBlockGroup& g : partition_.groups) {
-      updates += g.nb.updates;
-      skipped += g.skipped_rays;
-      for (int slot = 0; slot < 27; ++slot)
-        if (g.nb.touched >> slot & 1u) changed.insert(g.index + BlockIndex(slot % 3 - 1, slot / 3 % 3 - 1, slot / 9 - 1));
-    }
     for (const Pending& pd : pending)
       if (partition_.groups[pd.group].nb.touched >> pd.slot & 1u) new_blocks_[pd.key].used = true;
-    for (const HitBlockGroup& g : partition_.groups) {
-      if (g.instances_overflow) {
-        std::set<std::uint16_t> ids;
-        for (const SemanticVoxel& v : g.nb.blocks[13]->voxels)
-          if (v.instance) ids.insert(v.instance);
-        for (std::uint16_t id : ids) noteInstanceBlock(id, g.index);
-      } else {
-        for (int i = 0; i < g.instances_count; ++i) noteInstanceBlock(g.instances_set[static_cast<std::size_t>(i)], g.index);
-      }
-    }
+    std::uint64_t updates = 0, skipped = 0;
     std::int64_t freed = 0;
-    for (const auto& [key, nb] : new_blocks_)
-      if (!nb.used) {
-        map.erase(key);  // allocated for a band's bounding box, never written
-        ++freed;
-      }
+    tbb::parallel_invoke(
+        [&] {
+          for (const HitBlockGroup& g : partition_.groups) {
+            updates += g.nb.updates;
+            skipped += g.skipped_rays;
+            for (int slot = 0; slot < 27; ++slot)
+              if (g.nb.touched >> slot & 1u) changed.insert(g.index + BlockIndex(slot % 3 - 1, slot / 3 % 3 - 1, slot / 9 - 1));
+          }
+        },
+        [&] {
+          for (const HitBlockGroup& g : partition_.groups) {
+            if (g.instances_overflow) {
+              std::set<std::uint16_t> ids;
+              for (const SemanticVoxel& v : g.nb.blocks[13]->voxels)
+                if (v.instance) ids.insert(v.instance);
+              for (std::uint16_t id : ids) noteInstanceBlock(id, g.index);
+            } else {
+              for (int i = 0; i < g.instances_count; ++i) noteInstanceBlock(g.instances_set[static_cast<std::size_t>(i)], g.index);
+            }
+          }
+          for (const auto& [key, nb] : new_blocks_)
+            if (!nb.used) {
+              map.erase(key);  // allocated for a band's bounding box, never written
+              ++freed;
+            }
+        });
     if (!report_) return;
     report_->count("integrator.voxel_updates", static_cast<std::int64_t>(updates));
     report_->count("integrator.points_integrated", static_cast<std::int64_t>(partition_.order.size()));
@@ -576,6 +590,7 @@ class SemanticTsdf : public Integrator {
   std::vector<std::uint64_t> segment_key_;
   std::vector<std::uint16_t> seen_instance_;
   std::vector<std::uint32_t> segment_of_;
+  std::vector<VoxelIndex> hit_voxel_;  ///< for the partition (kNoVoxel: left out)
   ScanPartition partition_;
   bool keep_grouped_ = false;   ///< a later stage takes the scan's grouped points
   GroupedScanPoints grouped_;   ///< in partition_.order's order
