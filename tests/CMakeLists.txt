@@ -96,7 +96,7 @@ add_dependencies(test_eval semesh_cli semesh_plugin_marching_cubes semesh_plugin
   semesh_plugin_rosbag semesh_plugin_trajectory_file)
 
 semesh_add_test(test_uncertainty uncertainty/test_uncertainty.cpp)
-add_dependencies(test_uncertainty semesh_plugin_uncertainty semesh_plugin_semantic_tsdf)
+add_dependencies(test_uncertainty semesh_plugin_uncertainty semesh_plugin_semantic_tsdf semesh_plugin_marching_cubes)
 
 # Viewers: colouring and file loading (no display), rendering under a private Xvfb.
 # Under the sanitizers, leak checking is off for these (AddressSanitizer and UBSan stay on):

@@ -64,7 +64,7 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
     StageTimer t(report_, "uncertainty", true);
     feed_uncertainty_(labelled, T_W_L);
     if (feed_uncertainty_.grouped()) report_.count("uncertainty.scans_grouped_by_integrator");
-    p_.uncertainty->update(*map_, changed);
+    p_.uncertainty->update(*map_, changed);  // adds the blocks it rescored, for the mesher
   }
   if (p_.mesher) {
     StageTimer t(report_, "mesher", true);
@@ -98,6 +98,19 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
     info.scans += scans_processed_;
     saveMap(*map_, info, save_path_);
     report_.count("map.periodic_saves");
+  }
+}
+
+void ScanProcessor::flushScores() {
+  if (!p_.uncertainty || !map_) return;
+  BlockIndexSet rescored;
+  {
+    StageTimer t(report_, "uncertainty");
+    p_.uncertainty->flush(*map_, rescored);
+  }
+  if (p_.mesher && !rescored.empty()) {
+    StageTimer t(report_, "mesher");
+    p_.mesher->update(*map_, rescored);  // meshed now or by its finish(), which meshes all it was told
   }
 }
 

@@ -15,6 +15,10 @@ class ScanProcessor {
   ScanProcessor(Pipeline& pipeline, RunReport& report);
   /// Processes one scan with the camera frames near it.
   void process(const LidarScan& scan, const std::vector<LabelledFrame>& frames);
+  /// After the last scan (also after an interruption), before the stages finish: the
+  /// uncertainty stage scores what still waits, and the mesher is told which blocks'
+  /// scores changed, so that the exported mesh carries the final scores.
+  void flushScores();
   /// Continues from a loaded map: checks its voxel size against the integrator's, lets
   /// the integrator index it, and has the first scan treat every block as changed (so
   /// the mesher and the uncertainty see all of it).

@@ -142,7 +142,7 @@ class UncertaintyStage : public Uncertainty {
     if (too_far && report_) report_->count("uncertainty.points_too_far", too_far);
   }
 
-  void update(SemanticMap& map, const BlockIndexSet& /*changed*/) override {
+  void update(SemanticMap& map, BlockIndexSet& changed) override {
     map_ = &map;
     const bool score = ++scans_since_update_ >= update_every_;
     if (score || waiting_.size() + world_W_.size() >= max_waiting_) {
@@ -154,7 +154,13 @@ class UncertaintyStage : public Uncertainty {
     scans_since_update_ = 0;
     std::optional<StageTimer> timer;
     if (report_) timer.emplace(*report_, "uncertainty.score_voxels");
-    scoreHitVoxels(map, map.voxelSize());
+    scoreHitVoxels(map, map.voxelSize(), &changed);
+  }
+
+  /// The scans since the last scoring, scored now (their blocks into `changed`).
+  void flush(SemanticMap& map, BlockIndexSet& changed) override {
+    map_ = &map;
+    scoreWhatWaits(&changed);
   }
 
  private:
@@ -277,8 +283,9 @@ class UncertaintyStage : public Uncertainty {
   }
 
   /// Evidence and one EMA step for every voxel hit since the last scoring, blocks in
-  /// parallel (each writes only its own voxels' scores).
-  void scoreHitVoxels(SemanticMap& map, double vs) {
+  /// parallel (each writes only its own voxels' scores); the blocks scored go into
+  /// `rescored` (the mesher's changed set: their vertices carry the scores).
+  void scoreHitVoxels(SemanticMap& map, double vs, BlockIndexSet* rescored) {
     std::vector<std::int64_t> updated(hit_blocks_.size(), 0);
     arena_->execute([&] {
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, hit_blocks_.size(), 4), [&](const auto& r) {
@@ -286,16 +293,25 @@ class UncertaintyStage : public Uncertainty {
       });
     });
     std::int64_t total = 0;
-    for (std::int64_t u : updated) total += u;
+    for (std::size_t k = 0; k < updated.size(); ++k) {
+      total += updated[k];
+      if (updated[k] && rescored) rescored->insert(hit_blocks_[k]);
+    }
     if (report_) report_->count("uncertainty.voxel_updates", total);
     hit_blocks_.clear();
+  }
+
+  /// Folds the waiting points and scores the voxels hit since the last scoring.
+  void scoreWhatWaits(BlockIndexSet* rescored) {
+    if (!map_) return;
+    if (!waiting_.empty() || !world_W_.empty()) foldWaitingPoints(*map_);
+    if (!hit_blocks_.empty()) scoreHitVoxels(*map_, map_->voxelSize(), rescored);
   }
 
  public:
   void finish() override {
     if (!map_) return;
-    if (!waiting_.empty() || !world_W_.empty()) foldWaitingPoints(*map_);
-    if (!hit_blocks_.empty()) scoreHitVoxels(*map_, map_->voxelSize());  // the last scans' hits
+    scoreWhatWaits(nullptr);  // the last scans' hits, when nobody called flush()
     if (!report_) return;
     report_->count("uncertainty.statistics_bytes", static_cast<std::int64_t>(stats_.bytes()));
     // The four-way breakdown over the surface voxels (observed, |phi| <= voxel / 2).

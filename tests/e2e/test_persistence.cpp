@@ -41,6 +41,25 @@ TEST(Determinism, TheSameRunTwiceGivesByteIdenticalMeshesAndMaps) {
   EXPECT_TRUE(readFile(d.file("a/trajectory.tum")) == readFile(d.file("b/trajectory.tum")));
 }
 
+TEST(MapPersistence, TheMeshCarriesTheFinalScoresWhenScoringAndMeshingKeepDifferentPeriods) {
+  // Scores every 7 scans, meshes every 10 (and 4), through the pipeline: the scores of
+  // the scans after the last scoring must reach the exported mesh (the scan processor
+  // flushes them to the mesher before the stages finish). A saved map meshed again is
+  // the full extraction to compare with. (Blocks rescored after the view left them:
+  // UncertaintyStage.TheMeshCarriesTheFinalScoresWhicheverTheScoringAndMeshingPeriods.)
+  TempDir d;
+  for (const char* mesh_every : {"10", "4"}) {
+    const std::string run = d.file(std::string("run") + mesh_every), again = d.file(std::string("re") + mesh_every);
+    const auto r = runCommand(demoRun(run, "--save-map " + run + "/map.smap --set uncertainty.update_every=7 --set mesher.update_every=" + mesh_every));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const auto remesh = runCommand(cli() + "remesh " + run + "/map.smap --out " + again);
+    ASSERT_EQ(remesh.exit_code, 0) << remesh.output;
+    const std::string mesh = readFile(run + "/mesh.ply");
+    ASSERT_GT(mesh.size(), 10000u);
+    EXPECT_TRUE(mesh == readFile(again + "/mesh.ply")) << "meshing every " << mesh_every << " scans: the run's mesh is not its map's";
+  }
+}
+
 TEST(MapPersistence, SaveRemeshContinueAndTheBudget) {
   TempDir d;
   const auto first = runCommand(demoRun(d.file("run"), "--save-map " + d.file("run/map.smap")));

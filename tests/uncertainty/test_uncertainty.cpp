@@ -195,6 +195,12 @@ struct CornerScene {
   }
 };
 
+/// One update() with nothing changed by an integrator (the blocks it rescored are not needed here).
+void updateScores(Uncertainty& stage, SemanticMap& map) {
+  BlockIndexSet rescored;
+  stage.update(map, rescored);
+}
+
 }  // namespace
 
 TEST(UncertaintyStage, FlagsTheCreaseAndTheClassBoundaryNotTheFlatWall) {
@@ -204,7 +210,7 @@ TEST(UncertaintyStage, FlagsTheCreaseAndTheClassBoundaryNotTheFlatWall) {
   stage->start(report);
   for (int k = 0; k < 30; ++k) {
     stage->observe(scene.points, Eigen::Isometry3d::Identity());
-    stage->update(scene.map, {});
+    updateScores(*stage, scene.map);
   }
   EXPECT_GT(report.counter("uncertainty.voxel_updates"), 0);
   auto at = [&](double x, double y, double z) { return scene.map.voxel(scene.map.voxelIndexOf(Eigen::Vector3d(x, y, z))); };
@@ -234,7 +240,7 @@ TEST(UncertaintyStage, ScoringEveryFewScansSettlesWhereScoringEveryScanDoes) {
     stage->start(report);
     for (int k = 0; k < 30; ++k) {
       stage->observe(scene.points, Eigen::Isometry3d::Identity());
-      stage->update(scene.map, {});
+      updateScores(*stage, scene.map);
     }
     stage->finish();  // scores the scans since the last scoring
     std::vector<std::pair<double, double>> scores;
@@ -274,7 +280,7 @@ TEST(UncertaintyStage, PointsWithoutAReturnOrFarAwayAreLeftOutAndCounted) {
   RunReport report;
   stage->start(report);
   stage->observe(points, Eigen::Isometry3d::Identity());
-  stage->update(scene.map, {});
+  updateScores(*stage, scene.map);
   stage->finish();
   EXPECT_EQ(report.counter("uncertainty.points_too_far"), 1);
   EXPECT_GT(report.counter("uncertainty.voxel_updates"), 0);
@@ -382,4 +388,89 @@ TEST(UncertaintyStage, RefusesGroupedPointsThatDoNotHoldTogether) {
   bad = good;
   bad.points[2].offset.x() = NAN;
   refused(bad, "not finite");
+}
+
+TEST(UncertaintyStage, AddsTheBlocksItRescoredToTheChangedSet) {
+  // The mesher learns about changed scores only through the changed set: update() adds
+  // the blocks it scored, and nothing on the scans it only collects points.
+  CornerScene scene;
+  auto stage = test::makeStage<Uncertainty>(StageKind::Uncertainty, "uncertainty", "{update_every: 3}");
+  RunReport report;
+  stage->start(report);
+  BlockIndexSet expected;
+  for (const auto& p : scene.points.points) expected.insert(scene.map.blockOf(scene.map.voxelIndexOf(p.getVector3fMap().cast<double>())));
+  for (int k = 1; k <= 5; ++k) {
+    stage->observe(scene.points, Eigen::Isometry3d::Identity());
+    BlockIndexSet rescored;
+    stage->update(scene.map, rescored);
+    if (k == 3) EXPECT_EQ(rescored, expected) << "scan " << k;
+    else EXPECT_TRUE(rescored.empty()) << "scan " << k;
+  }
+  BlockIndexSet flushed;
+  stage->flush(scene.map, flushed);  // scans 4 and 5
+  EXPECT_EQ(flushed, expected);
+  BlockIndexSet again;
+  stage->flush(scene.map, again);  // nothing waits any more
+  EXPECT_TRUE(again.empty());
+  stage->finish();
+}
+
+TEST(UncertaintyStage, TheMeshCarriesTheFinalScoresWhicheverTheScoringAndMeshingPeriods) {
+  // The corner seen for 5 scans, then a second corner 1.6 m away for 10 more, scored
+  // every 4 scans and meshed every 3, as the pipeline chains the stages (scan processor:
+  // integrate, score, mesh; after the last scan flush, then finish). The first corner's
+  // last hit (scan 5) is scored at scan 8 without the integrator changing its blocks
+  // again: its mesh must still be re-made with those scores, so that the final mesh
+  // equals a full extraction of the final map, scores included.
+  const CornerScene scene;
+  Eigen::Isometry3d T_W_L = Eigen::Isometry3d::Identity();
+  T_W_L.translation() = Eigen::Vector3d(1.0, 0.9, 0.1);
+  LabelledCloud first_L = scene.points, second_L = scene.points;
+  for (std::size_t k = 0; k < first_L.size(); ++k) {
+    LabelledPoint& p = first_L.points[k];
+    p.label = p.x < 0.5f ? 1 : 2;
+    p.confidence = 0.9f;
+    p.getVector3fMap() = (T_W_L.inverse() * p.getVector3fMap().cast<double>()).cast<float>();
+    second_L.points[k] = p;
+    second_L.points[k].x += 1.6f;  // in the sensor frame, whose axes are the world's
+  }
+  SemanticMap map(0.05);
+  auto tsdf = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", "{voxel_size: 0.05}");
+  auto stage = test::makeStage<Uncertainty>(StageKind::Uncertainty, "uncertainty", "{update_every: 4}");
+  auto mesher = test::makeStage<Mesher>(StageKind::Mesher, "marching_cubes", "{update_every: 3}");
+  const UncertaintyFeed feed(tsdf.get(), stage.get());
+  RunReport report;
+  tsdf->start(report);
+  stage->start(report);
+  mesher->start(report);
+  for (int k = 0; k < 15; ++k) {
+    const LabelledCloud& points_L = k < 5 ? first_L : second_L;
+    BlockIndexSet changed;
+    tsdf->integrate(points_L, T_W_L, map, changed);
+    feed(points_L, T_W_L);
+    stage->update(map, changed);
+    mesher->update(map, changed);
+  }
+  BlockIndexSet rescored;
+  stage->flush(map, rescored);
+  mesher->update(map, rescored);
+  tsdf->finish();
+  stage->finish();
+  mesher->finish();
+  auto full = test::makeStage<Mesher>(StageKind::Mesher, "marching_cubes", "{update_every: 1}");
+  full->start(report);
+  BlockIndexSet all;
+  for (const BlockIndex& b : map.blockIndices()) all.insert(b);
+  full->update(map, all);
+  const SemanticMesh &a = mesher->mesh(), &b = full->mesh();
+  ASSERT_GT(a.vertices.size(), 100u);
+  ASSERT_EQ(a.vertices.size(), b.vertices.size());
+  ASSERT_EQ(a.faces, b.faces);
+  int stale = 0, scored_first = 0;
+  for (std::size_t i = 0; i < a.vertices.size(); ++i) {
+    stale += a.vertices[i].s_sem != b.vertices[i].s_sem || a.vertices[i].s_geom != b.vertices[i].s_geom;
+    scored_first += a.vertices[i].x < 1.5f && (b.vertices[i].s_geom > 0.05f || b.vertices[i].s_sem > 0.05f);
+  }
+  EXPECT_GT(scored_first, 10);  // the first corner has scores that could go stale
+  EXPECT_EQ(stale, 0) << "of " << a.vertices.size() << " vertices";
 }

@@ -175,8 +175,14 @@ class SEMESH_API Uncertainty : public Stage {
   /// The scan just integrated, as the integrator grouped its points; called instead of
   /// observe() when both sides support it.
   virtual void observeGrouped(const GroupedScanPoints& /*points*/) {}
-  /// Updates the scores of the voxels in (and next to) the changed blocks.
-  virtual void update(SemanticMap& map, const BlockIndexSet& changed) = 0;
+  /// Updates the scores it is due to update (this scan's integration changed `changed`)
+  /// and adds every block whose scores it changed to `changed`, which the mesher gets
+  /// next: a score changed in a block the mesher is not told about stays out of the mesh
+  /// (e.g. scoring every 40 scans what was hit since, meshing every 10 what changed since).
+  virtual void update(SemanticMap& map, BlockIndexSet& changed) = 0;
+  /// After the last scan, before the stages finish: scores what still waits and adds
+  /// those blocks to `changed` (the pipeline hands them to the mesher before it finishes).
+  virtual void flush(SemanticMap& /*map*/, BlockIndexSet& /*changed*/) {}
 };
 
 /// Hands an uncertainty stage the scan the integrator just fused: as the integrator's
