@@ -301,30 +301,47 @@ int benchUncertainty(const Args& args) {
   // As the pipeline does: the integrator's grouped points, when both sides support it
   // (the integration times below then include keeping them).
   const UncertaintyFeed feed(integrator, uncertainty);
-  // The same scans integrated first without the stage, into a map of their own: what the
+  // The same scans integrated without the stage too, into a map of their own: what the
   // stage adds to a scan is measured against this, because besides its own time it costs
   // the integrator cache (its passes evict the map blocks the next scan would reuse).
-  // Twice, the first as a warm-up: the first pass of a process also pays for growing the
-  // heap (page faults) that the later passes reuse.
-  double sum_alone = 0;
-  for (int pass = 0; pass < 2; ++pass) {
-    const auto alone_stage = makeBenchStage(StageKind::Integrator, "semantic_tsdf", IntegratorThenStage::integratorOverrides(*opts),
-                                            run.calibration, run.classes);
-    auto* alone = dynamic_cast<Integrator*>(alone_stage.get());
-    RunReport alone_report;
-    alone->start(alone_report);
-    SemanticMap alone_map(alone->voxelSize());
-    sum_alone = 0;
+  // Scan by scan, interleaved with the measured pass, so that both see the machine in the
+  // same state: passes run one after the other drifted by up to 3 ms a scan on a shared
+  // VM, more than the stage costs. A warm-up pass first: the first pass of a process also
+  // pays for growing the heap (page faults) that the later ones reuse.
+  auto makeAlone = [&] {
+    auto stage = makeBenchStage(StageKind::Integrator, "semantic_tsdf", IntegratorThenStage::integratorOverrides(*opts), run.calibration,
+                                run.classes);
+    return stage;
+  };
+  RunReport alone_report;
+  {
+    const auto warm_stage = makeAlone();
+    auto* warm = dynamic_cast<Integrator*>(warm_stage.get());
+    warm->start(alone_report);
+    SemanticMap warm_map(warm->voxelSize());
     for (const BenchScan& s : data) {
+      BlockIndexSet changed;
+      warm->integrate(s.points, s.T_W_L, warm_map, changed);
+    }
+  }
+  const auto alone_stage = makeAlone();
+  auto* alone = dynamic_cast<Integrator*>(alone_stage.get());
+  alone->start(alone_report);
+  SemanticMap alone_map(alone->voxelSize());
+  double sum_alone = 0;
+  SemanticMap map(integrator->voxelSize());
+  std::vector<double> integrate_s, uncertainty_s;
+  // Which of the two goes first alternates, so that neither always finds the scan's
+  // points in cache.
+  for (std::size_t k = 0; k < data.size(); ++k) {
+    const BenchScan& s = data[k];
+    auto integrateAlone = [&] {
       BlockIndexSet changed;
       const auto t0 = std::chrono::steady_clock::now();
       alone->integrate(s.points, s.T_W_L, alone_map, changed);
       sum_alone += secondsSince(t0);
-    }
-  }
-  SemanticMap map(integrator->voxelSize());
-  std::vector<double> integrate_s, uncertainty_s;
-  for (const BenchScan& s : data) {
+    };
+    if (k % 2 == 0) integrateAlone();
     BlockIndexSet changed;
     auto t0 = std::chrono::steady_clock::now();
     integrator->integrate(s.points, s.T_W_L, map, changed);
@@ -333,6 +350,7 @@ int benchUncertainty(const Args& args) {
     feed(s.points, s.T_W_L);
     uncertainty->update(map, changed);
     uncertainty_s.push_back(secondsSince(t0));
+    if (k % 2 == 1) integrateAlone();
   }
   auto t0 = std::chrono::steady_clock::now();
   uncertainty->finish();  // scores the last scans' hits and counts the categories
@@ -343,8 +361,8 @@ int benchUncertainty(const Args& args) {
   const TimingStats ti = timingStats(integrate_s), tu = timingStats(uncertainty_s);
   std::printf("%d scans of %d beams at %.3f m; map %zu blocks\n", scans, beams, voxel, map.blockCount());
   std::printf("integration per scan: median %.2f ms, p95 %.2f ms, mean %.2f ms\n", ti.median_ms, ti.p95_ms, ti.mean_ms);
-  std::printf("uncertainty per scan: median %.2f ms, p95 %.2f ms, mean %.2f ms; %.1f %% of the integration time (sums over scans)\n",
-              tu.median_ms, tu.p95_ms, tu.mean_ms, 100 * sum_u / sum_i);
+  std::printf("uncertainty per scan: median %.2f ms, p95 %.2f ms, max %.2f ms, mean %.2f ms; %.1f %% of the integration time (sums over scans)\n",
+              tu.median_ms, tu.p95_ms, tu.max_ms, tu.mean_ms, 100 * sum_u / sum_i);
   std::printf("added per scan, against the integration alone (%.2f ms mean): %.2f ms = %.1f %% (integration and stage %.2f ms)\n",
               1e3 * sum_alone / scans, 1e3 * (sum_i + sum_u - sum_alone) / scans, 100 * (sum_i + sum_u - sum_alone) / sum_alone,
               1e3 * (sum_i + sum_u) / scans);
@@ -353,11 +371,11 @@ int benchUncertainty(const Args& args) {
               1e3 * report.stageTime("uncertainty.score_voxels") / scans);
   std::printf("voxel scorings: %.0f per scan; end of run (last scores + breakdown): %.1f ms\n",
               static_cast<double>(report.counter("uncertainty.voxel_updates")) / scans, 1e3 * finish_s);
-  std::printf("point statistics: %.1f MiB; peak RSS: %.1f MiB\n", static_cast<double>(report.counter("uncertainty.statistics_bytes")) / (1024.0 * 1024.0),
+  std::printf("point statistics: %.1f MiB; peak RSS (both maps, the integration-only one too): %.1f MiB\n", static_cast<double>(report.counter("uncertainty.statistics_bytes")) / (1024.0 * 1024.0),
               static_cast<double>(peakRssBytes()) / (1024.0 * 1024.0));
   if (!json_path.empty()) {
     const nlohmann::json j = {{"beams", beams}, {"voxel_size", voxel}, {"scans", scans}, {"integrate_median_ms", ti.median_ms},
-                              {"integrate_mean_ms", ti.mean_ms}, {"uncertainty_median_ms", tu.median_ms}, {"uncertainty_p95_ms", tu.p95_ms},
+                              {"integrate_mean_ms", ti.mean_ms}, {"uncertainty_median_ms", tu.median_ms}, {"uncertainty_p95_ms", tu.p95_ms}, {"uncertainty_max_ms", tu.max_ms},
                               {"uncertainty_mean_ms", tu.mean_ms}, {"uncertainty_over_integration", sum_u / sum_i},
                               {"integrate_alone_mean_ms", 1e3 * sum_alone / scans},
                               {"added_over_integration_alone", (sum_i + sum_u - sum_alone) / sum_alone},

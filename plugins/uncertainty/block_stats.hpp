@@ -22,6 +22,9 @@ struct BlockStats {
   std::array<std::uint16_t, kVoxels> slot{};  ///< 1 + the voxel's index in `entries`; 0: no points yet
   std::vector<PointStats> entries;
   std::array<std::uint64_t, kVoxels / 64> hit_bits{};
+  /// Voxels hit but not scored at their last visit because no output reads their scores
+  /// (see UncertaintyStage::carriesScores): their scans_hit wait for the next visit.
+  std::array<std::uint64_t, kVoxels / 64> deferred_bits{};
   std::array<std::uint8_t, kVoxels> scans_hit{};  ///< since the last scoring, at most 255
 
   /// The voxel's statistics (all zero when no point fell in it).
@@ -48,6 +51,18 @@ struct BlockStats {
 
   void markHit(int i) { hit_bits[static_cast<std::size_t>(i / 64)] |= 1ull << (i % 64); }
   bool hit(int i) const { return (hit_bits[static_cast<std::size_t>(i / 64)] >> (i % 64)) & 1u; }
+  /// To visit when the block is scored: hit since, or deferred at, the last scoring.
+  bool due(int i) const { return ((hit_bits[static_cast<std::size_t>(i / 64)] | deferred_bits[static_cast<std::size_t>(i / 64)]) >> (i % 64)) & 1u; }
+  void setDeferred(int i, bool on) {
+    std::uint64_t& w = deferred_bits[static_cast<std::size_t>(i / 64)];
+    const std::uint64_t m = 1ull << (i % 64);
+    w = on ? (w | m) : (w & ~m);
+  }
+  bool anyDeferred() const {
+    for (std::uint64_t w : deferred_bits)
+      if (w) return true;
+    return false;
+  }
 };
 
 inline std::uint64_t packBlockIndex(const BlockIndex& b) {
@@ -61,7 +76,8 @@ class BlockStatsTable {
  public:
   struct Entry {
     BlockStats* stats = nullptr;
-    bool listed = false;  ///< in the list of blocks to score
+    bool listed = false;    ///< in the list of blocks to score
+    bool deferred = false;  ///< in the list of blocks that may hold deferred voxels
   };
   /// The block's entry, with empty statistics created when absent. Valid until the next at().
   Entry& at(const BlockIndex& b) {

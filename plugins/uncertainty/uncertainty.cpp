@@ -74,6 +74,7 @@ class UncertaintyStage : public Uncertainty {
     update_every_ = static_cast<int>(p.getInt("update_every"));
     max_waiting_ = static_cast<std::size_t>(p.getInt("max_waiting_points"));
     grouped_points_ = p.getBool("grouped_points");
+    defer_ = p.getBool("score_read_voxels_only");
     for (std::size_t k = 0; k < keep_after_steps_.size(); ++k) keep_after_steps_[k] = std::pow(1 - beta_, static_cast<double>(k));
     const auto threads = p.getInt("threads");
     arena_ = std::make_unique<tbb::task_arena>(threads > 0 ? static_cast<int>(threads) : tbb::task_arena::automatic);
@@ -160,7 +161,7 @@ class UncertaintyStage : public Uncertainty {
   /// The scans since the last scoring, scored now (their blocks into `changed`).
   void flush(SemanticMap& map, BlockIndexSet& changed) override {
     map_ = &map;
-    scoreWhatWaits(&changed);
+    scoreWhatWaits(&changed, true);
   }
 
  private:
@@ -286,32 +287,54 @@ class UncertaintyStage : public Uncertainty {
   /// parallel (each writes only its own voxels' scores); the blocks scored go into
   /// `rescored` (the mesher's changed set: their vertices carry the scores).
   void scoreHitVoxels(SemanticMap& map, double vs, BlockIndexSet* rescored) {
-    std::vector<std::int64_t> updated(hit_blocks_.size(), 0);
+    std::vector<BlockScoring> done(hit_blocks_.size());
     arena_->execute([&] {
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, hit_blocks_.size(), 4), [&](const auto& r) {
-        for (std::size_t k = r.begin(); k != r.end(); ++k) updated[k] = updateBlock(map, hit_blocks_[k], vs);
+        for (std::size_t k = r.begin(); k != r.end(); ++k) done[k] = updateBlock(map, hit_blocks_[k], vs);
       });
     });
-    std::int64_t total = 0;
-    for (std::size_t k = 0; k < updated.size(); ++k) {
-      total += updated[k];
-      if (updated[k] && rescored) rescored->insert(hit_blocks_[k]);
+    std::int64_t scored = 0, deferred = 0;
+    for (std::size_t k = 0; k < done.size(); ++k) {
+      scored += done[k].scored;
+      deferred += done[k].deferred;
+      if (done[k].scored && rescored) rescored->insert(hit_blocks_[k]);
+      BlockStatsTable::Entry& entry = *stats_.find(hit_blocks_[k]);
+      if (done[k].deferred && !entry.deferred) {  // visited again at the end of the run (flush)
+        entry.deferred = true;
+        deferred_blocks_.push_back(hit_blocks_[k]);
+      }
     }
-    if (report_) report_->count("uncertainty.voxel_updates", total);
+    if (report_) {
+      report_->count("uncertainty.voxel_updates", scored);
+      if (deferred) report_->count("uncertainty.voxels_deferred", deferred);
+    }
     hit_blocks_.clear();
   }
 
-  /// Folds the waiting points and scores the voxels hit since the last scoring.
-  void scoreWhatWaits(BlockIndexSet* rescored) {
+  /// Folds the waiting points and scores the voxels hit since the last scoring, and, at
+  /// the end of a run, the voxels deferred earlier whose scores an output now reads.
+  void scoreWhatWaits(BlockIndexSet* rescored, bool with_deferred) {
     if (!map_) return;
     if (!waiting_.empty() || !world_W_.empty()) foldWaitingPoints(*map_);
+    if (with_deferred && !ended_) {  // once: after the end nothing can start to carry scores
+      ended_ = true;
+      for (const BlockIndex& b : deferred_blocks_) {
+        BlockStatsTable::Entry& entry = *stats_.find(b);
+        entry.deferred = false;
+        if (!entry.listed && entry.stats->anyDeferred()) {
+          entry.listed = true;
+          hit_blocks_.push_back(b);
+        }
+      }
+      deferred_blocks_.clear();
+    }
     if (!hit_blocks_.empty()) scoreHitVoxels(*map_, map_->voxelSize(), rescored);
   }
 
  public:
   void finish() override {
     if (!map_) return;
-    scoreWhatWaits(nullptr);  // the last scans' hits, when nobody called flush()
+    scoreWhatWaits(nullptr, true);  // the last scans' hits, when nobody called flush()
     if (!report_) return;
     report_->count("uncertainty.statistics_bytes", static_cast<std::int64_t>(stats_.bytes()));
     // The four-way breakdown over the surface voxels (observed, |phi| <= voxel / 2).
@@ -341,7 +364,23 @@ class UncertaintyStage : public Uncertainty {
   }
 
  private:
-  std::int64_t updateBlock(SemanticMap& map, const BlockIndex& index, double vs) {
+  struct BlockScoring {
+    std::int64_t scored = 0, deferred = 0;
+  };
+
+  /// Whether a voxel's scores reach an output: the four-way breakdown counts surface
+  /// voxels (|phi| <= voxel / 2), and a mesh vertex takes its scores from the nearer end
+  /// of the voxel edge the zero level crosses (marching_cubes: inside is phi < 0). Other
+  /// hit voxels (38 % on the bench hall: behind or in front of the crossing, along grazing
+  /// rays) are not scored until they are; their EMA steps wait (scans_hit).
+  static bool carriesScores(float phi, const std::array<float, 6>& neighbour_phi, float half_voxel) {
+    if (std::abs(phi) <= half_voxel) return true;
+    for (float u : neighbour_phi)
+      if ((u < 0) != (phi < 0) && std::abs(phi) <= std::abs(u)) return true;
+    return false;
+  }
+
+  BlockScoring updateBlock(SemanticMap& map, const BlockIndex& index, double vs) {
     BlockStatsTable::Entry& entry = *stats_.find(index);
     BlockStats& hits = *entry.stats;
     // Missing neighbours are an all-unobserved block and empty statistics, so that the
@@ -351,12 +390,13 @@ class UncertaintyStage : public Uncertainty {
     SemanticMap::Block* centre = map.find(index);
     const auto done = [&] {
       hits.hit_bits.fill(0);
-      hits.scans_hit.fill(0);
       entry.listed = false;
     };
-    if (!centre) {
+    if (!centre) {  // the block went: nothing to score or to wait for
       done();
-      return 0;
+      hits.deferred_bits.fill(0);
+      hits.scans_hit.fill(0);
+      return {};
     }
     const SemanticMap::Block* blocks[27];
     const BlockStats* stats[27];
@@ -376,7 +416,8 @@ class UncertaintyStage : public Uncertainty {
     };
     const int six[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
     const double band = kappa_ * vs;
-    std::int64_t updated = 0;
+    BlockScoring result;
+    const float half_voxel = static_cast<float>(vs / 2);
     // Gradients are asked for at the scored voxels and their 6-neighbours, mostly scored
     // voxels themselves on a surface sheet: each is computed once per block (the memo),
     // not once for every voxel that needs it (7 per voxel).
@@ -414,7 +455,7 @@ class UncertaintyStage : public Uncertainty {
     // neighbourhood of the next hit voxel is fetched, so that the misses overlap with work.
     auto nextHit = [&](int from) {
       for (int j = from; j < SemanticMap::Block::kVoxels; ++j)
-        if (hits.hit(j)) return j;
+        if (hits.due(j)) return j;
       return SemanticMap::Block::kVoxels;
     };
     auto prefetchAround = [&](int j) {
@@ -437,10 +478,23 @@ class UncertaintyStage : public Uncertainty {
       prefetchAround(next);
       const int x = 8 + (i & 7), y = 8 + ((i >> 3) & 7), z = 8 + (i >> 6);
       SemanticVoxel& v = centre->voxels[static_cast<std::size_t>(i)];
-      if (!(v.weight > 0)) continue;
+      std::uint8_t& scans = hits.scans_hit[static_cast<std::size_t>(i)];
+      if (!(v.weight > 0)) {  // unobserved: no scores
+        scans = 0;
+        hits.setDeferred(i, false);
+        continue;
+      }
+      std::array<float, 6> neighbour_phi;
       for (int k = 0; k < 6; ++k) {
         const SemanticVoxel& u = voxel(x + six[k][0], y + six[k][1], z + six[k][2]);
         labels[static_cast<std::size_t>(k)] = u.weight > 0 ? u.label : kNoLabel;
+        neighbour_phi[static_cast<std::size_t>(k)] = u.sdf;  // 0 when unobserved: never across the crossing
+      }
+      const bool carries = !defer_ || carriesScores(v.sdf, neighbour_phi, half_voxel);
+      hits.setDeferred(i, !carries);
+      if (!carries) {
+        ++result.deferred;
+        continue;
       }
       // Semantic evidence.
       const double e_sem = semanticEvidence(labelDispersion(v), neighbourDisagreement(v.label, labels), w_);
@@ -471,13 +525,14 @@ class UncertaintyStage : public Uncertainty {
       // One EMA step for each scan that hit the voxel since the last scoring, all toward
       // the evidence of now: the same as scoring after every scan while the evidence
       // holds, so update_every trades how fresh the scores are, not where they settle.
-      const double keep = keep_after_steps_[std::max<std::uint8_t>(1, hits.scans_hit[static_cast<std::size_t>(i)])];
+      const double keep = keep_after_steps_[std::max<std::uint8_t>(1, scans)];
+      scans = 0;
       v.s_sem = toScore(keep * v.semanticScore() + (1 - keep) * e_sem);
       v.s_geom = toScore(keep * v.geometricScore() + (1 - keep) * e_geom);
-      ++updated;
+      ++result.scored;
     }
     done();
-    return updated;
+    return result;
   }
 
  private:
@@ -513,6 +568,9 @@ class UncertaintyStage : public Uncertainty {
   std::vector<std::uint32_t> bucket_first_, bucket_fill_, run_bucket_, runs_by_bucket_;
   BlockStatsTable stats_;
   std::vector<BlockIndex> hit_blocks_;
+  std::vector<BlockIndex> deferred_blocks_;  ///< blocks that may hold deferred voxels
+  bool defer_ = true;                        ///< score_read_voxels_only
+  bool ended_ = false;                       ///< the end-of-run scoring (flush) is done
   SemanticMap* map_ = nullptr;
 };
 
@@ -532,7 +590,7 @@ std::vector<ParamSpec> schema() {
           ParamSpec::real("curvature_scale", 3.0,
                           "e_curv = min(1, scale * lambda_min / trace): lambda_min / trace is at most 1/3, 3 maps it onto [0, 1]")
               .range(0.01, 100),
-          ParamSpec::integer("update_every", 10,
+          ParamSpec::integer("update_every", 40,
                              "score every N scans the voxels hit since the last time (one EMA step per scan that hit the voxel)")
               .range(1, 100000),
           ParamSpec::integer("max_waiting_points", 1 << 21,
@@ -542,6 +600,10 @@ std::vector<ParamSpec> schema() {
           ParamSpec::boolean("grouped_points", true,
                              "take the scan's points as the integrator grouped them (by block and voxel), when it offers "
                              "them, instead of grouping them again; the same statistics either way"),
+          ParamSpec::boolean("score_read_voxels_only", true,
+                             "score only the hit voxels whose scores an output reads (surface voxels, and the nearer end of "
+                             "each voxel edge the surface crosses: mesh vertices take theirs); the others wait, with their EMA "
+                             "steps, until they are, or the end of the run. false: score every hit voxel"),
           ParamSpec::real("max_points_per_voxel", 1000, "point statistics are halved beyond this count (forgetting)").range(10, 1e9),
           ParamSpec::integer("threads", 0, "worker threads (0: all cores)").range(0, 1024)};
 }

@@ -309,8 +309,10 @@ TEST(UncertaintyStage, PointsGroupedByTheIntegratorGiveTheScoresOfPointsGroupedH
   auto run = [&](bool grouped) {
     Run out;
     auto tsdf = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", "{voxel_size: 0.05}");
-    auto stage = test::makeStage<Uncertainty>(StageKind::Uncertainty, "uncertainty",
-                                              std::string("{update_every: 4, grouped_points: ") + (grouped ? "true" : "false") + "}");
+    // Every hit voxel scored (not only those an output reads), so that all are compared.
+    auto stage = test::makeStage<Uncertainty>(
+        StageKind::Uncertainty, "uncertainty",
+        std::string("{update_every: 4, score_read_voxels_only: false, grouped_points: ") + (grouped ? "true" : "false") + "}");
     const UncertaintyFeed feed(tsdf.get(), stage.get());
     out.grouped = feed.grouped();
     RunReport report;
@@ -473,4 +475,76 @@ TEST(UncertaintyStage, TheMeshCarriesTheFinalScoresWhicheverTheScoringAndMeshing
   }
   EXPECT_GT(scored_first, 10);  // the first corner has scores that could go stale
   EXPECT_EQ(stale, 0) << "of " << a.vertices.size() << " vertices";
+}
+
+TEST(UncertaintyStage, ScoresTheVoxelsAnOutputReadsAndLetsTheOthersWait) {
+  // The corner integrated by semantic_tsdf, scored once at the end (update_every beyond
+  // the run): with score_read_voxels_only the voxels whose scores reach an output (surface
+  // voxels, and the nearer end of each edge the zero level crosses) get exactly the scores
+  // of scoring every hit voxel; the other hit voxels keep none, and are counted.
+  const CornerScene scene;
+  Eigen::Isometry3d T_W_L = Eigen::Isometry3d::Identity();
+  T_W_L.translation() = Eigen::Vector3d(1.0, 0.9, 0.1);
+  LabelledCloud points_L = scene.points;
+  for (auto& p : points_L.points) {
+    p.label = p.x < 0.5f ? 1 : 2;
+    p.confidence = 0.9f;
+    p.getVector3fMap() = (T_W_L.inverse() * p.getVector3fMap().cast<double>()).cast<float>();
+  }
+  struct Run {
+    SemanticMap map{0.05};
+    RunReport report;
+  };
+  auto run = [&](bool read_only, Run& out) {
+    auto tsdf = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", "{voxel_size: 0.05}");
+    auto stage = test::makeStage<Uncertainty>(StageKind::Uncertainty, "uncertainty",
+                                              std::string("{update_every: 100, score_read_voxels_only: ") + (read_only ? "true" : "false") + "}");
+    const UncertaintyFeed feed(tsdf.get(), stage.get());
+    tsdf->start(out.report);
+    stage->start(out.report);
+    for (int k = 0; k < 8; ++k) {
+      BlockIndexSet changed;
+      tsdf->integrate(points_L, T_W_L, out.map, changed);
+      feed(points_L, T_W_L);
+      stage->update(out.map, changed);
+    }
+    BlockIndexSet rescored;
+    stage->flush(out.map, rescored);
+    stage->finish();
+  };
+  Run read_only, every;
+  run(true, read_only);
+  run(false, every);
+  EXPECT_GT(read_only.report.counter("uncertainty.voxels_deferred"), 10);
+  EXPECT_EQ(read_only.report.counter("uncertainty.voxel_updates") + read_only.report.counter("uncertainty.voxels_deferred"),
+            every.report.counter("uncertainty.voxel_updates"));
+  const double half = 0.025;
+  int carried = 0, left = 0;
+  every.map.forEachBlock([&](const SemanticMap::Block& b) {
+    const SemanticMap::Block* mine = read_only.map.find(b.index);
+    ASSERT_NE(mine, nullptr);
+    for (int i = 0; i < SemanticMap::Block::kVoxels; ++i) {
+      const SemanticVoxel &u = b.voxels[static_cast<std::size_t>(i)], &v = mine->voxels[static_cast<std::size_t>(i)];
+      if (!(u.weight > 0)) continue;
+      const VoxelIndex at = b.index * SemanticMap::kBlockEdge + VoxelIndex(i % 8, i / 8 % 8, i / 64);
+      bool reads = std::abs(u.sdf) <= half;
+      for (const VoxelIndex& d : {VoxelIndex(1, 0, 0), VoxelIndex(-1, 0, 0), VoxelIndex(0, 1, 0), VoxelIndex(0, -1, 0), VoxelIndex(0, 0, 1),
+                                  VoxelIndex(0, 0, -1)}) {
+        const SemanticVoxel* n = every.map.voxel(at + d);
+        const float phi = n ? n->sdf : 0.0f;
+        reads = reads || ((phi < 0) != (u.sdf < 0) && std::abs(u.sdf) <= std::abs(phi));
+      }
+      if (reads) {
+        ++carried;
+        EXPECT_EQ(u.s_sem, v.s_sem);
+        EXPECT_EQ(u.s_geom, v.s_geom);
+      } else if (u.s_sem || u.s_geom) {
+        ++left;
+        EXPECT_EQ(v.s_sem, 0);  // never scored
+        EXPECT_EQ(v.s_geom, 0);
+      }
+    }
+  });
+  EXPECT_GT(carried, 50);
+  EXPECT_GT(left, 5);
 }

@@ -201,6 +201,10 @@ class SEMESH_API UncertaintyFeed {
   bool grouped_ = false;
 };
 
+/// A mesh vertex on a voxel edge the zero level crosses takes its voxel data (label,
+/// instance, uncertainty scores) from the nearer end of the edge, the one with the
+/// smaller |phi| (inside is phi < 0): `uncertainty` scores only the voxels read that way
+/// (with `score_read_voxels_only`), so a mesher that reads others should say so.
 class SEMESH_API Mesher : public Stage {
  public:
   ~Mesher() override;
