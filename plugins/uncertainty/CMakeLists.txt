@@ -1,1 +1,1 @@
-semesh_add_plugin(uncertainty SOURCES uncertainty.cpp LIBRARIES TBB::tbb)
+semesh_add_plugin(uncertainty SOURCES uncertainty.cpp parameters.cpp LIBRARIES TBB::tbb)
