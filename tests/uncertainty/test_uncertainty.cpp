@@ -195,6 +195,32 @@ struct CornerScene {
   }
 };
 
+/// The corner's points as a sensor 1 m off sees them (frame L, axes the world's), labelled
+/// with the map's classes, for the tests that integrate them with semantic_tsdf first.
+struct CornerFromASensor {
+  Eigen::Isometry3d T_W_L = Eigen::Isometry3d::Identity();
+  LabelledCloud points_L;
+  explicit CornerFromASensor(const CornerScene& scene) : points_L(scene.points) {
+    T_W_L.translation() = Eigen::Vector3d(1.0, 0.9, 0.1);
+    for (auto& p : points_L.points) {
+      p.label = p.x < 0.5f ? 1 : 2;
+      p.confidence = 0.9f;
+      p.getVector3fMap() = (T_W_L.inverse() * p.getVector3fMap().cast<double>()).cast<float>();
+    }
+  }
+};
+
+/// `scans` times: the corner integrated into `map`, handed to the stage, scored when due.
+void integrateAndScore(Integrator& tsdf, Uncertainty& stage, const UncertaintyFeed& feed, const CornerFromASensor& seen, SemanticMap& map,
+                       int scans) {
+  for (int k = 0; k < scans; ++k) {
+    BlockIndexSet changed;
+    tsdf.integrate(seen.points_L, seen.T_W_L, map, changed);
+    feed(seen.points_L, seen.T_W_L);
+    stage.update(map, changed);
+  }
+}
+
 /// One update() with nothing changed by an integrator (the blocks it rescored are not needed here).
 void updateScores(Uncertainty& stage, SemanticMap& map) {
   BlockIndexSet rescored;
@@ -292,15 +318,7 @@ TEST(UncertaintyStage, PointsGroupedByTheIntegratorGiveTheScoresOfPointsGroupedH
   // pipeline connects them), once it groups the points itself: the same voxels scored,
   // with the same scores up to the rounding of the points' offsets (float in the world
   // frame here, double in the integrator).
-  const CornerScene scene;
-  Eigen::Isometry3d T_W_L = Eigen::Isometry3d::Identity();
-  T_W_L.translation() = Eigen::Vector3d(1.0, 0.9, 0.1);
-  LabelledCloud points_L = scene.points;
-  for (auto& p : points_L.points) {
-    p.label = p.x < 0.5f ? 1 : 2;  // the map's classes
-    p.confidence = 0.9f;
-    p.getVector3fMap() = (T_W_L.inverse() * p.getVector3fMap().cast<double>()).cast<float>();
-  }
+  const CornerFromASensor seen{CornerScene()};
   struct Run {
     SemanticMap map{0.05};
     std::int64_t voxel_updates = 0;
@@ -318,12 +336,7 @@ TEST(UncertaintyStage, PointsGroupedByTheIntegratorGiveTheScoresOfPointsGroupedH
     RunReport report;
     tsdf->start(report);
     stage->start(report);
-    for (int k = 0; k < 10; ++k) {
-      BlockIndexSet changed;
-      tsdf->integrate(points_L, T_W_L, out.map, changed);
-      feed(points_L, T_W_L);
-      stage->update(out.map, changed);
-    }
+    integrateAndScore(*tsdf, *stage, feed, seen, out.map, 10);
     stage->finish();
     out.voxel_updates = report.counter("uncertainty.voxel_updates");
     return out;
@@ -424,18 +437,11 @@ TEST(UncertaintyStage, TheMeshCarriesTheFinalScoresWhicheverTheScoringAndMeshing
   // last hit (scan 5) is scored at scan 8 without the integrator changing its blocks
   // again: its mesh must still be re-made with those scores, so that the final mesh
   // equals a full extraction of the final map, scores included.
-  const CornerScene scene;
-  Eigen::Isometry3d T_W_L = Eigen::Isometry3d::Identity();
-  T_W_L.translation() = Eigen::Vector3d(1.0, 0.9, 0.1);
-  LabelledCloud first_L = scene.points, second_L = scene.points;
-  for (std::size_t k = 0; k < first_L.size(); ++k) {
-    LabelledPoint& p = first_L.points[k];
-    p.label = p.x < 0.5f ? 1 : 2;
-    p.confidence = 0.9f;
-    p.getVector3fMap() = (T_W_L.inverse() * p.getVector3fMap().cast<double>()).cast<float>();
-    second_L.points[k] = p;
-    second_L.points[k].x += 1.6f;  // in the sensor frame, whose axes are the world's
-  }
+  const CornerFromASensor seen{CornerScene()};
+  const Eigen::Isometry3d& T_W_L = seen.T_W_L;
+  const LabelledCloud& first_L = seen.points_L;
+  LabelledCloud second_L = first_L;
+  for (auto& p : second_L.points) p.x += 1.6f;  // in the sensor frame, whose axes are the world's
   SemanticMap map(0.05);
   auto tsdf = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", "{voxel_size: 0.05}");
   auto stage = test::makeStage<Uncertainty>(StageKind::Uncertainty, "uncertainty", "{update_every: 4}");
@@ -482,15 +488,7 @@ TEST(UncertaintyStage, ScoresTheVoxelsAnOutputReadsAndLetsTheOthersWait) {
   // the run): with score_read_voxels_only the voxels whose scores reach an output (surface
   // voxels, and the nearer end of each edge the zero level crosses) get exactly the scores
   // of scoring every hit voxel; the other hit voxels keep none, and are counted.
-  const CornerScene scene;
-  Eigen::Isometry3d T_W_L = Eigen::Isometry3d::Identity();
-  T_W_L.translation() = Eigen::Vector3d(1.0, 0.9, 0.1);
-  LabelledCloud points_L = scene.points;
-  for (auto& p : points_L.points) {
-    p.label = p.x < 0.5f ? 1 : 2;
-    p.confidence = 0.9f;
-    p.getVector3fMap() = (T_W_L.inverse() * p.getVector3fMap().cast<double>()).cast<float>();
-  }
+  const CornerFromASensor seen{CornerScene()};
   struct Run {
     SemanticMap map{0.05};
     RunReport report;
@@ -502,12 +500,7 @@ TEST(UncertaintyStage, ScoresTheVoxelsAnOutputReadsAndLetsTheOthersWait) {
     const UncertaintyFeed feed(tsdf.get(), stage.get());
     tsdf->start(out.report);
     stage->start(out.report);
-    for (int k = 0; k < 8; ++k) {
-      BlockIndexSet changed;
-      tsdf->integrate(points_L, T_W_L, out.map, changed);
-      feed(points_L, T_W_L);
-      stage->update(out.map, changed);
-    }
+    integrateAndScore(*tsdf, *stage, feed, seen, out.map, 8);
     BlockIndexSet rescored;
     stage->flush(out.map, rescored);
     stage->finish();
