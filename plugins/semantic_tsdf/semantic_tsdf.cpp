@@ -15,9 +15,7 @@
 #include <atomic>
 #include <cmath>
 #include <memory>
-#include <set>
 #include <unordered_map>
-#include <unordered_set>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -26,6 +24,7 @@
 
 #include "band_caster.hpp"
 #include "fusion_rules.hpp"
+#include "instance_blocks.hpp"
 #include "instance_tracker.hpp"
 #include "label_histogram.hpp"
 #include "parameters.hpp"
@@ -107,15 +106,7 @@ class SemanticTsdf : public Integrator {
   /// so that merges still find every voxel.
   void mapLoaded(const SemanticMap& map) override {
     std::uint16_t max_id = 0;
-    for (const BlockIndex& b : map.blockIndices()) {
-      std::set<std::uint16_t> ids;
-      for (const SemanticVoxel& v : map.find(b)->voxels)
-        if (v.instance) ids.insert(v.instance);
-      for (std::uint16_t id : ids) {
-        noteInstanceBlock(id, b);
-        max_id = std::max(max_id, id);
-      }
-    }
+    for (const BlockIndex& b : map.blockIndices()) max_id = std::max(max_id, instance_blocks_.noteBlock(*map.find(b)));
     tracker_.reserveIds(max_id);
   }
 
@@ -503,12 +494,9 @@ class SemanticTsdf : public Integrator {
         [&] {
           for (const HitBlockGroup& g : partition_.groups) {
             if (g.instances_overflow) {
-              std::set<std::uint16_t> ids;
-              for (const SemanticVoxel& v : g.nb.blocks[13]->voxels)
-                if (v.instance) ids.insert(v.instance);
-              for (std::uint16_t id : ids) noteInstanceBlock(id, g.index);
+              instance_blocks_.noteBlock(*g.nb.blocks[13]);
             } else {
-              for (int i = 0; i < g.instances_count; ++i) noteInstanceBlock(g.instances_set[static_cast<std::size_t>(i)], g.index);
+              for (int i = 0; i < g.instances_count; ++i) instance_blocks_.note(g.instances_set[static_cast<std::size_t>(i)], g.index);
             }
           }
           for (const auto& [key, nb] : new_blocks_)
@@ -524,12 +512,6 @@ class SemanticTsdf : public Integrator {
     if (skipped) report_->count("integrator.rays_skipped_fast", static_cast<std::int64_t>(skipped));
   }
 
-  /// The instance -> blocks index: every block that holds voxels of an instance.
-  void noteInstanceBlock(std::uint16_t id, const BlockIndex& b) {
-    const std::uint64_t key = static_cast<std::uint64_t>(id) << 48 | (FlatBlockTable<SemanticMap::Block>::pack(b) & ((1ull << 48) - 1));
-    if (instance_block_seen_.insert(key).second) blocks_of_instance_[id].push_back(b);
-  }
-
   /// Temporal consolidation: voxels of a merged instance take the survivor's id in place,
   /// in the blocks the instance -> blocks index names (not the whole map).
   void applyMerges(SemanticMap& map, BlockIndexSet& changed) {
@@ -537,10 +519,7 @@ class SemanticTsdf : public Integrator {
     if (merges.empty()) return;
     if (report_) report_->count("integrator.instance_merges", static_cast<std::int64_t>(merges.size()));
     for (const auto& [from, to] : merges) {
-      auto it = blocks_of_instance_.find(from);
-      if (it == blocks_of_instance_.end()) continue;
-      const std::vector<BlockIndex> blocks = std::move(it->second);
-      blocks_of_instance_.erase(it);
+      const std::vector<BlockIndex> blocks = instance_blocks_.take(from);
       const std::uint16_t survivor = tracker_.resolve(to);
       for (const BlockIndex& bi : blocks) {
         SemanticMap::Block* b = map.find(bi);
@@ -553,7 +532,7 @@ class SemanticTsdf : public Integrator {
           }
         if (touched) {
           changed.insert(bi);
-          noteInstanceBlock(survivor, bi);
+          instance_blocks_.note(survivor, bi);
         }
       }
     }
@@ -598,8 +577,7 @@ class SemanticTsdf : public Integrator {
   std::vector<NewBlock*> made_;
   std::unordered_map<std::uint64_t, std::uint32_t> segment_ids_;
   std::vector<SegmentObservation> segments_;
-  std::unordered_map<std::uint16_t, std::vector<BlockIndex>> blocks_of_instance_;
-  std::unordered_set<std::uint64_t> instance_block_seen_;
+  InstanceBlockIndex instance_blocks_;
 };
 
 }  // namespace

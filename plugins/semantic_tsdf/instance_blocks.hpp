@@ -1,0 +1,45 @@
+#pragma once
+// Which blocks hold voxels of each map instance: merging two instances then rewrites only
+// those blocks, not the whole map (a whole-map rewrite per merge was most of the
+// integration time on halls with many merges, docs/benchmarks.md).
+#include <algorithm>
+#include <cstdint>
+#include <set>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+#include "semesh/voxel_block_map.hpp"
+
+namespace semesh::tsdf {
+
+class InstanceBlockIndex {
+ public:
+  /// Block b holds voxels of instance id (noting it again changes nothing).
+  void note(std::uint16_t id, const BlockIndex& b) {
+    const std::uint64_t key = static_cast<std::uint64_t>(id) << 48 | (FlatBlockTable<SemanticMap::Block>::pack(b) & ((1ull << 48) - 1));
+    if (seen_.insert(key).second) blocks_[id].push_back(b);
+  }
+  /// Every instance with a voxel in the block; returns the largest id (0: none).
+  std::uint16_t noteBlock(const SemanticMap::Block& block) {
+    std::set<std::uint16_t> ids;
+    for (const SemanticVoxel& v : block.voxels)
+      if (v.instance) ids.insert(v.instance);
+    for (std::uint16_t id : ids) note(id, block.index);
+    return ids.empty() ? 0 : *ids.rbegin();
+  }
+  /// The blocks noted for id, which the index forgets (the instance is merged away).
+  std::vector<BlockIndex> take(std::uint16_t id) {
+    auto it = blocks_.find(id);
+    if (it == blocks_.end()) return {};
+    std::vector<BlockIndex> out = std::move(it->second);
+    blocks_.erase(it);
+    return out;
+  }
+
+ private:
+  std::unordered_map<std::uint16_t, std::vector<BlockIndex>> blocks_;
+  std::unordered_set<std::uint64_t> seen_;  ///< id << 48 | packed block
+};
+
+}  // namespace semesh::tsdf
