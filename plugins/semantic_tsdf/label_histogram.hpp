@@ -16,7 +16,10 @@ namespace semesh::tsdf {
 /// label to the histogram's argmax. A label not in the histogram takes the weakest slot
 /// only if it outweighs it (top-K). Counts are fixed point; on overflow all are halved.
 inline void addToHistogram(SemanticVoxel& v, std::uint16_t label, float inc) {
-  const auto units = static_cast<std::uint32_t>(std::lround(inc * SemanticVoxel::kHistScale));
+  // One vote is at most a full slot (an increment beyond 64 confidence units, or NaN,
+  // cannot be stored and would never fit by halving the others).
+  if (!(inc > 0)) return;
+  const auto units = static_cast<std::uint32_t>(std::lround(std::min(inc, 0xFFFF / SemanticVoxel::kHistScale) * SemanticVoxel::kHistScale));
   if (units == 0) return;
   int slot = -1, weakest = 0;
   for (int k = 0; k < kLabelSlots; ++k) {
@@ -30,7 +33,7 @@ inline void addToHistogram(SemanticVoxel& v, std::uint16_t label, float inc) {
     v.hist_count[static_cast<std::size_t>(slot)] = 0;
   }
   auto& c = v.hist_count[static_cast<std::size_t>(slot)];
-  while (static_cast<std::uint32_t>(c) + units > 0xFFFF)  // halve all: the ratios stay
+  while (c > 0 && static_cast<std::uint32_t>(c) + units > 0xFFFF)  // halve all: the ratios stay
     for (auto& h : v.hist_count) h = static_cast<std::uint16_t>(h / 2);
   c = static_cast<std::uint16_t>(std::min<std::uint32_t>(0xFFFF, static_cast<std::uint32_t>(c) + units));
   int top = 0;

@@ -182,9 +182,9 @@ class SemanticTsdf : public Integrator {
     const double inv = 1.0 / voxel_;
     // The skips are counted in the same pass: a second, serial pass over the prepared
     // points (100 bytes each) cost a quarter of a millisecond on a 64-beam scan.
-    std::atomic<std::int64_t> skipped{0}, unknown{0};
+    std::atomic<std::int64_t> skipped{0}, unknown{0}, bad_scores{0};
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pts.size(), 2048), [&](const auto& range) {
-      std::int64_t skipped_here = 0, unknown_here = 0;
+      std::int64_t skipped_here = 0, unknown_here = 0, bad_scores_here = 0;
       for (std::size_t i = range.begin(); i != range.end(); ++i) {
         const LabelledPoint& q = pts.points[i];
         PreparedPoint& P = prepared_[i];
@@ -206,7 +206,12 @@ class SemanticTsdf : public Integrator {
         P.weight = static_cast<float>(weighting_ == 1 ? 1.0 / std::max(pL.z() * pL.z(), 1e-2)
                                                       : (weighting_ == 2 ? 1.0 / std::max(r * r, 1e-2) : 1.0));
         P.label = semantics_ ? q.label : kNoLabel;
-        P.score = q.confidence;
+        // A mask score is a probability; another scale (percent, logits) or NaN is clamped
+        // into [0, 1] (NaN to 0) and counted, rather than trusted as a vote's weight.
+        const float c = q.confidence;
+        const bool score_ok = c >= 0.0f && c <= 1.0f;
+        P.score = score_ok ? c : (c > 1.0f ? 1.0f : 0.0f);
+        if (!score_ok && P.label != kNoLabel) ++bad_scores_here;
         if (P.label != kNoLabel && !known_[P.label]) ++unknown_here;  // open class table: fused, counted
         // A segment is a class and a mask instance (none without either).
         if (P.label != kNoLabel && q.instance != 0) segment_key_[i] = (static_cast<std::uint64_t>(P.label) << 32) | q.instance;
@@ -217,9 +222,11 @@ class SemanticTsdf : public Integrator {
       }
       skipped += skipped_here;
       unknown += unknown_here;
+      bad_scores += bad_scores_here;
     });
     if (skipped && report_) report_->count("integrator.points_out_of_range", skipped);
     if (unknown && report_) report_->count("integrator.labels_outside_class_table", unknown);
+    if (bad_scores && report_) report_->count("integrator.mask_scores_outside_0_1", bad_scores);
     const SemanticVoxel* at_origin = map.voxel(map.voxelIndexOf(origin_));
     origin_inside_ = at_origin && at_origin->weight > 0 && at_origin->sdf < 0;
     if (origin_inside_ && report_) {

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "../../plugins/semantic_tsdf/fusion_rules.hpp"
+#include "../../plugins/semantic_tsdf/label_histogram.hpp"
 #include "stage_factory.hpp"
 
 using namespace semesh;
@@ -288,6 +289,31 @@ TEST(SemanticTsdf, VoxelIs32BytesAndHistogramsSurviveSaturation) {
   EXPECT_NEAR(c42 / c19, 3.0, 0.1);
 }
 
+TEST(SemanticTsdf, MaskScoresOutsideZeroToOneAreClampedAndCounted) {
+  // A mask source on another scale (percent, logits) or a broken one (NaN): each such
+  // labelled point votes with its score clamped into [0, 1] and is counted. (A score of
+  // 100 once made one vote larger than a histogram slot, and the halving loop never ended.)
+  auto tsdf = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", "{voxel_size: 0.1}");
+  RunReport report;
+  tsdf->start(report);
+  SemanticMap map(0.1);
+  BlockIndexSet changed;
+  LabelledCloud pts = patchAtX3(7);
+  const float scores[] = {100.0f, -1.0f, NAN, INFINITY, 1e30f};
+  for (std::size_t k = 0; k < pts.size(); ++k) pts.points[k].confidence = scores[k % 5];
+  for (int scan = 0; scan < 3; ++scan) tsdf->integrate(pts, Eigen::Isometry3d::Identity(), map, changed);
+  EXPECT_EQ(report.counter("integrator.mask_scores_outside_0_1"), static_cast<std::int64_t>(3 * pts.size()));
+  const SemanticVoxel* v = map.voxel(map.voxelIndexOf(Eigen::Vector3d(3.0, 0.0, 0.0)));
+  ASSERT_NE(v, nullptr);
+  EXPECT_EQ(v->label, 7);  // the clamped scores still vote
+  // The histogram itself takes any increment: at most a full slot.
+  SemanticVoxel w;
+  tsdf::addToHistogram(w, 3, 1e9f);
+  tsdf::addToHistogram(w, 3, NAN);
+  EXPECT_EQ(w.label, 3);
+  EXPECT_EQ(w.hist_count[0], 0xFFFF);
+}
+
 TEST(SemanticTsdf, RefusesToGrowBeyondTheMemoryBudget) {
   auto tsdf = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", "{voxel_size: 0.05, memory_budget_mb: 1}");
   RunReport report;
@@ -328,7 +354,7 @@ TEST(SemanticTsdf, HandsOnItsPointsGroupedByBlockAndVoxel) {
     LabelledCloud pts = patchAtX3(3);
     for (int i = -30; i <= 30; ++i)
       for (int j = -10; j <= 10; ++j) {
-        LabelledPoint p;
+        LabelledPoint p = pts.points.front();  // every field set, as patchAtX3 sets them
         p.x = 0.03f * i;
         p.y = -2.5f;
         p.z = 0.03f * j;
@@ -336,7 +362,7 @@ TEST(SemanticTsdf, HandsOnItsPointsGroupedByBlockAndVoxel) {
       }
     const std::size_t valid = pts.size();
     for (const Eigen::Vector3f& q : {Eigen::Vector3f(NAN, 0, 0), Eigen::Vector3f(0.1f, 0, 0), Eigen::Vector3f(500, 0, 0)}) {
-      LabelledPoint p;
+      LabelledPoint p = pts.points.front();
       p.getVector3fMap() = q;
       pts.push_back(p);
     }
