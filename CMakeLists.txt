@@ -57,14 +57,16 @@ find_package(embree 3 REQUIRED)
 include(SemeshWarnings)
 include(SemeshPlugin)
 
+# Layers, each using only those above it (docs/architecture.md): the framework (plugin
+# contract + host), the libraries, the plugins, then the programs.
 add_subdirectory(framework)
-add_subdirectory(io/rosbag)
-add_subdirectory(sim)
-add_subdirectory(eval)
-add_subdirectory(viewer)
-add_subdirectory(framework/cli)
+add_subdirectory(libs/io_rosbag)
+add_subdirectory(libs/sim)
+add_subdirectory(libs/eval)
+add_subdirectory(libs/viewer)
 add_subdirectory(plugins)
 add_subdirectory(bench)
+add_subdirectory(apps/semesh)
 add_subdirectory(fuzz)
 
 if(SEMESH_BUILD_TESTS)

@@ -4,10 +4,10 @@
 
 #include <benchmark/benchmark.h>
 
-#include "semesh/point_fields.hpp"
+#include "semesh/util/point_fields.hpp"
 #include "semesh/report.hpp"
-#include "semesh/trajectory.hpp"
-#include "simulator.hpp"
+#include "semesh/util/trajectory.hpp"
+#include "semesh/sim/simulator.hpp"
 
 using namespace semesh;
 

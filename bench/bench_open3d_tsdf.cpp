@@ -21,7 +21,7 @@
 #include <open3d/t/geometry/PointCloud.h>
 #include <open3d/t/geometry/VoxelBlockGrid.h>
 
-#include "bench_support.hpp"
+#include "semesh/bench/bench_support.hpp"
 #include "semesh/report.hpp"
 #include "semesh/voxel_block_map.hpp"
 

@@ -4,9 +4,9 @@
 #include <benchmark/benchmark.h>
 #include <yaml-cpp/yaml.h>
 
-#include "semesh/plugin_registry.hpp"
+#include "semesh/host/plugin_registry.hpp"
 #include "semesh/report.hpp"
-#include "simulator.hpp"
+#include "semesh/sim/simulator.hpp"
 
 using namespace semesh;
 

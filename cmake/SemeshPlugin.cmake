@@ -30,3 +30,19 @@ function(semesh_add_plugin name)
     install(TARGETS ${target} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/semesh/plugins)
   endif()
 endfunction()
+
+# semesh_plugin_testing(<name> <header>)
+#
+# Declares <header> (in the plugin's folder) as the one door through which tests reach
+# the plugin's internals: an INTERFACE target semesh_plugin_<name>_testing whose include
+# folder is the plugin's own. A test links it and includes only <header>.
+function(semesh_plugin_testing name header)
+  if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${header})
+    message(FATAL_ERROR "semesh_plugin_testing(${name}): no ${header} in ${CMAKE_CURRENT_SOURCE_DIR}")
+  endif()
+  add_library(semesh_plugin_${name}_testing INTERFACE)
+  target_include_directories(semesh_plugin_${name}_testing INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+  if(TARGET semesh)
+    target_link_libraries(semesh_plugin_${name}_testing INTERFACE semesh)
+  endif()
+endfunction()

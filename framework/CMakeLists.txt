@@ -2,33 +2,35 @@ add_library(semesh SHARED
   src/calibration.cpp
   src/camera_model.cpp
   src/class_table.cpp
-  src/config.cpp
-  src/deskew.cpp
+  src/host/config.cpp
+  src/util/deskew.cpp
   src/errors.cpp
-  src/event_reader.cpp
+  src/host/event_reader.cpp
   src/log.cpp
-  src/map_io.cpp
+  src/host/map_io.cpp
   src/params.cpp
-  src/pcd_check.cpp
-  src/pipeline_build.cpp
-  src/pipeline_run.cpp
-  src/ply.cpp
-  src/mesh_export.cpp
-  src/point_fields.cpp
-  src/plugin_registry.cpp
-  src/progress.cpp
+  src/util/pcd_check.cpp
+  src/host/pipeline_build.cpp
+  src/host/pipeline_run.cpp
+  src/util/ply.cpp
+  src/util/mesh_export.cpp
+  src/util/point_fields.cpp
+  src/host/plugin_registry.cpp
+  src/host/progress.cpp
   src/report.cpp
-  src/scan_processor.cpp
+  src/host/scan_processor.cpp
   src/stages.cpp
-  src/stamped_files.cpp
-  src/text_match.cpp
-  src/trajectory.cpp
+  src/util/stamped_files.cpp
+  src/util/text_match.cpp
+  src/util/trajectory.cpp
   src/yaml_file.cpp
 )
 add_library(semesh::semesh ALIAS semesh)
 target_include_directories(semesh PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# src/ holds the library's private headers (yaml_file.hpp, host/progress.hpp, ...).
+target_include_directories(semesh PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(semesh SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_link_libraries(semesh
   PUBLIC Eigen3::Eigen yaml-cpp Boost::filesystem opencv_core nlohmann_json::nlohmann_json

@@ -8,11 +8,11 @@
 #include <pcl/point_types.h>
 #include <rosbag/view.h>
 
-#include "bag_messages.hpp"
+#include "semesh/io/rosbag/bag_messages.hpp"
 #include "fuzz_targets.hpp"
-#include "semesh/map_io.hpp"
-#include "semesh/ply.hpp"
-#include "simulator.hpp"
+#include "semesh/host/map_io.hpp"
+#include "semesh/util/ply.hpp"
+#include "semesh/sim/simulator.hpp"
 
 namespace semesh::fuzz {
 

@@ -8,13 +8,13 @@
 #include <boost/filesystem.hpp>
 #include <opencv2/core.hpp>
 
-#include "mesh_metrics.hpp"
+#include "semesh/eval/mesh_metrics.hpp"
 #include "semesh/calibration.hpp"
-#include "semesh/config.hpp"
+#include "semesh/host/config.hpp"
 #include "semesh/errors.hpp"
-#include "semesh/map_io.hpp"
-#include "semesh/plugin_registry.hpp"
-#include "semesh/ply.hpp"
+#include "semesh/host/map_io.hpp"
+#include "semesh/host/plugin_registry.hpp"
+#include "semesh/util/ply.hpp"
 #include "semesh/stages.hpp"
 
 namespace semesh::fuzz {

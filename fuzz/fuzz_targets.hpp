@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "semesh/point_fields.hpp"
+#include "semesh/util/point_fields.hpp"
 
 namespace semesh::fuzz {
 

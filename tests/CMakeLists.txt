@@ -4,9 +4,9 @@ include(GoogleTest)
 # through SEMESH_PLUGIN_PATH, so a user's `semesh plugins` never lists them.
 set(SEMESH_TEST_PLUGIN_DIR ${CMAKE_BINARY_DIR}/test_plugins)
 foreach(p test_source test_odometry test_exporter test_observer test_liar)
-  semesh_add_plugin(${p} SOURCES plugins/${p}.cpp OUTPUT_DIRECTORY ${SEMESH_TEST_PLUGIN_DIR} NO_INSTALL)
+  semesh_add_plugin(${p} SOURCES fake_plugins/${p}.cpp OUTPUT_DIRECTORY ${SEMESH_TEST_PLUGIN_DIR} NO_INSTALL)
 endforeach()
-semesh_add_plugin(test_wrong_abi SOURCES plugins/test_wrong_abi.cpp OUTPUT_DIRECTORY ${SEMESH_TEST_PLUGIN_DIR} NO_INSTALL)
+semesh_add_plugin(test_wrong_abi SOURCES fake_plugins/test_wrong_abi.cpp OUTPUT_DIRECTORY ${SEMESH_TEST_PLUGIN_DIR} NO_INSTALL)
 target_compile_definitions(semesh_plugin_test_wrong_abi PRIVATE SEMESH_PLUGIN_ABI_OVERRIDE=0)
 
 # ../shared sits beside the checkout, for developers and CI alike.
@@ -51,8 +51,12 @@ add_dependencies(test_framework semesh_plugin_test_source semesh_plugin_test_odo
 
 semesh_add_test(test_calibration framework/test_calibration.cpp LIBS opencv_core)
 
-semesh_add_test(test_cli framework/test_cli.cpp)
+semesh_add_test(test_cli apps/semesh/test_cli.cpp)
 add_dependencies(test_cli semesh_cli semesh_plugin_semantic_tsdf semesh_plugin_marching_cubes semesh_plugin_ply semesh_plugin_usd)
+
+# The layering of docs/architecture.md on the source tree (which folder may include which,
+# plugins in plugins/<stage>/<name>/).
+add_test(NAME source_layout COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/layout/check_layout.py ${CMAKE_SOURCE_DIR})
 
 # The out-of-tree example plugin, built against an installed semesh.
 add_test(NAME out_of_tree_plugin
@@ -60,11 +64,11 @@ add_test(NAME out_of_tree_plugin
 set_tests_properties(out_of_tree_plugin PROPERTIES TIMEOUT 900)
 
 # Readers (rosbag, folder, masks, point layouts) and the simulator.
-semesh_add_test(test_io io/test_point_fields.cpp io/test_rosbag_source.cpp io/test_folder_source.cpp io/test_masks.cpp
-  io/test_onnx_segmenter.cpp LIBS semesh_sim opencv_imgcodecs)
+semesh_add_test(test_io framework/test_point_fields.cpp plugins/sources/rosbag/test_rosbag_source.cpp
+  plugins/sources/folder/test_folder_source.cpp plugins/masks/test_masks.cpp plugins/masks/onnx_segmenter/test_onnx_segmenter.cpp LIBS semesh_sim opencv_imgcodecs)
 add_dependencies(test_io semesh_plugin_rosbag semesh_plugin_folder semesh_plugin_coco_panoptic semesh_plugin_label_image
   semesh_plugin_onnx_segmenter)
-semesh_add_test(test_sim sim/test_simulator.cpp LIBS semesh_sim semesh_eval)
+semesh_add_test(test_sim libs/sim/test_simulator.cpp LIBS semesh_sim semesh_eval)
 
 # End to end: the semesh command on simulated recordings.
 semesh_add_test(test_e2e e2e/test_demo_pipeline.cpp e2e/test_persistence.cpp LIBS semesh_sim)
@@ -74,28 +78,30 @@ add_dependencies(test_e2e semesh_cli semesh_plugin_rosbag semesh_plugin_coco_pan
   semesh_plugin_ply semesh_plugin_usd)
 
 # Odometry: lio and trajectory evaluation.
-semesh_add_test(test_odometry odometry/test_lio.cpp odometry/test_trajectory_eval.cpp LIBS semesh_sim semesh_eval)
+semesh_add_test(test_odometry plugins/odometry/lio/test_lio.cpp libs/eval/test_trajectory_eval.cpp LIBS semesh_sim semesh_eval)
 add_dependencies(test_odometry semesh_plugin_lio semesh_plugin_rosbag semesh_plugin_trajectory_file)
 
 # Label transfer: camera models against OpenCV, direct projection and its filters.
-semesh_add_test(test_transfer transfer/test_camera_model.cpp transfer/test_direct_projection.cpp transfer/test_real_frames.cpp
+semesh_add_test(test_transfer framework/test_camera_model.cpp plugins/transfer/direct_projection/test_direct_projection.cpp
+  plugins/transfer/direct_projection/test_real_frames.cpp
   LIBS opencv_calib3d opencv_imgcodecs ${PCL_IO_LIBRARIES})
 add_dependencies(test_transfer semesh_plugin_direct_projection semesh_plugin_mask_erosion semesh_plugin_boundary_distance
   semesh_plugin_depth_discontinuity)
 
 # Integration: the label-aware TSDF.
-semesh_add_test(test_integration integration/test_semantic_tsdf.cpp integration/test_semantic_tsdf_parallel.cpp)
+semesh_add_test(test_integration plugins/integrators/semantic_tsdf/test_semantic_tsdf.cpp
+  plugins/integrators/semantic_tsdf/test_semantic_tsdf_parallel.cpp LIBS semesh_plugin_semantic_tsdf_testing)
 add_dependencies(test_integration semesh_plugin_semantic_tsdf)
 
-semesh_add_test(test_mesh mesh/test_marching_cubes.cpp mesh/test_exporters.cpp)
+semesh_add_test(test_mesh plugins/meshers/marching_cubes/test_marching_cubes.cpp plugins/exporters/test_exporters.cpp)
 add_dependencies(test_mesh semesh_plugin_marching_cubes semesh_plugin_ply semesh_plugin_obj semesh_plugin_usd)
 
 # Mesh evaluation (semesh eval mesh), against Open3D.
-semesh_add_test(test_eval eval/test_mesh_metrics.cpp eval/test_surface_distance.cpp eval/test_ablate.cpp LIBS semesh_eval semesh_sim)
+semesh_add_test(test_eval libs/eval/test_mesh_metrics.cpp libs/eval/test_surface_distance.cpp apps/semesh/test_ablate.cpp LIBS semesh_eval semesh_sim)
 add_dependencies(test_eval semesh_cli semesh_plugin_marching_cubes semesh_plugin_semantic_tsdf semesh_plugin_ply semesh_plugin_usd
   semesh_plugin_rosbag semesh_plugin_trajectory_file)
 
-semesh_add_test(test_uncertainty uncertainty/test_uncertainty.cpp)
+semesh_add_test(test_uncertainty plugins/uncertainty/uncertainty/test_uncertainty.cpp LIBS semesh_plugin_uncertainty_testing)
 add_dependencies(test_uncertainty semesh_plugin_uncertainty semesh_plugin_semantic_tsdf semesh_plugin_marching_cubes)
 
 # Viewers: colouring and file loading (no display), rendering under a private Xvfb.
@@ -105,9 +111,8 @@ set(SEMESH_VIEW_TEST_ENV "")
 if(SEMESH_SANITIZE)
   set(SEMESH_VIEW_TEST_ENV "ASAN_OPTIONS=set:detect_leaks=0:strict_string_checks=1")
 endif()
-semesh_add_test(test_view view/test_colouring.cpp view/test_rendering.cpp ${CMAKE_SOURCE_DIR}/plugins/vtk_viewer/live_viewer.cpp
-  LIBS semesh_view semesh_sim opencv_imgcodecs opencv_imgproc ENV ${SEMESH_VIEW_TEST_ENV})
-target_include_directories(test_view PRIVATE ${CMAKE_SOURCE_DIR}/plugins/vtk_viewer)
+semesh_add_test(test_view libs/viewer/test_colouring.cpp libs/viewer/test_rendering.cpp
+  LIBS semesh_plugin_vtk_viewer_testing semesh_view semesh_sim opencv_imgcodecs opencv_imgproc ENV ${SEMESH_VIEW_TEST_ENV})
 vtk_module_autoinit(TARGETS test_view MODULES ${VTK_LIBRARIES})
 add_dependencies(test_view semesh_cli semesh_plugin_vtk_viewer semesh_plugin_rosbag semesh_plugin_trajectory_file
   semesh_plugin_coco_panoptic semesh_plugin_direct_projection semesh_plugin_marching_cubes semesh_plugin_semantic_tsdf semesh_plugin_ply)

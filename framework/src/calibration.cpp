@@ -5,7 +5,7 @@
 
 #include "semesh/errors.hpp"
 #include "semesh/params.hpp"
-#include "semesh/text_match.hpp"
+#include "semesh/util/text_match.hpp"
 #include "yaml_file.hpp"
 
 namespace semesh {

@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <mutex>
 
-#include "progress.hpp"
+#include "host/progress.hpp"
 
 namespace semesh {
 

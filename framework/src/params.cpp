@@ -4,7 +4,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "semesh/text_match.hpp"
+#include "semesh/util/text_match.hpp"
 
 namespace semesh {
 

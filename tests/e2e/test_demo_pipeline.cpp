@@ -6,10 +6,10 @@
 
 #include <gtest/gtest.h>
 
-#include "semesh/ply.hpp"
+#include "semesh/util/ply.hpp"
 #include <nlohmann/json.hpp>
 
-#include "semesh/trajectory.hpp"
+#include "semesh/util/trajectory.hpp"
 #include "sim_recording.hpp"
 
 using namespace semesh;

@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "semesh/map_io.hpp"
+#include "semesh/host/map_io.hpp"
 #include "sim_recording.hpp"
 
 using namespace semesh;

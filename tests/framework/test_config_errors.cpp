@@ -2,7 +2,7 @@
 // and the key, as a user needs to fix it.
 #include <gtest/gtest.h>
 
-#include "semesh/pipeline.hpp"
+#include "semesh/host/pipeline.hpp"
 #include "test_support.hpp"
 
 using namespace semesh;

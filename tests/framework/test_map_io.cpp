@@ -5,7 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "semesh/errors.hpp"
-#include "semesh/map_io.hpp"
+#include "semesh/host/map_io.hpp"
 #include "test_support.hpp"
 
 using namespace semesh;

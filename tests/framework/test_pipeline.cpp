@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "semesh/pipeline.hpp"
+#include "semesh/host/pipeline.hpp"
 #include "test_support.hpp"
 
 using namespace semesh;

@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "semesh/plugin_registry.hpp"
+#include "semesh/host/plugin_registry.hpp"
 #include "test_support.hpp"
 
 using namespace semesh;

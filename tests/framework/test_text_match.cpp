@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "semesh/text_match.hpp"
+#include "semesh/util/text_match.hpp"
 
 using namespace semesh;
 

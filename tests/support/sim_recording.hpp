@@ -2,7 +2,7 @@
 // A small simulated recording shared by the tests of one executable (made once).
 #include <string>
 
-#include "simulator.hpp"
+#include "semesh/sim/simulator.hpp"
 #include "test_support.hpp"
 
 namespace semesh::test {

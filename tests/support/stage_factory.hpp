@@ -6,7 +6,7 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "semesh/plugin_registry.hpp"
+#include "semesh/host/plugin_registry.hpp"
 
 namespace semesh::test {
 

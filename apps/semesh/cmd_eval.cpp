@@ -1,0 +1,90 @@
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+#include "commands.hpp"
+#include "semesh/errors.hpp"
+#include "semesh/util/trajectory.hpp"
+#include "semesh/eval/label_metrics.hpp"
+#include "semesh/class_table.hpp"
+#include "semesh/eval/trajectory_metrics.hpp"
+
+namespace semesh::cli {
+
+namespace {
+
+struct TrajArgs {
+  std::string est, gt, json, align = "se3";
+  eval::TrajectoryEvalOptions options;
+};
+
+struct LabelArgs {
+  std::string labelled, gt, json, classes = "ade20k";
+  int columns = 0;
+  double rate = 0;
+};
+
+int evalTraj(TrajArgs t) {
+  eval::TrajectoryEvalOptions o = t.options;
+  if (t.align == "se3") o.align = eval::Alignment::SE3;
+  else if (t.align == "sim3") o.align = eval::Alignment::Sim3;
+  else o.align = eval::Alignment::None;
+  const std::string& est = t.est;
+  const std::string& gt = t.gt;
+  const std::string& json = t.json;
+  const auto m = eval::evaluateTrajectory(readTumTrajectory(est), readTumTrajectory(gt), o);
+  std::cout << m.toText();
+  if (!json.empty()) {
+    std::ofstream out(json);
+    out << m.toJson().dump(2) << "\n";
+    if (!out) throw DataError(json, "cannot write");
+  }
+  return kOk;
+}
+
+int evalLabels(const LabelArgs& l) {
+  const auto& [labelled, gt, json, classes, columns, rate] = l;
+  const ClassTable table = ClassTable::fromSpec(classes);
+  const auto m = eval::evaluateLabels(labelled, gt, columns, rate);
+  std::cout << m.toText(table);
+  if (!json.empty()) {
+    std::ofstream out(json);
+    out << m.toJson(table).dump(2) << "\n";
+    if (!out) throw DataError(json, "cannot write");
+  }
+  return kOk;
+}
+
+}  // namespace
+
+void addEvalCommands(CLI::App& app, Action& action) {
+  CLI::App* eval = app.add_subcommand("eval", "evaluate a trajectory, labels, a mesh or its uncertainty against ground truth");
+  eval->require_subcommand(1, 1);
+
+  auto t = std::make_shared<TrajArgs>();
+  CLI::App* traj = eval->add_subcommand(
+      "traj", "ATE (RMSE of positions after alignment) and RPE over 1, 5 and 10 m of path, poses associated by timestamp");
+  traj->add_option("--est", t->est, "estimated trajectory (TUM)")->required();
+  traj->add_option("--gt", t->gt, "ground-truth trajectory (TUM)")->required();
+  traj->add_option("--align", t->align, "alignment before the ATE")->check(CLI::IsMember({"se3", "sim3", "none"}))->capture_default_str();
+  traj->add_option("--max-diff", t->options.max_time_diff_s, "association: nearest pose within this many seconds (as evo)")
+      ->check(finiteIn(0, 1e6))->capture_default_str();
+  traj->add_option("--json", t->json, "also write the metrics as JSON");
+  traj->callback([&action, t] { action = [t] { return evalTraj(*t); }; });
+
+  auto l = std::make_shared<LabelArgs>();
+  CLI::App* labels = eval->add_subcommand("labels", "label-transfer precision and coverage per class, with the confusion matrix");
+  labels->add_option("--labelled", l->labelled, "the run's labelled/ folder")->required();
+  labels->add_option("--gt", l->gt, "the recording's gt_labels/ folder")->required();
+  labels->add_option("--classes", l->classes, "class table for names")->capture_default_str();
+  labels->add_option("--columns", l->columns, "LiDAR columns per revolution (0: from the files)")->check(wholeIn(0, 1e6))->capture_default_str();
+  labels->add_option("--rate", l->rate, "LiDAR rate in Hz (0: from the files)")->check(finiteIn(0, 1e4))->capture_default_str();
+  labels->add_option("--json", l->json, "also write the metrics as JSON");
+  labels->callback([&action, l] { action = [l] { return evalLabels(*l); }; });
+
+  addEvalMeshCommand(*eval, action);
+  addEvalUncertaintyCommand(*eval, action);
+}
+
+}  // namespace semesh::cli

@@ -1,0 +1,105 @@
+#include "semesh/host/pipeline.hpp"
+
+#include <algorithm>
+
+#include "semesh/util/text_match.hpp"
+
+namespace semesh {
+
+namespace {
+
+SourceLocation fileStart(const PipelineConfig& c) { return SourceLocation{c.file, 1, 1, ""}; }
+
+/// A stage whose plugin is resolved and whose parameters are validated, not yet built.
+struct ResolvedStage {
+  const StageConfig* config;
+  const PluginInfo* plugin;
+  ParamSet params;
+};
+
+ResolvedStage resolve(const StageConfig& sc, const PluginRegistry& registry) {
+  const PluginInfo& info = registry.require(sc.plugin, sc.kind, sc.plugin_where.file.empty() ? sc.where : sc.plugin_where);
+  return ResolvedStage{&sc, &info, ParamSet::validate(info.schema, sc.params, sc.path, sc.where)};
+}
+
+/// Constructs one stage of interface type T.
+template <typename T>
+std::unique_ptr<T> construct(const ResolvedStage& r, const Calibration& calib, const ClassTable& classes,
+                             const std::string& out_dir, nlohmann::json& description) {
+  const StageConfig& sc = *r.config;
+  std::unique_ptr<Stage> stage;
+  try {
+    stage = r.plugin->descriptor->create(StageInit{r.params, calib, classes, out_dir});
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw ConfigError(sc.where, "stage '" + sc.path + "' (plugin '" + sc.plugin + "') could not be set up: " + e.what());
+  }
+  T* typed = dynamic_cast<T*>(stage.get());
+  if (!typed)
+    throw ConfigError(sc.where, "plugin '" + sc.plugin + "' (" + r.plugin->file + ") declares itself a " + stageName(sc.kind) +
+                                    " but its object does not implement that interface");
+  stage.release();
+  description[sc.path] = nlohmann::json{{"plugin", sc.plugin}, {"file", r.plugin->file}, {"params", r.params.asText()}};
+  return std::unique_ptr<T>(typed);
+}
+
+}  // namespace
+
+Pipeline buildPipeline(const PipelineConfig& config, const PluginRegistry& registry, const std::string& out_dir) {
+  Pipeline p;
+  p.config = config;
+  auto need = [&](StageKind kind, const std::string& why) {
+    if (config.stagesOf(kind).empty())
+      throw ConfigError(fileStart(config), std::string("the pipeline has no enabled '") + stageKey(kind) + "' stage (" + why + ")");
+  };
+  need(StageKind::DataSource, "where the recording comes from");
+  need(StageKind::Odometry, "the poses every other stage needs");
+  for (StageKind dependent : {StageKind::Mesher, StageKind::Uncertainty})
+    if (!config.stagesOf(dependent).empty() && config.stagesOf(StageKind::Integrator).empty())
+      throw ConfigError(config.stagesOf(dependent).front()->where,
+                        std::string("'") + stageKey(dependent) + "' needs an enabled 'integrator' stage to read the map from");
+  if (!config.stagesOf(StageKind::ProjectionFilter).empty() && config.stagesOf(StageKind::LabelTransfer).empty())
+    throw ConfigError(config.stagesOf(StageKind::ProjectionFilter).front()->where,
+                      "'filters' act inside the label transfer: add an enabled 'transfer' stage or disable the filters");
+
+  return buildStages(config, registry, out_dir, allStageKinds());
+}
+
+Pipeline buildStages(const PipelineConfig& config, const PluginRegistry& registry, const std::string& out_dir,
+                     const std::vector<StageKind>& kinds) {
+  Pipeline p;
+  p.config = config;
+  // Every plugin and parameter first (a typo is reported before a missing file), then the
+  // calibration and class table, then the stages in pipeline order.
+  std::vector<ResolvedStage> resolved;
+  for (const auto& sc : config.stages)
+    if (sc.enabled && std::find(kinds.begin(), kinds.end(), sc.kind) != kinds.end()) resolved.push_back(resolve(sc, registry));
+  p.calibration = std::make_shared<const Calibration>(loadCalibration(config.camchain_file, config.lidar_imu_file));
+  p.classes = std::make_shared<const ClassTable>(ClassTable::fromSpec(config.classes));
+  nlohmann::json d = nlohmann::json::object();
+  auto one = [&](StageKind kind, auto& slot) {
+    using T = typename std::decay_t<decltype(slot)>::element_type;
+    for (const auto& r : resolved)
+      if (r.config->kind == kind) slot = construct<T>(r, *p.calibration, *p.classes, out_dir, d);
+  };
+  auto list = [&](StageKind kind, auto& slots) {
+    using T = typename std::decay_t<decltype(slots)>::value_type::element_type;
+    for (const auto& r : resolved)
+      if (r.config->kind == kind) slots.push_back(construct<T>(r, *p.calibration, *p.classes, out_dir, d));
+  };
+  one(StageKind::DataSource, p.source);
+  one(StageKind::Odometry, p.odometry);
+  one(StageKind::MaskSource, p.masks);
+  list(StageKind::ProjectionFilter, p.filters);
+  one(StageKind::LabelTransfer, p.transfer);
+  one(StageKind::Integrator, p.integrator);
+  one(StageKind::Uncertainty, p.uncertainty);
+  one(StageKind::Mesher, p.mesher);
+  list(StageKind::Exporter, p.exporters);
+  list(StageKind::Observer, p.observers);
+  p.description = d;
+  return p;
+}
+
+}  // namespace semesh

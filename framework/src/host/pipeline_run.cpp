@@ -1,0 +1,345 @@
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <queue>
+#include <sstream>
+
+#include <boost/filesystem.hpp>
+#include <Eigen/Geometry>
+
+#include "event_reader.hpp"
+#include "progress.hpp"
+#include "scan_processor.hpp"
+#include "semesh/log.hpp"
+#include "semesh/host/map_io.hpp"
+#include "semesh/util/mesh_export.hpp"
+#include "semesh/host/pipeline.hpp"
+#include "semesh/util/trajectory.hpp"
+
+namespace semesh {
+
+namespace fs = boost::filesystem;
+
+namespace {
+
+using detail::QueuedEvent;
+
+struct LaterFirst {
+  bool operator()(const QueuedEvent& a, const QueuedEvent& b) const {
+    const Timestamp ta = stampOf(a.event), tb = stampOf(b.event);
+    return ta != tb ? ta > tb : a.sequence > b.sequence;
+  }
+};
+
+/// Time span [first, last] of a scan's points.
+std::pair<Timestamp, Timestamp> scanSpan(const LidarScan& s) {
+  std::int32_t lo = 0, hi = 0;
+  bool first = true;
+  for (const auto& p : s.cloud->points) {
+    if (first) {
+      lo = hi = p.t_ns;
+      first = false;
+    }
+    lo = std::min(lo, p.t_ns);
+    hi = std::max(hi, p.t_ns);
+  }
+  return {s.stamp + lo, s.stamp + hi};
+}
+
+/// Drops NaN / inf points, so that every stage may assume finite coordinates.
+std::size_t dropNonFinite(LidarCloud& cloud) {
+  const std::size_t before = cloud.size();
+  auto& pts = cloud.points;
+  pts.erase(std::remove_if(pts.begin(), pts.end(),
+                           [](const LidarPoint& p) { return !std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z); }),
+            pts.end());
+  cloud.width = static_cast<std::uint32_t>(pts.size());
+  cloud.height = 1;
+  cloud.is_dense = true;
+  return before - pts.size();
+}
+
+/// Restores timestamp order within a window, holds scans until the camera frames around
+/// them have arrived, and feeds the ScanProcessor.
+class Scheduler {
+ public:
+  Scheduler(Pipeline& p, RunReport& report, detail::ScanProcessor& proc)
+      : p_(p), report_(report), proc_(proc), window_(fromSeconds(p.config.run.camera_window_s)),
+        reorder_(fromSeconds(p.config.run.reorder_window_s)) {}
+
+  void push(QueuedEvent e) {
+    newest_ = std::max(newest_, stampOf(e.event));
+    heap_.push(std::move(e));
+    // Hold events until the recording has moved `reorder` past them (bounded in count too).
+    while (!heap_.empty() && (stampOf(heap_.top().event) <= newest_ - reorder_ || heap_.size() > kMaxHeld)) popOne();
+  }
+  void drain() {
+    while (!heap_.empty()) popOne();
+    while (!pending_.empty()) processFront();
+  }
+  Timestamp firstStamp() const { return first_stamp_; }
+  Timestamp lastStamp() const { return last_stamp_; }
+  bool started() const { return started_; }
+
+ private:
+  struct PendingScan {
+    LidarScan scan;
+    Timestamp begin, end;
+  };
+
+  void popOne() {
+    QueuedEvent e = heap_.top();
+    heap_.pop();
+    dispatch(std::move(e));
+  }
+
+  void dispatch(QueuedEvent e) {
+    const Timestamp t = stampOf(e.event);
+    const bool late = started_ && t < last_stamp_;
+    if (!started_) first_stamp_ = t;
+    started_ = true;
+    if (late) report_.count("pipeline.events_out_of_order");
+    last_stamp_ = std::max(last_stamp_, t);
+    if (auto* imu = std::get_if<ImuSample>(&e.event)) {
+      if (have_imu_ && imu->stamp <= last_imu_) {
+        report_.count(imu->stamp == last_imu_ ? "pipeline.imu_duplicate_stamps_skipped" : "pipeline.imu_out_of_order_skipped");
+        report_.warnOnce("imu_order", "IMU samples with repeated or decreasing stamps were skipped (see report counters)");
+      } else {
+        have_imu_ = true;
+        last_imu_ = imu->stamp;
+        StageTimer timer(report_, "odometry");
+        p_.odometry->addImu(*imu);
+      }
+    } else if (auto* frame = std::get_if<CameraFrame>(&e.event)) {
+      frames_.push_back(LabelledFrame{std::move(*frame), std::move(e.mask)});
+    } else if (auto* scan = std::get_if<LidarScan>(&e.event)) {
+      if (!scan->cloud) scan->cloud = std::make_shared<LidarCloud>();
+      if (const std::size_t dropped = dropNonFinite(*scan->cloud)) report_.count("pipeline.points_dropped_nonfinite", static_cast<std::int64_t>(dropped));
+      if (scan->cloud->empty()) {
+        report_.count("pipeline.scans_empty_skipped");
+        report_.warnOnce("empty_scan", "scans without any valid point were skipped (see report counters)");
+      } else {
+        const auto span = scanSpan(*scan);
+        pending_.push_back(PendingScan{std::move(*scan), span.first, span.second});
+      }
+    }
+    while (!pending_.empty() && last_stamp_ >= pending_.front().end + window_) processFront();
+  }
+
+  void processFront() {
+    PendingScan ps = std::move(pending_.front());
+    pending_.pop_front();
+    std::vector<LabelledFrame> near;
+    for (const auto& f : frames_)
+      if (f.frame.stamp >= ps.begin - window_ && f.frame.stamp <= ps.end + window_) near.push_back(f);
+    proc_.process(ps.scan, near);
+    // Frames older than the next scan's window can no longer label anything.
+    const Timestamp keep_from = (pending_.empty() ? ps.end : pending_.front().begin) - window_;
+    while (!frames_.empty() && frames_.front().frame.stamp < keep_from) frames_.pop_front();
+  }
+
+  Pipeline& p_;
+  RunReport& report_;
+  detail::ScanProcessor& proc_;
+  static constexpr std::size_t kMaxHeld = 200000;
+  Timestamp window_, reorder_;
+  Timestamp newest_ = std::numeric_limits<Timestamp>::min();
+  std::priority_queue<QueuedEvent, std::vector<QueuedEvent>, LaterFirst> heap_;
+  std::deque<PendingScan> pending_;
+  std::deque<LabelledFrame> frames_;
+  bool started_ = false, have_imu_ = false;
+  Timestamp first_stamp_ = 0, last_stamp_ = 0, last_imu_ = 0;
+};
+
+void finishStages(Pipeline& p) {
+  auto fin = [](auto& stage) {
+    if (stage) stage->finish();
+  };
+  fin(p.source);
+  fin(p.odometry);
+  fin(p.masks);
+  for (auto& f : p.filters) fin(f);
+  fin(p.transfer);
+  fin(p.integrator);
+  fin(p.uncertainty);
+  fin(p.mesher);
+  for (auto& o : p.observers) fin(o);  // a viewer shows the last blocks; it may still hold its window later
+}
+
+void startStages(Pipeline& p, RunReport& r) {
+  auto go = [&](auto& stage) {
+    if (stage) stage->start(r);
+  };
+  go(p.source);
+  go(p.odometry);
+  go(p.masks);
+  for (auto& f : p.filters) go(f);
+  go(p.transfer);
+  go(p.integrator);
+  go(p.uncertainty);
+  go(p.mesher);
+  for (auto& e : p.exporters) go(e);
+  for (auto& o : p.observers) go(o);
+}
+
+}  // namespace
+
+void runPipeline(Pipeline& p, const RunOptions& options, RunResult& result) {
+  RunReport& report = result.report;
+  const auto wall_start = std::chrono::steady_clock::now();
+  fs::create_directories(options.out_dir);
+  for (auto& e : p.exporters) e->prepare(options.out_dir);  // fail now, not after an hour
+  if (!options.save_map.empty()) prepareOutputFile("", options.save_map);
+  startStages(p, report);
+
+  detail::ScanProcessor proc(p, report);
+  proc.setStopRequest(options.interrupt);
+  MapFileInfo map_info;
+  map_info.classes = p.config.classes;
+  map_info.written_by = std::string("semesh ") + SEMESH_LIBRARY_VERSION;
+  if (!options.load_map.empty()) {
+    MapFileInfo loaded;
+    proc.adoptMap(loadMap(options.load_map, &loaded), options.load_map);
+    map_info.scans = loaded.scans;
+    report.set("map_loaded", {{"file", options.load_map}, {"blocks", loaded.blocks}, {"scans", loaded.scans}});
+    logInfo("continuing from " + options.load_map + " (" + std::to_string(loaded.blocks) + " blocks, " + std::to_string(loaded.scans) + " scans)");
+  }
+  if (!options.save_map.empty() && options.save_map_every > 0) proc.saveEvery(options.save_map_every, options.save_map, map_info);
+  Scheduler scheduler(p, report, proc);
+  detail::EventReader reader(p, report, p.config.run.queue_depth);
+  const bool terminal = options.progress_on_terminal && isatty(STDERR_FILENO);
+  detail::ProgressLine progress(terminal, p.config.run.log_interval_s, p.source->expectedScans());
+
+  std::exception_ptr failure;
+  try {
+    reader.start();
+    std::size_t last_scans = 0;
+    while (auto e = reader.next()) {
+      scheduler.push(std::move(*e));
+      if (proc.scansProcessed() != last_scans) {
+        last_scans = proc.scansProcessed();
+        progress.update(last_scans, proc.pointsProcessed(), toSeconds(scheduler.lastStamp() - scheduler.firstStamp()));
+      }
+      if (options.interrupt && options.interrupt->load()) {
+        result.interrupted = true;
+        break;
+      }
+    }
+    reader.stop();
+    try {
+      reader.rethrowIfFailed();
+    } catch (...) {
+      failure = std::current_exception();  // reported after the readable prefix is processed
+    }
+    if (!result.interrupted) scheduler.drain();
+  } catch (...) {
+    if (!failure) failure = std::current_exception();
+    reader.stop();
+  }
+  progress.done();
+  if (result.interrupted) logWarn("interrupted: writing what has been built so far");
+
+  // Whatever happened, finish the stages and export what exists.
+  try {
+    proc.flushScores();
+    finishStages(p);
+    ExportInput in;
+    in.mesh = p.mesher ? &p.mesher->mesh() : nullptr;
+    in.map = proc.map();
+    in.trajectory = &proc.trajectory();
+    in.out_dir = options.out_dir;
+    {
+      StageTimer t(report, "exporters");
+      for (auto& e : p.exporters) e->write(in);
+    }
+    writeTumTrajectory((fs::path(options.out_dir) / "trajectory.tum").string(), proc.trajectory());
+  } catch (...) {
+    if (!failure) failure = std::current_exception();
+  }
+  // The map last, on its own: a failed export or a full budget must not cost the map.
+  if (!options.save_map.empty() && proc.map()) {
+    try {
+      MapFileInfo info = map_info;
+      info.scans += proc.scansProcessed();
+      saveMap(*proc.map(), info, options.save_map);
+      report.set("map_saved", {{"file", options.save_map}, {"blocks", proc.map()->blockCount()}, {"scans", info.scans}});
+      logInfo("saved the map to " + options.save_map + " (" + std::to_string(proc.map()->blockCount()) + " blocks)");
+    } catch (...) {
+      if (!failure) failure = std::current_exception();
+    }
+  }
+
+  result.scans_processed = proc.scansProcessed();
+  result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  result.recording_seconds = scheduler.started() ? toSeconds(scheduler.lastStamp() - scheduler.firstStamp()) : 0.0;
+  report.set("pipeline", p.config.name);
+  report.set("pipeline_file", p.config.file);
+  report.set("stages", p.description);
+  report.set("scans", result.scans_processed);
+  report.set("points", proc.pointsProcessed());
+  report.set("wall_seconds", result.wall_seconds);
+  report.set("recording_seconds", result.recording_seconds);
+  report.set("real_time_factor", result.wall_seconds > 0 ? result.recording_seconds / result.wall_seconds : 0.0);
+  report.set("peak_rss_bytes", peakRssBytes());
+  report.set("memory_over_time", proc.memoryOverTime());  // the last entry (recording_s -1) is the end of the run
+  report.set("interrupted", result.interrupted);
+  report.set("failed", static_cast<bool>(failure));
+  if (const SemanticMap* m = proc.map())
+    report.set("map", {{"blocks", m->blockCount()}, {"voxels", m->voxelCount()}, {"voxel_size", m->voxelSize()},
+                       {"bytes", m->blockCount() * m->bytesPerBlock()}});
+  if (p.mesher)
+    report.set("mesh", {{"vertices", p.mesher->mesh().vertices.size()}, {"faces", p.mesher->mesh().faces.size()}});
+  try {
+    std::ofstream out((fs::path(options.out_dir) / "report.json").string());
+    out << std::setw(2) << report.toJson() << '\n';
+  } catch (...) {
+  }
+  for (auto& o : p.observers) {
+    try {
+      o->runEnded(options.interrupt);
+    } catch (const std::exception& e) {
+      logWarn(std::string("observer: ") + e.what());
+    }
+  }
+  if (failure) std::rethrow_exception(failure);
+}
+
+std::string formatSummary(const RunResult& r) {
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(3);
+  os << "semesh run summary" << (r.interrupted ? " (interrupted)" : "") << "\n";
+  os << "  scans processed      " << r.scans_processed << "\n";
+  os << "  recording duration   " << r.recording_seconds << " s\n";
+  os << "  wall time            " << r.wall_seconds << " s\n";
+  os << "  real-time factor     " << std::setprecision(2)
+     << (r.wall_seconds > 0 ? r.recording_seconds / r.wall_seconds : 0.0) << "x\n";
+  os << "  peak memory          " << std::setprecision(1) << peakRssBytes() / (1024.0 * 1024.0) << " MiB\n";
+  os << "  time per stage (s, total; source/masks run on the reader thread):\n";
+  // The name column fits the longest stage or phase name, plus two spaces.
+  const auto stage_times = r.report.stageTimes();
+  std::size_t name_width = 18;
+  for (const auto& kv : stage_times) name_width = std::max(name_width, kv.first.size());
+  const int column = static_cast<int>(name_width) + 2;
+  for (const auto& kv : stage_times)
+    os << "    " << std::left << std::setw(column) << kv.first << std::right << std::setprecision(3) << kv.second << "\n";
+  const auto per_scan = r.report.perScanMillis();
+  if (!per_scan.empty()) {
+    os << "  time per scan (ms: median / p95 / max):\n";
+    for (const auto& kv : per_scan)
+      os << "    " << std::left << std::setw(column) << kv.first << std::right << std::setprecision(2) << kv.second[0] << " / "
+         << kv.second[1] << " / " << kv.second[2] << "\n";
+  }
+  const auto counters = r.report.counters();
+  if (!counters.empty()) {
+    os << "  counters:\n";
+    for (const auto& kv : counters) os << "    " << std::left << std::setw(44) << kv.first << std::right << kv.second << "\n";
+  }
+  return os.str();
+}
+
+}  // namespace semesh

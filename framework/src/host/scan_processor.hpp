@@ -1,0 +1,62 @@
+#pragma once
+// Runs the per-scan stage chain: odometry, label transfer, integration, uncertainty,
+// meshing, observers. Owns the map and the trajectory.
+#include <deque>
+#include <memory>
+#include <vector>
+
+#include "semesh/host/map_io.hpp"
+#include "semesh/host/pipeline.hpp"
+
+namespace semesh::detail {
+
+class ScanProcessor {
+ public:
+  ScanProcessor(Pipeline& pipeline, RunReport& report);
+  /// Processes one scan with the camera frames near it.
+  void process(const LidarScan& scan, const std::vector<LabelledFrame>& frames);
+  /// After the last scan (also after an interruption), before the stages finish: the
+  /// uncertainty stage scores what still waits, and the mesher is told which blocks'
+  /// scores changed, so that the exported mesh carries the final scores.
+  void flushScores();
+  /// Continues from a loaded map: checks its voxel size against the integrator's, lets
+  /// the integrator index it, and has the first scan treat every block as changed (so
+  /// the mesher and the uncertainty see all of it).
+  void adoptMap(SemanticMap&& map, const std::string& file);
+  /// Saves the map every `every` scans (atomically: the last good file survives a crash).
+  void saveEvery(std::size_t every, const std::string& path, const MapFileInfo& info) {
+    save_every_ = every;
+    save_path_ = path;
+    save_info_ = info;
+  }
+  /// The run's stop request, passed on to observers.
+  void setStopRequest(const std::atomic<bool>* stop) { stop_ = stop; }
+
+  std::size_t scansProcessed() const { return scans_processed_; }
+  std::size_t pointsProcessed() const { return points_processed_; }
+  const std::vector<StampedPose>& trajectory() const { return trajectory_; }
+  const SemanticMap* map() const { return map_.get(); }
+  /// Resident memory and map size every 10 s of recording time (and at the end):
+  /// [{recording_s, scans, rss_mib, peak_rss_mib, map_blocks}].
+  nlohmann::json memoryOverTime() const;
+
+ private:
+  Pipeline& p_;
+  RunReport& report_;
+  std::unique_ptr<SemanticMap> map_;
+  std::vector<StampedPose> trajectory_;
+  std::vector<ProjectionFilter*> filter_ptrs_;
+  UncertaintyFeed feed_uncertainty_;  ///< the integrator's grouped points, when both sides can
+  std::size_t scans_processed_ = 0;
+  const std::atomic<bool>* stop_ = nullptr;
+  BlockIndexSet carried_;  ///< loaded blocks the first scan reports as changed
+  Timestamp first_stamp_ = 0;
+  double next_memory_sample_s_ = 0;  ///< recording time of the next memory sample
+  nlohmann::json memory_over_time_ = nlohmann::json::array();
+  std::size_t save_every_ = 0;
+  std::string save_path_;
+  MapFileInfo save_info_;
+  std::size_t points_processed_ = 0;
+};
+
+}  // namespace semesh::detail

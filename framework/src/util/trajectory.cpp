@@ -1,0 +1,121 @@
+#include "semesh/util/trajectory.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+#include "semesh/errors.hpp"
+
+namespace semesh {
+
+namespace {
+
+bool contentLine(std::string& line) {
+  const auto hash = line.find('#');
+  if (hash != std::string::npos) line.resize(hash);
+  return line.find_first_not_of(" \t\r") != std::string::npos;
+}
+
+void checkIncreasing(const std::vector<StampedPose>& poses, const std::string& path, int line) {
+  if (poses.size() >= 2 && poses.back().stamp <= poses[poses.size() - 2].stamp)
+    throw DataError(path + ":" + std::to_string(line), "time stamps must increase");
+}
+
+}  // namespace
+
+std::vector<StampedPose> readTumTrajectory(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw DataError(path, "cannot open the trajectory file");
+  std::vector<StampedPose> out;
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (!contentLine(line)) continue;
+    std::istringstream ls(line);
+    double v[8];
+    for (double& x : v)
+      if (!(ls >> x)) throw DataError(path + ":" + std::to_string(n), "a TUM line has 8 numbers: t tx ty tz qx qy qz qw");
+    for (double x : v)
+      if (!std::isfinite(x)) throw DataError(path + ":" + std::to_string(n), "non-finite number");
+    Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
+    if (std::abs(q.norm() - 1.0) > 1e-3) throw DataError(path + ":" + std::to_string(n), "quaternion is not unit length (|q| = " + std::to_string(q.norm()) + ")");
+    StampedPose p;
+    p.stamp = fromSeconds(v[0]);
+    p.T_W_I.linear() = q.normalized().toRotationMatrix();
+    p.T_W_I.translation() = Eigen::Vector3d(v[1], v[2], v[3]);
+    out.push_back(p);
+    checkIncreasing(out, path, n);
+  }
+  if (out.empty()) throw DataError(path, "no poses in the file");
+  return out;
+}
+
+std::vector<StampedPose> readKittiTrajectory(const std::string& path, const std::string& times_path) {
+  std::ifstream in(path), times(times_path);
+  if (!in) throw DataError(path, "cannot open the trajectory file");
+  if (!times) throw DataError(times_path, "cannot open the times file (KITTI poses carry no stamps)");
+  std::vector<StampedPose> out;
+  std::string line, tline;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (!contentLine(line)) continue;
+    std::istringstream ls(line);
+    Eigen::Matrix<double, 3, 4> m;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c)
+        if (!(ls >> m(r, c))) throw DataError(path + ":" + std::to_string(n), "a KITTI pose line has 12 numbers");
+    do {
+      if (!std::getline(times, tline)) throw DataError(times_path, "has fewer times than " + path + " has poses");
+    } while (!contentLine(tline));
+    StampedPose p;
+    p.stamp = fromSeconds(std::stod(tline));
+    const Eigen::Matrix3d R = m.leftCols<3>();
+    if ((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-4)
+      throw DataError(path + ":" + std::to_string(n), "rotation is not orthonormal");
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    p.T_W_I.linear() = svd.matrixU() * svd.matrixV().transpose();
+    p.T_W_I.translation() = m.col(3);
+    out.push_back(p);
+    checkIncreasing(out, path, n);
+  }
+  if (out.empty()) throw DataError(path, "no poses in the file");
+  return out;
+}
+
+void writeTumTrajectory(const std::string& path, const std::vector<StampedPose>& poses) {
+  std::ofstream out(path);
+  if (!out) throw DataError(path, "cannot write the trajectory file");
+  out << "# timestamp_s tx ty tz qx qy qz qw\n" << std::fixed;
+  for (const auto& p : poses) {
+    const Eigen::Quaterniond q(p.T_W_I.linear());
+    const Eigen::Vector3d t = p.T_W_I.translation();
+    out << std::setprecision(9) << toSeconds(p.stamp) << ' ' << t.x() << ' ' << t.y() << ' ' << t.z() << ' ' << q.x() << ' '
+        << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
+  }
+}
+
+Eigen::Isometry3d interpolatePose(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, double s) {
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  out.linear() = Eigen::Quaterniond(a.linear()).slerp(s, Eigen::Quaterniond(b.linear())).toRotationMatrix();
+  out.translation() = (1.0 - s) * a.translation() + s * b.translation();
+  return out;
+}
+
+PoseTrack::PoseTrack(std::vector<StampedPose> poses) : poses_(std::move(poses)) {
+  std::sort(poses_.begin(), poses_.end(), [](const StampedPose& x, const StampedPose& y) { return x.stamp < y.stamp; });
+}
+
+std::optional<Eigen::Isometry3d> PoseTrack::at(Timestamp t) const {
+  if (poses_.empty() || t < poses_.front().stamp || t > poses_.back().stamp) return std::nullopt;
+  auto hi = std::lower_bound(poses_.begin(), poses_.end(), t, [](const StampedPose& p, Timestamp x) { return p.stamp < x; });
+  if (hi->stamp == t) return hi->T_W_I;
+  const auto lo = hi - 1;
+  const double s = static_cast<double>(t - lo->stamp) / static_cast<double>(hi->stamp - lo->stamp);
+  return interpolatePose(lo->T_W_I, hi->T_W_I, s);
+}
+
+}  // namespace semesh

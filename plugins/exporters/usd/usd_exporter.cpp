@@ -1,0 +1,161 @@
+// Exporter `usd`: the mesh as a USD layer (.usda text, optionally packaged as .usdz), one
+// UsdGeom.Mesh per map instance under /World/Semantics/<class>/, for USD viewers and
+// engines (usdview, Omniverse, Blender, three.js).
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include <boost/filesystem.hpp>
+
+#include "semesh/class_table.hpp"
+#include "semesh/errors.hpp"
+#include "semesh/util/mesh_export.hpp"
+#include "semesh/plugin.hpp"
+#include "usdz_package.hpp"
+
+namespace {
+
+using namespace semesh;
+
+/// A USD string literal: quotes and backslashes escaped (UTF-8 is kept).
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    if (c == '\n') {
+      out += "\\n";
+      continue;
+    }
+    out += c;
+  }
+  return out + "\"";
+}
+
+class UsdExporter : public Exporter {
+ public:
+  explicit UsdExporter(const StageInit& init)
+      : classes_(init.classes),
+        file_(init.params.getString("file")),
+        usdz_(init.params.getBool("usdz")),
+        colour_(init.params.getString("colour")) {}
+
+  void prepare(const std::string& out_dir) override {
+    path_ = prepareOutputFile(out_dir, file_);
+    if (usdz_) usdz_path_ = prepareOutputFile(out_dir, boost::filesystem::path(path_).replace_extension(".usdz").string());
+  }
+
+  void write(const ExportInput& in) override {
+    if (path_.empty()) prepare(in.out_dir);
+    if (!in.mesh) {
+      if (report_) report_->warnOnce("usd.no_mesher", "exporter 'usd': the pipeline has no mesher, nothing to write");
+      return;
+    }
+    if (in.mesh->empty() && report_)
+      report_->warnOnce("usd.empty", "the mesh is empty (no surface was observed): " + path_ + " has no meshes");
+    const std::string text = layer(*in.mesh);
+    std::ofstream f(path_, std::ios::binary);
+    f << text;
+    if (!f) throw DataError(path_, "write failed");
+    if (usdz_) usd::writeUsdz(usdz_path_, {{boost::filesystem::path(path_).filename().string(), text}});
+    if (report_) report_->set("exported.usd", path_);
+  }
+
+ private:
+  std::string className(std::uint16_t label) const { return label == kNoLabel ? "unlabelled" : classes_.nameOf(label); }
+
+  std::string layer(const SemanticMesh& m) const {
+    const std::vector<MeshPart> parts = splitMeshParts(m, true);
+    std::vector<std::string> class_names;
+    for (const MeshPart& p : parts) class_names.push_back(className(p.label));
+    const auto class_ids = uniqueIdentifiers(class_names);
+    std::ostringstream o;
+    o << "#usda 1.0\n(\n    defaultPrim = \"World\"\n    metersPerUnit = 1\n    upAxis = \"Z\"\n"
+      << "    doc = \"semesh semantic mesh: one Mesh per map instance under /World/Semantics/<class>\"\n)\n\n";
+    o << "def Xform \"World\"\n{\n    def Scope \"Semantics\"\n    {\n";
+    std::size_t i = 0;
+    while (i < parts.size()) {
+      const std::uint16_t label = parts[i].label;
+      const std::string& cls = className(label);
+      o << "        def Scope " << quoted(class_ids.at(cls)) << " (\n            customData = {\n"
+        << "                string className = " << quoted(cls) << "\n"
+        << "                int classId = " << (label == kNoLabel ? -1 : static_cast<int>(label)) << "\n"
+        << "            }\n        )\n        {\n";
+      for (; i < parts.size() && parts[i].label == label; ++i) writeMesh(o, m, parts[i], cls);
+      o << "        }\n";
+    }
+    o << "    }\n}\n";
+    return o.str();
+  }
+
+  void writeMesh(std::ostringstream& o, const SemanticMesh& m, const MeshPart& p, const std::string& cls) const {
+    const std::string name = p.instance ? "instance_" + std::to_string(p.instance) : "unassigned";
+    const int class_id = p.label == kNoLabel ? -1 : static_cast<int>(p.label);
+    char buf[128];
+    Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::max()), hi = -lo;
+    for (std::uint32_t v : p.vertices) {
+      lo = lo.cwiseMin(m.vertices[v].getVector3fMap());
+      hi = hi.cwiseMax(m.vertices[v].getVector3fMap());
+    }
+    const std::string in = "            ";
+    o << in << "def Mesh " << quoted(name) << " (\n" << in << "    customData = {\n"
+      << in << "        string className = " << quoted(cls) << "\n" << in << "        int classId = " << class_id << "\n"
+      << in << "        int instanceId = " << p.instance << "\n" << in << "    }\n" << in << ")\n" << in << "{\n";
+    std::snprintf(buf, sizeof buf, "float3[] extent = [(%.6g, %.6g, %.6g), (%.6g, %.6g, %.6g)]\n", lo.x(), lo.y(), lo.z(), hi.x(), hi.y(),
+                  hi.z());
+    o << in << "    " << buf;
+    o << in << "    int[] faceVertexCounts = [";
+    for (std::size_t f = 0; f < p.faces.size(); ++f) o << (f ? ", 3" : "3");
+    o << "]\n" << in << "    int[] faceVertexIndices = [";
+    for (std::size_t f = 0; f < p.faces.size(); ++f)
+      o << (f ? ", " : "") << p.faces[f][0] << ", " << p.faces[f][1] << ", " << p.faces[f][2];
+    o << "]\n" << in << "    normal3f[] normals = [";
+    for (std::size_t k = 0; k < p.vertices.size(); ++k) {
+      const MeshVertex& v = m.vertices[p.vertices[k]];
+      std::snprintf(buf, sizeof buf, "%s(%.5g, %.5g, %.5g)", k ? ", " : "", v.normal_x, v.normal_y, v.normal_z);
+      o << buf;
+    }
+    o << "] (\n" << in << "        interpolation = \"vertex\"\n" << in << "    )\n";
+    o << in << "    point3f[] points = [";
+    for (std::size_t k = 0; k < p.vertices.size(); ++k) {
+      const MeshVertex& v = m.vertices[p.vertices[k]];
+      std::snprintf(buf, sizeof buf, "%s(%.7g, %.7g, %.7g)", k ? ", " : "", v.x, v.y, v.z);
+      o << buf;
+    }
+    o << "]\n" << in << "    color3f[] primvars:displayColor = [";
+    const auto instance_rgb = p.instance ? distinctColour(p.instance) : std::array<std::uint8_t, 3>{{180, 180, 180}};
+    for (std::size_t k = 0; k < p.vertices.size(); ++k) {
+      const MeshVertex& v = m.vertices[p.vertices[k]];
+      const std::array<std::uint8_t, 3> c = colour_ == "instance" ? instance_rgb : std::array<std::uint8_t, 3>{{v.r, v.g, v.b}};
+      std::snprintf(buf, sizeof buf, "%s(%.4g, %.4g, %.4g)", k ? ", " : "", c[0] / 255.0, c[1] / 255.0, c[2] / 255.0);
+      o << buf;
+    }
+    o << "] (\n" << in << "        interpolation = \"vertex\"\n" << in << "    )\n";
+    o << in << "    float[] primvars:s_sem = [";
+    for (std::size_t k = 0; k < p.vertices.size(); ++k) o << (k ? ", " : "") << m.vertices[p.vertices[k]].s_sem;
+    o << "] (\n" << in << "        interpolation = \"vertex\"\n" << in << "    )\n";
+    o << in << "    float[] primvars:s_geom = [";
+    for (std::size_t k = 0; k < p.vertices.size(); ++k) o << (k ? ", " : "") << m.vertices[p.vertices[k]].s_geom;
+    o << "] (\n" << in << "        interpolation = \"vertex\"\n" << in << "    )\n";
+    o << in << "    int primvars:semantics:classId = " << class_id << " (\n" << in << "        interpolation = \"constant\"\n" << in << "    )\n";
+    o << in << "    string semantics:class = " << quoted(cls) << "\n";
+    o << in << "    int semantics:instanceId = " << p.instance << "\n";
+    o << in << "    uniform token subdivisionScheme = \"none\"\n" << in << "}\n";
+  }
+
+  const ClassTable& classes_;
+  std::string file_, path_, usdz_path_;
+  bool usdz_ = true;
+  std::string colour_;
+};
+
+std::vector<ParamSpec> schema() {
+  return {ParamSpec::text("file", "mesh.usda", "output layer (.usda text), relative to the run's output folder"),
+          ParamSpec::boolean("usdz", true, "also package the layer as .usdz beside it"),
+          ParamSpec::text("colour", "class", "displayColor: class colours or instance colours").oneOf({"class", "instance"})};
+}
+
+}  // namespace
+
+SEMESH_PLUGIN(UsdExporter, "usd", semesh::StageKind::Exporter,
+              "USD layer (.usda, .usdz): one Mesh per instance under /World/Semantics/<class>, with class and instance metadata", schema)

@@ -1,0 +1,6 @@
+#pragma once
+// What the tests may use of semantic_tsdf's internals (semesh_plugin_testing in its
+// CMakeLists): the per-class fusion rules, the label histogram and the instance tracker.
+#include "fusion_rules.hpp"
+#include "instance_tracker.hpp"
+#include "label_histogram.hpp"

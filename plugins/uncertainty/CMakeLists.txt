@@ -1,1 +1,0 @@
-semesh_add_plugin(uncertainty SOURCES uncertainty.cpp parameters.cpp LIBRARIES TBB::tbb)

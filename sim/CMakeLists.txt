@@ -1,6 +1,0 @@
-# The recording simulator behind `semesh sim` (Embree ray casting, ROS1 bag output).
-add_library(semesh_sim STATIC
-  scene.cpp raycaster.cpp trajectory.cpp lidar_imu.cpp camera.cpp recording_writer.cpp simulator.cpp)
-target_include_directories(semesh_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(semesh_sim PUBLIC semesh semesh_rosbag_io embree TBB::tbb opencv_calib3d opencv_imgproc opencv_imgcodecs)
-semesh_set_warnings(semesh_sim)
