@@ -145,7 +145,7 @@ int main(int argc, char** argv) {
     auto* integrator = dynamic_cast<Integrator*>(stage.get());
     RunReport report;
     integrator->start(report);
-    SemanticMap map(integrator->voxelSize());
+    SemanticMap map(voxel);
     for (const BenchScan& s : data) {
       BlockIndexSet changed;
       const auto t0 = std::chrono::steady_clock::now();

@@ -18,7 +18,8 @@ name: long_run
 calibration: {lidar_imu: $work/rec/lidar_imu.yaml}
 source: {plugin: rosbag, path: $work/rec/recording.bag, topics: {lidar: /os_cloud_node/points, imu: /imu/data, cameras: []}}
 odometry: {plugin: trajectory_file, path: $work/rec/gt_trajectory.tum}
-integrator: {plugin: semantic_tsdf, voxel_size: 0.1}
+map: {voxel_size: 0.1}
+integrator: {plugin: semantic_tsdf}
 uncertainty: {plugin: uncertainty}
 mesher: {plugin: marching_cubes}
 exporters: [{plugin: ply}]

@@ -24,9 +24,10 @@ filters:
 transfer:
   plugin: direct_projection
   write_labelled: true
+map:
+  voxel_size: 0.1      # the voxel-block map every stage works on
 integrator:
   plugin: semantic_tsdf
-  voxel_size: 0.1
 uncertainty:
   plugin: uncertainty
 mesher:

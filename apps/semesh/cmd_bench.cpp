@@ -77,7 +77,7 @@ int benchIntegrate(const IntegrateArgs& a) {
           auto* integrator = dynamic_cast<Integrator*>(stage.get());
           RunReport report;
           integrator->start(report);
-          SemanticMap map(integrator->voxelSize());
+          SemanticMap map(std::stod(vs));
           BlockIndexSet changed;
           std::vector<double> seconds;
           for (const BenchScan& s : data) {
@@ -162,7 +162,7 @@ struct IntegratorThenStage {
     return {"voxel_size=" + std::to_string(o.voxel), "threads=" + std::to_string(o.threads)};
   }
   static std::vector<std::string> stageOverrides(const SingleRunOptions& o) {
-    std::vector<std::string> set = {"threads=" + std::to_string(o.threads)};
+    std::vector<std::string> set = {"voxel_size=" + std::to_string(o.voxel), "threads=" + std::to_string(o.threads)};
     set.insert(set.end(), o.extra.begin(), o.extra.end());
     return set;
   }
@@ -184,7 +184,7 @@ int benchMesh(const SingleRunOptions* opts) {
   RunReport& report = run.report;
   Integrator* integrator = run.integrator;
   auto* mesher = dynamic_cast<Mesher*>(run.stage.get());
-  SemanticMap map(integrator->voxelSize());
+  SemanticMap map(voxel);
   std::vector<double> integrate_s, update_s, ratio;
   std::size_t changed_total = 0;
   for (const BenchScan& s : data) {
@@ -267,7 +267,7 @@ int benchUncertainty(const SingleRunOptions* opts) {
     const auto warm_stage = makeAlone();
     auto* warm = dynamic_cast<Integrator*>(warm_stage.get());
     warm->start(alone_report);
-    SemanticMap warm_map(warm->voxelSize());
+    SemanticMap warm_map(voxel);
     for (const BenchScan& s : data) {
       BlockIndexSet changed;
       warm->integrate(s.points, s.T_W_L, warm_map, changed);
@@ -276,9 +276,9 @@ int benchUncertainty(const SingleRunOptions* opts) {
   const auto alone_stage = makeAlone();
   auto* alone = dynamic_cast<Integrator*>(alone_stage.get());
   alone->start(alone_report);
-  SemanticMap alone_map(alone->voxelSize());
+  SemanticMap alone_map(voxel);
   double sum_alone = 0;
-  SemanticMap map(integrator->voxelSize());
+  SemanticMap map(voxel);
   std::vector<double> integrate_s, uncertainty_s;
   // Which of the two goes first alternates, so that neither always finds the scan's
   // points in cache.

@@ -39,7 +39,8 @@ int remesh(const RemeshArgs& r) {
       << "name: remesh\nclasses: " << info.classes << "\nmesher: {plugin: marching_cubes}\n";
     if (!f) throw DataError(pipeline, "cannot be written");
   }
-  const PipelineConfig cfg = loadPipelineConfig(pipeline, overrides);
+  PipelineConfig cfg = loadPipelineConfig(pipeline, overrides);
+  cfg.map.voxel_size = map.voxelSize();  // the saved map's, whatever the pipeline says
   PluginRegistry registry;
   Pipeline p = buildStages(cfg, registry, out_dir, {StageKind::Mesher, StageKind::Exporter});
   if (!p.mesher) throw DataError(pipeline, "has no mesher stage to remesh with");

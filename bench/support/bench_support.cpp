@@ -9,6 +9,7 @@
 
 #include "semesh/errors.hpp"
 #include "semesh/params.hpp"
+#include "semesh/host/config.hpp"
 #include "semesh/host/plugin_registry.hpp"
 #include "semesh/sim/simulator.hpp"
 
@@ -65,8 +66,14 @@ std::unique_ptr<Stage> makeBenchStage(StageKind kind, const std::string& plugin,
     if (eq == std::string::npos) throw ConfigError(where, "'" + o + "' is not key=value");
     given[o.substr(0, eq)] = ParamSource{YAML::Load(o.substr(eq + 1)), SourceLocation{"command line", -1, -1, "--set " + o}, ""};
   }
+  // voxel_size=V is the map's (every stage is told it), not a parameter of the stage.
+  double voxel_size = 0.1;
+  if (const auto it = given.find("voxel_size"); it != given.end()) {
+    voxel_size = checkVoxelSize(it->second.value, it->second.where, "voxel_size");
+    given.erase(it);
+  }
   const ParamSet params = ParamSet::validate(info.schema, given, stageKey(kind), where);
-  return info.descriptor->create(StageInit{params, calibration, classes, ""});
+  return info.descriptor->create(StageInit{params, calibration, classes, "", voxel_size});
 }
 
 TimingStats timingStats(std::vector<double> s) {

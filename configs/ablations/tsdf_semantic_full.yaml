@@ -22,9 +22,10 @@ filters:
   - {plugin: depth_discontinuity}
 transfer:
   plugin: direct_projection
+map:
+  voxel_size: 0.1      # the voxel-block map every stage works on
 integrator:
   plugin: semantic_tsdf
-  voxel_size: 0.1
   semantics: true
 uncertainty:
   plugin: uncertainty

@@ -90,7 +90,7 @@ TEST(MapPersistence, SaveRemeshContinueAndTheBudget) {
   EXPECT_EQ(more_info.scans, 2 * info.scans);
   EXPECT_GE(continued.blockCount(), map.blockCount());
   EXPECT_NE(readFile(d.file("more/report.json")).find("\"map_loaded\""), std::string::npos);
-  const auto wrong = runCommand(demoRun(d.file("wrong"), "--load-map " + d.file("run/map.smap") + " --set integrator.voxel_size=0.2"));
+  const auto wrong = runCommand(demoRun(d.file("wrong"), "--load-map " + d.file("run/map.smap") + " --set map.voxel_size=0.2"));
   EXPECT_NE(wrong.exit_code, 0);
   EXPECT_NE(wrong.output.find("0.2"), std::string::npos) << wrong.output;
   EXPECT_NE(wrong.output.find("map.smap"), std::string::npos) << wrong.output;

@@ -182,3 +182,35 @@ TEST(ConfigVariants, MistakesInAVariantNameTheVariantFile) {
   EXPECT_NE(error("no_base.yaml").find("no such file"), std::string::npos) << error("no_base.yaml");
   EXPECT_NE(buildError("name: x\nset: [source.scans=2]\n").find("add base:"), std::string::npos);
 }
+
+TEST(ConfigErrors, TheMapOwnsTheVoxelSize) {
+  TempDir d;
+  const std::string file = d.file("p.yaml");
+  writeFile(file, kValid + "map: {voxel_size: 0.05}\n");
+  EXPECT_DOUBLE_EQ(loadPipelineConfig(file).map.voxel_size, 0.05);
+  EXPECT_DOUBLE_EQ(loadPipelineConfig(file, {"map.voxel_size=0.2"}).map.voxel_size, 0.2);
+  writeFile(file, kValid);
+  EXPECT_DOUBLE_EQ(loadPipelineConfig(file).map.voxel_size, 0.1);  // the default
+  expectHas(buildError(kValid + "map: {voxel_size: .nan}\n"), "'map.voxel_size': value nan is out of range [0.005, 5] m");
+  expectHas(buildError(kValid, {"map.voxel_size=0.001"}), "--set map.voxel_size=0.001");
+  expectHas(buildError(kValid + "map: {voxel_sise: 0.1}\n"), "unknown key 'map.voxel_sise' (did you mean 'voxel_size'?)");
+  expectHas(buildError(kValid + "map: 0.1\n"), "'map': expected a mapping");
+}
+
+TEST(ConfigErrors, IntegratorVoxelSizeIsStillReadAsTheMapsDeprecatedName) {
+  TempDir d;
+  const std::string file = d.file("p.yaml");
+  writeFile(file, kValid + "integrator: {plugin: semantic_tsdf, voxel_size: 0.07}\n");
+  const PipelineConfig cfg = loadPipelineConfig(file);
+  EXPECT_DOUBLE_EQ(cfg.map.voxel_size, 0.07);
+  const auto integrators = cfg.stagesOf(StageKind::Integrator);
+  ASSERT_EQ(integrators.size(), 1u);
+  EXPECT_EQ(integrators[0]->params.count("voxel_size"), 0u);  // not handed to the plugin
+  // On the command line too, also where the file names no integrator.
+  writeFile(file, kValid);
+  EXPECT_DOUBLE_EQ(loadPipelineConfig(file, {"integrator.voxel_size=0.3"}).map.voxel_size, 0.3);
+  EXPECT_TRUE(loadPipelineConfig(file, {"integrator.voxel_size=0.3"}).stagesOf(StageKind::Integrator).empty());
+  // Both names in one file must agree.
+  expectHas(buildError(kValid + "map: {voxel_size: 0.1}\nintegrator: {plugin: semantic_tsdf, voxel_size: 0.2}\n"),
+            "'integrator.voxel_size' (0.200000) contradicts 'map.voxel_size'");
+}

@@ -50,7 +50,8 @@ inline std::string groundTruthPoseMeshPipeline(const SimRecording& rec) {
          "source: {plugin: rosbag, path: " + rec.file("recording.bag") +
          ", topics: {lidar: /os_cloud_node/points, imu: /imu/data, cameras: []}}\n"
          "odometry: {plugin: trajectory_file, path: " + rec.file("gt_trajectory.tum") + "}\n"
-         "integrator: {plugin: semantic_tsdf, voxel_size: 0.1}\n"
+         "map: {voxel_size: 0.1}\n"
+         "integrator: {plugin: semantic_tsdf}\n"
          "mesher: {plugin: marching_cubes}\n";
 }
 

@@ -15,7 +15,8 @@ inline const PluginRegistry& builtRegistry() {
   return r;
 }
 
-/// The stage `plugin` with parameters `yaml_params` (a YAML mapping, "" for defaults).
+/// The stage `plugin` with parameters `yaml_params` (a YAML mapping, "" for defaults;
+/// its `voxel_size` is the map's, default 0.1).
 template <typename T>
 std::unique_ptr<T> makeStage(StageKind kind, const std::string& plugin, const std::string& yaml_params,
                              const Calibration& calib = Calibration{}, const ClassTable& classes = ClassTable::ade20k(),
@@ -29,8 +30,15 @@ std::unique_ptr<T> makeStage(StageKind kind, const std::string& plugin, const st
   std::map<std::string, ParamSource> given;
   if (!yaml_params.empty())
     for (const auto& kv : YAML::Load(yaml_params)) given[kv.first.as<std::string>()] = ParamSource{kv.second, SourceLocation{"test", 1, 1, ""}, ""};
+  // `voxel_size` in the YAML is the map's voxel size the stage is told (map.voxel_size in
+  // a pipeline), not a parameter of the stage.
+  double voxel_size = 0.1;
+  if (const auto it = given.find("voxel_size"); it != given.end()) {
+    voxel_size = it->second.value.as<double>();
+    given.erase(it);
+  }
   const ParamSet params = ParamSet::validate(info.schema, given, stageKey(kind), SourceLocation{"test", 1, 1, ""});
-  std::unique_ptr<Stage> s = info.descriptor->create(StageInit{params, calibs.back(), tables.back(), out_dir});
+  std::unique_ptr<Stage> s = info.descriptor->create(StageInit{params, calibs.back(), tables.back(), out_dir, voxel_size});
   T* typed = dynamic_cast<T*>(s.get());
   if (!typed) throw Error("plugin " + plugin + " is not of the expected kind");
   s.release();

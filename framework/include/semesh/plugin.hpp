@@ -16,7 +16,7 @@
 namespace semesh {
 
 /// Bumped whenever a stage interface or the descriptor changes layout.
-constexpr int kPluginAbiVersion = 5;  // 2: Uncertainty::observe; 3: Mesher block access, ScanUpdate::mesher, Observer::runEnded, Integrator::mapLoaded; 4: grouped points from the integrator to the uncertainty stage; 5: Uncertainty::update adds the blocks it rescored, Uncertainty::flush
+constexpr int kPluginAbiVersion = 6;  // 6: StageInit::voxel_size (the map owns it), Integrator::voxelSize gone
 
 struct PluginDescriptor {
   int abi_version;

@@ -50,6 +50,9 @@ struct StageInit {
   const Calibration& calibration;
   const ClassTable& classes;
   std::string out_dir;  ///< the run's output folder (may be empty for `validate`)
+  /// The map's voxel edge [m] (the pipeline's `map.voxel_size`): the map owns it, every
+  /// stage is told it, none keeps a setting of its own.
+  double voxel_size = 0.1;
 };
 
 /// Base of every stage.
@@ -148,8 +151,6 @@ struct GroupedScanPoints {
 class SEMESH_API Integrator : public Stage {
  public:
   ~Integrator() override;
-  /// The voxel size the map must be created with.
-  virtual double voxelSize() const = 0;
   /// Fuses one scan (points in frame L, T_W_L its pose); adds changed blocks to `changed`.
   virtual void integrate(const LabelledCloud& points_L, const Eigen::Isometry3d& T_W_L,
                          SemanticMap& map, BlockIndexSet& changed) = 0;

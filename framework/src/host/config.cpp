@@ -1,6 +1,11 @@
 #include "semesh/host/config.hpp"
 
+#include <cmath>
+#include <sstream>
+
 #include <boost/filesystem.hpp>
+
+#include "semesh/log.hpp"
 
 #include "semesh/util/text_match.hpp"
 #include "yaml_file.hpp"
@@ -20,9 +25,34 @@ std::vector<const StageConfig*> PipelineConfig::stagesOf(StageKind kind) const {
   return out;
 }
 
+double checkVoxelSize(const YAML::Node& value, const SourceLocation& where, const std::string& key) {
+  double x = 0;
+  try {
+    x = value.as<double>();
+  } catch (const YAML::Exception&) {
+    throw ConfigError(where, "'" + key + "': wrong type: expected a number (the voxel edge in metres)");
+  }
+  if (!(x >= 0.005 && x <= 5.0))  // written so that NaN fails too
+    throw ConfigError(where, "'" + key + "': value " + std::to_string(x) + " is out of range [0.005, 5] m");
+  return x;
+}
+
+std::optional<double> takeDeprecatedVoxelSize(std::map<std::string, ParamSource>& params) {
+  const auto it = params.find("voxel_size");
+  if (it == params.end()) return std::nullopt;
+  const double v = checkVoxelSize(it->second.value, it->second.where, "integrator.voxel_size");
+  std::ostringstream text;
+  text << it->second.where.describe() << ": 'integrator.voxel_size' is deprecated: the map owns the voxel size, write map: {voxel_size: "
+       << v << "} (or --set map.voxel_size=" << v << ")";
+  logWarn(text.str());
+  params.erase(it);
+  return v;
+}
+
 namespace {
 
-const std::vector<std::string> kTopLevelKeys{"name", "description", "calibration", "classes", "run", "base", "set"};
+const std::vector<std::string> kTopLevelKeys{"name", "description", "calibration", "classes", "run", "map", "base", "set"};
+const std::vector<std::string> kMapKeys{"voxel_size"};
 const std::vector<std::string> kCalibrationKeys{"camchain", "lidar_imu"};
 const std::vector<std::string> kRunKeys{"queue_depth", "camera_window", "reorder_window", "log_interval"};
 
@@ -81,6 +111,8 @@ class ConfigReader {
         readCalibration(kv.second, cfg);
       } else if (key == "run") {
         readRun(kv.second, cfg);
+      } else if (key == "map") {
+        readMap(kv.second, cfg);
       } else if (key == "set") {
         throw ConfigError(where, "'set' applies overrides to a 'base' pipeline: add base: <pipeline.yaml>");
       } else {
@@ -89,6 +121,7 @@ class ConfigReader {
       }
     }
     if (cfg.name.empty()) cfg.name = fs::path(file_).stem().string();
+    takeVoxelSizeFromIntegrator(cfg);
     return cfg;
   }
 
@@ -141,6 +174,39 @@ class ConfigReader {
     }
   }
 
+  void readMap(const YAML::Node& n, PipelineConfig& cfg) const {
+    if (!n.IsMap()) throw ConfigError(locationOf(n, file_), "'map': expected a mapping, e.g. {voxel_size: 0.1}");
+    for (const auto& kv : n) applyMapKey(kv.first.as<std::string>(""), kv.second, locationOf(kv.second, file_), cfg.map);
+  }
+
+  /// The file's `integrator.voxel_size` (the deprecated name) becomes map.voxel_size; the
+  /// file may not give both with different values.
+  void takeVoxelSizeFromIntegrator(PipelineConfig& cfg) const {
+    for (StageConfig& s : cfg.stages) {
+      if (s.kind != StageKind::Integrator) continue;
+      const auto it = s.params.find("voxel_size");
+      if (it == s.params.end()) continue;
+      const SourceLocation where = it->second.where;
+      const double v = *takeDeprecatedVoxelSize(s.params);
+      if (!cfg.map.voxel_size_where.file.empty() && v != cfg.map.voxel_size)
+        throw ConfigError(where, "'integrator.voxel_size' (" + std::to_string(v) + ") contradicts 'map.voxel_size' (" +
+                                     std::to_string(cfg.map.voxel_size) + ", " + cfg.map.voxel_size_where.describe() + "): give only map.voxel_size");
+      cfg.map.voxel_size = v;
+      cfg.map.voxel_size_where = where;
+    }
+  }
+
+ public:
+  static void applyMapKey(const std::string& key, const YAML::Node& v, const SourceLocation& where, MapSettings& map) {
+    if (key == "voxel_size") {
+      map.voxel_size = checkVoxelSize(v, where, "map.voxel_size");
+      map.voxel_size_where = where;
+    } else {
+      throw ConfigError(where, "unknown key 'map." + key + "'" + didYouMean(key, kMapKeys) + "; known: " + joinNames(kMapKeys));
+    }
+  }
+
+ private:
   void readRun(const YAML::Node& n, PipelineConfig& cfg) const {
     if (!n.IsMap()) throw ConfigError(locationOf(n, file_), "'run': expected a mapping");
     for (const auto& kv : n) applyRunKey(kv.first.as<std::string>(""), kv.second, locationOf(kv.second, file_), cfg.run);
@@ -155,7 +221,7 @@ class ConfigReader {
       } catch (const YAML::Exception&) {
         throw ConfigError(where, "'run." + key + "': wrong type: expected a number");
       }
-      if (x < lo || x > hi)
+      if (!(x >= lo && x <= hi))  // written so that NaN fails too
         throw ConfigError(where, "'run." + key + "': value " + std::to_string(x) + " is out of range [" +
                                      std::to_string(lo) + ", " + std::to_string(hi) + "]");
       return x;
@@ -271,6 +337,16 @@ void applyOverride(const std::string& text, PipelineConfig& cfg, const SourceLoc
   }
   if (head == "run" && parts.size() == 2) {
     ConfigReader::applyRunKey(parts[1], value, where, cfg.run);
+    return;
+  }
+  if (head == "map" && parts.size() == 2) {
+    ConfigReader::applyMapKey(parts[1], value, where, cfg.map);
+    return;
+  }
+  if (head == "integrator" && parts.size() == 2 && parts[1] == "voxel_size") {
+    std::map<std::string, ParamSource> alias{{"voxel_size", ParamSource{value, where, cwd}}};
+    cfg.map.voxel_size = *takeDeprecatedVoxelSize(alias);
+    cfg.map.voxel_size_where = where;
     return;
   }
   if (!stageKindOf(head, kind)) {

@@ -25,11 +25,11 @@ ResolvedStage resolve(const StageConfig& sc, const PluginRegistry& registry) {
 /// Constructs one stage of interface type T.
 template <typename T>
 std::unique_ptr<T> construct(const ResolvedStage& r, const Calibration& calib, const ClassTable& classes,
-                             const std::string& out_dir, nlohmann::json& description) {
+                             const std::string& out_dir, double voxel_size, nlohmann::json& description) {
   const StageConfig& sc = *r.config;
   std::unique_ptr<Stage> stage;
   try {
-    stage = r.plugin->descriptor->create(StageInit{r.params, calib, classes, out_dir});
+    stage = r.plugin->descriptor->create(StageInit{r.params, calib, classes, out_dir, voxel_size});
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
@@ -81,12 +81,12 @@ Pipeline buildStages(const PipelineConfig& config, const PluginRegistry& registr
   auto one = [&](StageKind kind, auto& slot) {
     using T = typename std::decay_t<decltype(slot)>::element_type;
     for (const auto& r : resolved)
-      if (r.config->kind == kind) slot = construct<T>(r, *p.calibration, *p.classes, out_dir, d);
+      if (r.config->kind == kind) slot = construct<T>(r, *p.calibration, *p.classes, out_dir, config.map.voxel_size, d);
   };
   auto list = [&](StageKind kind, auto& slots) {
     using T = typename std::decay_t<decltype(slots)>::value_type::element_type;
     for (const auto& r : resolved)
-      if (r.config->kind == kind) slots.push_back(construct<T>(r, *p.calibration, *p.classes, out_dir, d));
+      if (r.config->kind == kind) slots.push_back(construct<T>(r, *p.calibration, *p.classes, out_dir, config.map.voxel_size, d));
   };
   one(StageKind::DataSource, p.source);
   one(StageKind::Odometry, p.odometry);

@@ -9,15 +9,15 @@ namespace semesh::detail {
 ScanProcessor::ScanProcessor(Pipeline& pipeline, RunReport& report)
     : p_(pipeline), report_(report), feed_uncertainty_(p_.integrator.get(), p_.uncertainty.get()) {
   for (auto& f : p_.filters) filter_ptrs_.push_back(f.get());
-  if (p_.integrator) map_ = std::make_unique<SemanticMap>(p_.integrator->voxelSize());
+  if (p_.integrator) map_ = std::make_unique<SemanticMap>(p_.config.map.voxel_size);
 }
 
 void ScanProcessor::adoptMap(SemanticMap&& map, const std::string& file) {
   if (!p_.integrator) throw DataError(file, "--load-map needs a pipeline with an integrator");
-  const double want = p_.integrator->voxelSize();
+  const double want = p_.config.map.voxel_size;
   if (std::abs(map.voxelSize() - want) > 1e-9 * want)
-    throw DataError(file, "holds voxels of " + std::to_string(map.voxelSize()) + " m; the pipeline's integrator uses " + std::to_string(want) +
-                              " m (set integrator.voxel_size to the map's)");
+    throw DataError(file, "holds voxels of " + std::to_string(map.voxelSize()) + " m; the pipeline's map uses " + std::to_string(want) +
+                              " m (set map.voxel_size to the map's)");
   map_ = std::make_unique<SemanticMap>(std::move(map));
   p_.integrator->mapLoaded(*map_);
   for (const BlockIndex& b : map_->blockIndices()) carried_.insert(b);

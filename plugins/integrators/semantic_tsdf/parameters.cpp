@@ -3,8 +3,7 @@
 namespace semesh::tsdf {
 
 std::vector<ParamSpec> parameterSchema() {
-  return {ParamSpec::real("voxel_size", 0.1, "voxel edge length [m]").range(0.005, 5),
-          ParamSpec::boolean("semantics", true, "label-aware fusion; false: the geometry-only baseline"),
+  return {ParamSpec::boolean("semantics", true, "label-aware fusion; false: the geometry-only baseline"),
           ParamSpec::boolean("dynamic_truncation", true, "eq. 3 (with semantics): class and range multipliers; false: always mu0"),
           ParamSpec::boolean("class_drop_off", true, "with semantics: classes whose table entry says drop_off: false (floor, ceiling) fuse without eq. 4a"),
           ParamSpec::real("truncation_voxels", 3.0, "mu0, the base truncation, in voxels").range(0.5, 7),

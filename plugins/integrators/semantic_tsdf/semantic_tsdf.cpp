@@ -48,7 +48,7 @@ class SemanticTsdf : public Integrator {
  public:
   explicit SemanticTsdf(const StageInit& init) : classes_(init.classes) {
     const ParamSet& p = init.params;
-    voxel_ = p.getDouble("voxel_size");
+    voxel_ = init.voxel_size;
     mu0_ = p.getDouble("truncation_voxels") * voxel_;
     mu_min_ = p.getDouble("truncation_min_voxels") * voxel_;
     mu_max_ = p.getDouble("truncation_max_voxels") * voxel_;
@@ -100,7 +100,6 @@ class SemanticTsdf : public Integrator {
     }
   }
 
-  double voxelSize() const override { return voxel_; }
 
   /// A loaded map: its instance ids are taken, and the instance -> blocks index is rebuilt
   /// so that merges still find every voxel.
@@ -111,6 +110,9 @@ class SemanticTsdf : public Integrator {
   }
 
   void integrate(const LabelledCloud& pts, const Eigen::Isometry3d& T_W_L, SemanticMap& map, BlockIndexSet& changed) override {
+    if (std::abs(map.voxelSize() - voxel_) > 1e-9 * voxel_)
+      throw Error("semantic_tsdf was set up for " + std::to_string(voxel_) + " m voxels and handed a map of " +
+                  std::to_string(map.voxelSize()) + " m ones");
     arena_->execute([&] { integrateScan(pts, T_W_L, map, changed); });
   }
 

@@ -28,7 +28,7 @@ TEST(Ablate, RunsAGridWritesTablesAndPlotsAndReusesFinishedRuns) {
               "  - {name: small, set: [], gt: " + rec.file("gt_points.ply") + ", gt_trajectory: " + rec.file("gt_trajectory.tum") + "}\n"
               "variants:\n"
               "  - {name: geometry_only, set: [integrator.semantics=false]}\n"
-              "  - {name: coarse, set: [integrator.voxel_size=" + second_voxel + "]}\n"
+              "  - {name: coarse, set: [map.voxel_size=" + second_voxel + "]}\n"
               "eval: {samples: 20000, thresholds: [0.05, 0.1, 0.3]}\n");
   };
   grid("0.2");

@@ -192,7 +192,8 @@ TEST(LiveViewer, WatchesARunAndWritesItsLastView) {
       "odometry: {plugin: trajectory_file, path: " + rec.file("gt_trajectory.tum") + "}\n"
       "masks: {plugin: coco_panoptic, path: " + rec.file("masks") + "}\n"
       "transfer: {plugin: direct_projection}\n"
-      "integrator: {plugin: semantic_tsdf, voxel_size: 0.1}\n"
+      "map: {voxel_size: 0.1}\n"
+      "integrator: {plugin: semantic_tsdf}\n"
       "mesher: {plugin: marching_cubes, update_every: 2}\n"
       "exporters: [{plugin: ply}]\n";
   semesh::test::writeFile(dir.file("view.yaml"), base + "observers: [{plugin: vtk_viewer, hold: false, screenshot_at_end: last.png, max_fps: 20}]\n");

@@ -8,13 +8,16 @@
 //   source:     {plugin: rosbag, path: recording.bag}
 //   odometry:   {plugin: lio}
 //   filters:    [{plugin: mask_erosion, kernel: 3}, {plugin: boundary_distance}]
-//   integrator: {plugin: semantic_tsdf, voxel_size: 0.1}
+//   map:        {voxel_size: 0.1}     # the voxel-block map every stage works on
+//   integrator: {plugin: semantic_tsdf}
 //   exporters:  [{plugin: ply}]
 //
-// `--set integrator.voxel_size=0.05` overrides a key; list stages are addressed by plugin
+// `--set map.voxel_size=0.05` overrides a key (`integrator.voxel_size` is still read, as a
+// deprecated name of `map.voxel_size`); list stages are addressed by plugin
 // name or position (`filters.mask_erosion.kernel=5`, `filters.0.kernel=5`); every stage
 // takes `enabled: false` to switch it off, and `stage.plugin=name` swaps the plugin.
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -42,6 +45,11 @@ struct RunSettings {
   double log_interval_s = 5.0;       ///< seconds between log lines when not on a terminal
 };
 
+struct MapSettings {
+  double voxel_size = 0.1;     ///< voxel edge [m]
+  SourceLocation voxel_size_where;  ///< where it was set (file empty: the default)
+};
+
 struct PipelineConfig {
   std::string file;
   std::string name;
@@ -50,6 +58,7 @@ struct PipelineConfig {
   std::string lidar_imu_file;  ///< resolved path, "" when none
   std::string classes = "ade20k";  ///< "ade20k" or a resolved class-table file
   RunSettings run;
+  MapSettings map;
   std::vector<StageConfig> stages;  ///< in pipeline order; list stages in list order
 
   /// Enabled stages of one kind.
@@ -61,6 +70,15 @@ struct PipelineConfig {
 /// Plugin names and parameters are checked later against the plugins' schemas.
 SEMESH_API PipelineConfig loadPipelineConfig(const std::string& file,
                                              const std::vector<std::string>& overrides = {});
+
+/// `integrator.voxel_size`, the deprecated name of `map.voxel_size`: removes it from an
+/// integrator's parameters and returns its value (checked like map.voxel_size), or
+/// nullopt when the parameters do not name it. Warns once per call that finds it.
+SEMESH_API std::optional<double> takeDeprecatedVoxelSize(std::map<std::string, ParamSource>& params);
+
+/// Checks a voxel size (map.voxel_size) and returns it; ConfigError naming `where` if it
+/// is not a finite number in [0.005, 5] m.
+SEMESH_API double checkVoxelSize(const YAML::Node& value, const SourceLocation& where, const std::string& key);
 
 /// Kinds that take a list of stages (filters, exporters, observers).
 SEMESH_API bool isListStage(StageKind kind);

@@ -94,7 +94,7 @@ TEST(SemanticTsdf, PlaneSeenHeadOnGivesItsSignedDistance) {
   RunReport report;
   tsdf->start(report);
   const LabelledCloud pts = patchAtX3(kNoLabel);
-  SemanticMap map(tsdf->voxelSize());
+  SemanticMap map(0.1);
   BlockIndexSet changed;
   for (int k = 0; k < 3; ++k) tsdf->integrate(pts, Eigen::Isometry3d::Identity(), map, changed);
   EXPECT_FALSE(changed.empty());
@@ -368,7 +368,7 @@ TEST(SemanticTsdf, HandsOnItsPointsGroupedByBlockAndVoxel) {
     Eigen::Isometry3d T_W_L = Eigen::Isometry3d::Identity();
     T_W_L.linear() = Eigen::AngleAxisd(0.4, Eigen::Vector3d(0.2, 0.3, 1).normalized()).toRotationMatrix();
     T_W_L.translation() = Eigen::Vector3d(1.3, -0.7, 0.45);
-    SemanticMap map(tsdf->voxelSize());
+    SemanticMap map(0.1);
     BlockIndexSet changed;
     tsdf->integrate(pts, T_W_L, map, changed);
     const GroupedScanPoints* g = tsdf->groupedPoints();
@@ -409,4 +409,14 @@ TEST(SemanticTsdf, HandsOnItsPointsGroupedByBlockAndVoxel) {
     }
     EXPECT_LT(worst, 1e-6);
   }
+}
+
+TEST(SemanticTsdf, RefusesAMapOfAnotherVoxelSize) {
+  auto tsdf = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", "{voxel_size: 0.1}");
+  RunReport report;
+  tsdf->start(report);
+  SemanticMap map(0.05);
+  BlockIndexSet changed;
+  EXPECT_THROW(tsdf->integrate(patchAtX3(kNoLabel), Eigen::Isometry3d::Identity(), map, changed), Error);
+  EXPECT_EQ(map.blockCount(), 0u);
 }

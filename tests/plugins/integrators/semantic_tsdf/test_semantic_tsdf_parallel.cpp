@@ -47,7 +47,7 @@ std::unique_ptr<Integrator> makeTsdf(const std::string& yaml) {
 
 SemanticMap integrateSequence(Integrator& tsdf, RunReport& report) {
   tsdf.start(report);
-  SemanticMap map(tsdf.voxelSize());
+  SemanticMap map(0.1);
   BlockIndexSet changed;
   for (int k = 0; k < 4; ++k) {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();

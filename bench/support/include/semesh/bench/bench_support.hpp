@@ -25,7 +25,8 @@ struct BenchScan {
 /// `count` consecutive 10 Hz scans of the simulator's hall walk.
 std::vector<BenchScan> simulateBenchScans(int beams, int columns, int count, std::uint64_t seed);
 
-/// A plugin's stage with `overrides` ("key=value", value parsed as YAML) on its defaults.
+/// A plugin's stage with `overrides` ("key=value", value parsed as YAML) on its defaults;
+/// "voxel_size=V" is the map's voxel size the stage is told (default 0.1).
 /// The calibration and class table must outlive it.
 std::unique_ptr<Stage> makeBenchStage(StageKind kind, const std::string& plugin, const std::vector<std::string>& overrides,
                                       const Calibration& calibration, const ClassTable& classes);
