@@ -254,8 +254,8 @@ int benchUncertainty(const SingleRunOptions* opts) {
   // stage adds to a scan is measured against this, because besides its own time it costs
   // the integrator cache (its passes evict the map blocks the next scan would reuse).
   // Scan by scan, interleaved with the measured pass, so that both see the machine in the
-  // same state: passes run one after the other drifted by up to 3 ms a scan on a shared
-  // VM, more than the stage costs. A warm-up pass first: the first pass of a process also
+  // same state: on a shared machine, passes run one after the other drift by more than
+  // the stage costs. A warm-up pass first: the first pass of a process also
   // pays for growing the heap (page faults) that the later ones reuse.
   auto makeAlone = [&] {
     auto stage = makeBenchStage(StageKind::Integrator, "semantic_tsdf", IntegratorThenStage::integratorOverrides(*opts), run.calibration,

@@ -11,6 +11,8 @@
 
 #include <Eigen/Core>
 
+#include "semesh/spatial_key.hpp"
+
 namespace semesh {
 
 using BlockIndex = Eigen::Vector3i;
@@ -64,112 +66,41 @@ struct VoxelBlock {
   const VoxelT& at(int x, int y, int z) const { return voxels[linear(x, y, z)]; }
 };
 
-/// MurmurHash3's 64-bit finaliser: every key bit reaches the low bits a power-of-two table
-/// keeps (one multiply is not enough for packed x/y/z keys: y and z would hardly move them).
-inline std::uint64_t mixBits(std::uint64_t k) {
-  k ^= k >> 33;
-  k *= 0xff51afd7ed558ccdULL;
-  k ^= k >> 33;
-  k *= 0xc4ceb9fe1a85ec53ULL;
-  k ^= k >> 33;
-  return k;
-}
-
-/// Open-addressing hash table from block index to an owned block: linear probing,
-/// power-of-two capacity, backward-shift deletion. It replaces std::unordered_map because
-/// block lookups are on the integrator's and mesher's critical path and a node-based map
-/// costs a pointer chase (usually a cache miss) per lookup. Keys pack 21 bits per axis
-/// (+-2^20 blocks, over 400 km at 5 cm voxels).
+/// Block index -> owned block, in the one spatial table (spatial_key.hpp): lookups are on
+/// the integrator's and mesher's critical path, where a node-based map costs a pointer
+/// chase (usually a cache miss) each.
 template <typename BlockT>
 class FlatBlockTable {
  public:
-  static std::uint64_t pack(const BlockIndex& b) {
-    auto part = [](int v) { return static_cast<std::uint64_t>(static_cast<std::uint32_t>(v + (1 << 20)) & 0x1FFFFFu); };
-    return part(b.x()) | part(b.y()) << 21 | part(b.z()) << 42;
-  }
-  std::size_t size() const { return size_; }
+  static std::uint64_t pack(const BlockIndex& b) { return spatialKey(b); }
+  std::size_t size() const { return table_.size(); }
   BlockT* find(const BlockIndex& b) const {
-    if (slots_.empty()) return nullptr;
-    const std::uint64_t key = pack(b);
-    for (std::size_t i = hash(key) & mask_;; i = (i + 1) & mask_) {
-      const Slot& s = slots_[i];
-      if (!s.block) return nullptr;
-      if (s.key == key) return s.block.get();
-    }
+    const auto* slot = table_.find(pack(b));
+    return slot ? slot->get() : nullptr;
   }
   /// The block at b, created (value-initialised, index set) when absent.
   BlockT& findOrCreate(const BlockIndex& b) {
-    if (BlockT* existing = find(b)) return *existing;
-    if ((size_ + 1) * 4 > slots_.size() * 3) grow();
-    auto block = std::make_unique<BlockT>();
-    block->index = b;
-    BlockT& ref = *block;
-    insert(pack(b), std::move(block));
-    return ref;
+    return *table_.findOrInsert(pack(b), [&] {
+      auto block = std::make_unique<BlockT>();
+      block->index = b;
+      return block;
+    });
   }
   /// Takes a block made elsewhere (its index set, none at that index yet): blocks can be
   /// made, and their memory zeroed, in parallel, and only entered here one by one.
   BlockT& adopt(std::unique_ptr<BlockT> block) {
-    if ((size_ + 1) * 4 > slots_.size() * 3) grow();
-    BlockT& ref = *block;
-    const std::uint64_t key = pack(ref.index);  // before the move: argument order is unspecified
-    insert(key, std::move(block));
-    return ref;
+    const std::uint64_t key = pack(block->index);
+    return *table_.insertNew(key, std::move(block));
   }
-  void erase(const BlockIndex& b) {
-    if (slots_.empty()) return;
-    const std::uint64_t key = pack(b);
-    std::size_t i = hash(key) & mask_;
-    for (;; i = (i + 1) & mask_) {
-      if (!slots_[i].block) return;
-      if (slots_[i].key == key) break;
-    }
-    slots_[i].block.reset();
-    --size_;
-    // Backward shift: pull later members of the probe run into the hole.
-    for (std::size_t j = (i + 1) & mask_; slots_[j].block; j = (j + 1) & mask_) {
-      const std::size_t home = hash(slots_[j].key) & mask_;
-      const bool movable = i <= j ? (home <= i || home > j) : (home <= i && home > j);
-      if (movable) {
-        slots_[i] = std::move(slots_[j]);
-        i = j;
-      }
-    }
-  }
-  void clear() {
-    slots_.clear();
-    mask_ = 0;
-    size_ = 0;
-  }
+  void erase(const BlockIndex& b) { table_.erase(pack(b)); }
+  void clear() { table_.clear(); }
   template <typename Fn>
   void forEach(Fn&& fn) const {
-    for (const Slot& s : slots_)
-      if (s.block) fn(*s.block);
+    table_.forEach([&](std::uint64_t, const std::unique_ptr<BlockT>& block) { fn(*block); });
   }
 
  private:
-  struct Slot {
-    std::uint64_t key = 0;
-    std::unique_ptr<BlockT> block;
-  };
-  static std::size_t hash(std::uint64_t k) { return static_cast<std::size_t>(mixBits(k)); }
-  void insert(std::uint64_t key, std::unique_ptr<BlockT> block) {
-    std::size_t i = hash(key) & mask_;
-    while (slots_[i].block) i = (i + 1) & mask_;
-    slots_[i].key = key;
-    slots_[i].block = std::move(block);
-    ++size_;
-  }
-  void grow() {
-    std::vector<Slot> old = std::move(slots_);
-    slots_ = std::vector<Slot>(old.empty() ? 1024 : old.size() * 2);
-    mask_ = slots_.size() - 1;
-    size_ = 0;
-    for (Slot& s : old)
-      if (s.block) insert(s.key, std::move(s.block));
-  }
-  std::vector<Slot> slots_;
-  std::size_t mask_ = 0, size_ = 0;
+  FlatKeyTable<std::unique_ptr<BlockT>> table_{1024, 75};
 };
 
 template <typename VoxelT, int kEdge = 8>

@@ -1,4 +1,5 @@
 #include "semesh/eval/mesh_metrics.hpp"
+#include "semesh/spatial_key.hpp"
 #include "pcl_cloud.hpp"
 #include "semesh/eval/surface_distance.hpp"
 
@@ -96,8 +97,8 @@ std::vector<SamplePoint> loadGroundTruth(const std::string& path, std::size_t n_
 namespace {
 
 std::uint64_t voxelKey(const Eigen::Vector3f& p, double voxel) {
-  auto c = [&](float v) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / voxel)) + (1 << 20)) & 0x1FFFFF; };
-  return c(p.x()) | c(p.y()) << 21 | c(p.z()) << 42;
+  auto c = [&](float v) { return static_cast<std::int64_t>(std::floor(v / voxel)); };
+  return spatialKey(c(p.x()), c(p.y()), c(p.z()));
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 #include "semesh/eval/surface_distance.hpp"
 
+#include "semesh/spatial_key.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -80,8 +82,7 @@ TriangleSurface::TriangleSurface(const SemanticMesh& mesh, double cell)
           cell) {}
 
 TriangleSurface::Key TriangleSurface::keyOf(const Eigen::Vector3i& c) const {
-  auto part = [](int v) { return static_cast<Key>(static_cast<std::int64_t>(v) + (1 << 20)) & 0x1FFFFF; };
-  return part(c.x()) | part(c.y()) << 21 | part(c.z()) << 42;
+  return spatialKey(c);
 }
 
 Eigen::Vector3i TriangleSurface::cellOf(const Eigen::Vector3f& p) const {

@@ -118,7 +118,7 @@ inline void fuseBand(BlockNeighbourhood& nb, const WalkedBand& band, double w, d
 /// Casts bands kAhead walks ahead of their fusion: push() walks a band (prefetching its
 /// voxels) and fuses the one walked kAhead pushes before; drain() fuses the rest. The
 /// fusions keep the push order, so the result is that of casting one band at a time.
-/// Four ahead took 7-10 % off a one-thread cast; eight was slower (docs/benchmarks.md).
+/// Walking ahead lets the walks' prefetches overlap with the fusions' waits for memory.
 template <int kAhead>
 class BandRing {
  public:

@@ -16,8 +16,8 @@ inline double lognormalIncrement(double r, double r0, double mu, double sigma) {
   return std::exp(-0.5 * z * z) / (x * sigma * std::sqrt(2.0 * M_PI));
 }
 
-/// eq. 2's increment, tabulated: one label vote per hit voxel and scan made the log and
-/// exp of lognormalIncrement half of the label fusion's time. Linear interpolation at
+/// eq. 2's increment, tabulated: there is one label vote per hit voxel and scan, and a log
+/// and an exp for each would dominate the label fusion. Linear interpolation at
 /// 4 mm over the first 64 m (64 KiB; error below a tenth of the histogram's fixed-point
 /// unit, tested); ranges beyond the table are computed exactly.
 class ConfidenceTable {

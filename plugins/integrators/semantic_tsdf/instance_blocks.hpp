@@ -1,7 +1,7 @@
 #pragma once
 // Which blocks hold voxels of each map instance: merging two instances then rewrites only
-// those blocks, not the whole map (a whole-map rewrite per merge was most of the
-// integration time on halls with many merges, docs/benchmarks.md).
+// those blocks, not the whole map (on halls with many merges, whole-map rewrites would
+// outweigh the integration).
 #include <algorithm>
 #include <cstdint>
 #include <set>
@@ -17,7 +17,7 @@ class InstanceBlockIndex {
  public:
   /// Block b holds voxels of instance id (noting it again changes nothing).
   void note(std::uint16_t id, const BlockIndex& b) {
-    const std::uint64_t key = static_cast<std::uint64_t>(id) << 48 | (FlatBlockTable<SemanticMap::Block>::pack(b) & ((1ull << 48) - 1));
+    const std::uint64_t key = static_cast<std::uint64_t>(id) << 48 | (spatialKey(b) & ((1ull << 48) - 1));
     if (seen_.insert(key).second) blocks_[id].push_back(b);
   }
   /// Every instance with a voxel in the block; returns the largest id (0: none).

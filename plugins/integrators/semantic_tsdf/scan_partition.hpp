@@ -68,8 +68,8 @@ class ScanPartition {
   /// in parallel, the same result for any thread count). Planning later sorts each group
   /// by hit voxel, stably. Runs in the calling thread's task arena.
   /// `hit_voxels`: each point's hit voxel, BlockBucketing::kNoVoxel for points left out
-  /// (a compact copy written by the prepare phase: reading the voxel out of the 88-byte
-  /// prepared points missed the cache once a point).
+  /// (a compact copy written by the prepare phase, so that the grouping does not stream
+  /// the 88-byte prepared points through the cache).
   void build(const std::vector<VoxelIndex>& hit_voxels) {
     bucketing_.build(
         hit_voxels.size(), [&](std::size_t i) { return hit_voxels[i]; },

@@ -40,9 +40,6 @@ using namespace semesh::tsdf;
 
 enum class Strategy { Simple, Merged, Fast };
 
-struct BlockHash {
-  std::size_t operator()(const BlockIndex& b) const noexcept { return BlockIndexHash{}(b); }
-};
 
 class SemanticTsdf : public Integrator {
  public:
@@ -182,8 +179,8 @@ class SemanticTsdf : public Integrator {
     const Eigen::Matrix3d R = T_W_L.linear();
     const Eigen::Vector3d t = T_W_L.translation();
     const double inv = 1.0 / voxel_;
-    // The skips are counted in the same pass: a second, serial pass over the prepared
-    // points (100 bytes each) cost a quarter of a millisecond on a 64-beam scan.
+    // The skips are counted in the same pass, sparing a second, serial pass over the
+    // 100-byte prepared points.
     std::atomic<std::int64_t> skipped{0}, unknown{0}, bad_scores{0};
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pts.size(), 2048), [&](const auto& range) {
       std::int64_t skipped_here = 0, unknown_here = 0, bad_scores_here = 0;
@@ -582,7 +579,7 @@ class SemanticTsdf : public Integrator {
   ScanPartition partition_;
   bool keep_grouped_ = false;   ///< a later stage takes the scan's grouped points
   GroupedScanPoints grouped_;   ///< in partition_.order's order
-  std::unordered_map<BlockIndex, NewBlock, BlockHash> new_blocks_;
+  std::unordered_map<BlockIndex, NewBlock, BlockIndexHash> new_blocks_;
   std::vector<NewBlock*> made_;
   std::unordered_map<std::uint64_t, std::uint32_t> segment_ids_;
   std::vector<SegmentObservation> segments_;

@@ -27,9 +27,6 @@ namespace {
 using namespace semesh;
 using namespace semesh::mc;
 
-struct BlockHash {
-  std::size_t operator()(const BlockIndex& b) const noexcept { return BlockIndexHash{}(b); }
-};
 
 bool blockLess(const BlockIndex& a, const BlockIndex& b) { return std::tie(a.z(), a.y(), a.x()) < std::tie(b.z(), b.y(), b.x()); }
 
@@ -219,7 +216,7 @@ class MarchingCubes : public Mesher {
   const SemanticMap* map_ = nullptr;
   int update_every_ = 1, scans_since_update_ = 0;
   BlockIndexSet stale_;
-  std::unordered_map<BlockIndex, std::unique_ptr<Snapshot>, BlockHash> snapshots_;
+  std::unordered_map<BlockIndex, std::unique_ptr<Snapshot>, BlockIndexHash> snapshots_;
   float tolerance_ = 0;
   int score_tolerance_ = 0;
   const ColourTable colours_;
@@ -227,7 +224,7 @@ class MarchingCubes : public Mesher {
   std::size_t min_component_ = 0;
   double decimate_ = 1.0, decimate_error_ = 0.01;
   std::unique_ptr<tbb::task_arena> arena_;
-  std::unordered_map<BlockIndex, BlockMesh, BlockHash> meshes_;
+  std::unordered_map<BlockIndex, BlockMesh, BlockIndexHash> meshes_;
   std::vector<BlockIndex> last_remeshed_;
   mutable SemanticMesh mesh_;
   mutable bool dirty_ = false;

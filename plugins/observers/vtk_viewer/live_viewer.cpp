@@ -35,6 +35,7 @@
 #include "semesh/viewer/display.hpp"
 #include "semesh/viewer/panel_window.hpp"
 #include "semesh/errors.hpp"
+#include "semesh/spatial_key.hpp"
 #include "semesh/viewer/vtk_scene.hpp"
 
 namespace semesh::live {
@@ -47,8 +48,8 @@ const std::vector<std::string>& liveModes() {
 }
 
 std::uint64_t chunkKey(const BlockIndex& b, int edge) {
-  auto div = [edge](int v) { return static_cast<std::uint64_t>(static_cast<std::uint32_t>((v >= 0 ? v : v - edge + 1) / edge) & 0x1FFFFF); };
-  return div(b.x()) | div(b.y()) << 21 | div(b.z()) << 42;
+  auto div = [edge](int v) { return (v >= 0 ? v : v - edge + 1) / edge; };  // rounds down
+  return spatialKey(div(b.x()), div(b.y()), div(b.z()));
 }
 
 /// The camera frame with its mask's classes blended in, 320 pixels wide, as VTK image data
@@ -286,8 +287,8 @@ struct LiveViewer::Scene {
     if (!typed.empty()) window->Render();
     // Updates wait in the mailbox (merged) until the next frame is due: frames are spaced
     // by 1 / max_fps, and by cost * (1 / render_share - 1) after a frame that took `cost`
-    // (with software OpenGL a frame of a large map takes a third of a second; on a GPU a
-    // few milliseconds), so drawing takes at most that share of the time. A screenshot
+    // (software OpenGL draws a large map slowly, a GPU quickly), so drawing takes at most
+    // that share of the time. A screenshot
     // takes everything posted before it was asked for.
     const auto now = std::chrono::steady_clock::now();
     LiveUpdate u;
@@ -402,8 +403,8 @@ void LiveViewer::run() {
   // renderer's time slice.
   // VTK's own threading (vtkSMPTools) runs on TBB in Debian's build; worker threads TBB
   // started from this thread would inherit its idle priority and then serve the
-  // pipeline's parallel loops too (measured: the whole run fell to one core). VTK work
-  // on this thread therefore stays sequential.
+  // pipeline's parallel loops too, leaving the run on one core. VTK work on this thread
+  // therefore stays sequential.
   vtkSMPTools::SetBackend("Sequential");
   sched_param idle{};
   if (sched_setscheduler(0, SCHED_IDLE, &idle) != 0) setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 19);

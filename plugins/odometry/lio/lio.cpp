@@ -10,6 +10,7 @@
 #include "local_map.hpp"
 #include "semesh/util/deskew.hpp"
 #include "semesh/plugin.hpp"
+#include "semesh/spatial_key.hpp"
 #include "semesh/util/trajectory.hpp"
 #include "so3.hpp"
 
@@ -212,9 +213,8 @@ class LioOdometry : public Odometry {
     std::vector<Eigen::Vector3d> out;
     const double inv = 1.0 / scan_voxel_;
     for (const auto& q : cloud.points) {
-      const auto key = (static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(q.x * inv)) & 0x1FFFFF) << 42) |
-                       (static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(q.y * inv)) & 0x1FFFFF) << 21) |
-                       (static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(q.z * inv)) & 0x1FFFFF));
+      const auto cell = [inv](float v) { return static_cast<std::int64_t>(std::floor(v * inv)); };
+      const std::uint64_t key = spatialKey(cell(q.x), cell(q.y), cell(q.z));
       if (seen.insert(key).second) out.push_back(T_I_L_ * q.getVector3fMap().cast<double>());
     }
     return out;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "evidence.hpp"
+#include "semesh/spatial_key.hpp"
 
 namespace semesh::unc {
 
@@ -65,12 +66,7 @@ struct BlockStats {
   }
 };
 
-inline std::uint64_t packBlockIndex(const BlockIndex& b) {
-  auto part = [](int c) { return static_cast<std::uint64_t>(static_cast<std::uint32_t>(c + (1 << 20)) & 0x1FFFFFu); };
-  return part(b.x()) | part(b.y()) << 21 | part(b.z()) << 42;
-}
-
-/// Block index -> statistics, open addressing with the entries inline: the table is a
+/// Block index -> statistics, entries inline in the flat spatial table: the table is a
 /// few hundred KB and stays in cache, where a node-based map missed on every lookup.
 class BlockStatsTable {
  public:
@@ -81,51 +77,23 @@ class BlockStatsTable {
   };
   /// The block's entry, with empty statistics created when absent. Valid until the next at().
   Entry& at(const BlockIndex& b) {
-    if ((size_ + 1) * 2 > slots_.size()) grow();
-    const std::uint64_t k = packBlockIndex(b);
-    std::size_t i = static_cast<std::size_t>(mixBits(k)) & mask_;
-    while (slots_[i].entry.stats && slots_[i].key != k) i = (i + 1) & mask_;
-    if (!slots_[i].entry.stats) {
+    return table_.findOrInsert(spatialKey(b), [&] {
       owned_.push_back(std::make_unique<BlockStats>());
-      slots_[i] = Slot{k, Entry{owned_.back().get(), false}};
-      ++size_;
-    }
-    return slots_[i].entry;
+      return Entry{owned_.back().get(), false, false};
+    });
   }
   /// The block's entry, or nullptr (safe from several threads while nothing is added).
-  Entry* find(const BlockIndex& b) {
-    if (slots_.empty()) return nullptr;
-    const std::uint64_t k = packBlockIndex(b);
-    for (std::size_t i = static_cast<std::size_t>(mixBits(k)) & mask_; slots_[i].entry.stats; i = (i + 1) & mask_)
-      if (slots_[i].key == k) return &slots_[i].entry;
-    return nullptr;
-  }
-  std::size_t size() const { return size_; }
+  Entry* find(const BlockIndex& b) { return table_.find(spatialKey(b)); }
+  std::size_t size() const { return table_.size(); }
   std::size_t bytes() const {
-    std::size_t total = slots_.size() * sizeof(Slot);
-    for (const auto& b : owned_) total += b->bytes();
+    std::size_t total = table_.bytes();
+    for (const auto& s : owned_) total += s->bytes();
     return total;
   }
 
  private:
-  struct Slot {
-    std::uint64_t key = 0;
-    Entry entry;
-  };
-  void grow() {
-    std::vector<Slot> old = std::move(slots_);
-    slots_.assign(old.empty() ? 8192 : old.size() * 2, Slot{});
-    mask_ = slots_.size() - 1;
-    for (const Slot& s : old)
-      if (s.entry.stats) {
-        std::size_t i = static_cast<std::size_t>(mixBits(s.key)) & mask_;
-        while (slots_[i].entry.stats) i = (i + 1) & mask_;
-        slots_[i] = s;
-      }
-  }
-  std::vector<Slot> slots_;
+  FlatKeyTable<Entry> table_{8192, 50};
   std::vector<std::unique_ptr<BlockStats>> owned_;
-  std::size_t mask_ = 0, size_ = 0;
 };
 
 }  // namespace semesh::unc

@@ -111,7 +111,7 @@ struct NeighbourhoodSums {
 /// smallest p is increasing and concave (p'' = 6 l - 2 tr < 0 there), so every step lands
 /// between the last iterate and the root: the iteration rises monotonically to lambda_min
 /// without overshooting. A flat patch (lambda_min << the others, the common case) takes
-/// two or three steps; the trigonometric closed form cost an acos and a cos, 2.8x as long.
+/// two or three steps, cheaper than the trigonometric closed form's acos and cos.
 inline double curvatureRatio(double n, const Eigen::Vector3d& sum, const Eigen::Matrix3d& outer) {
   if (n < 3) return 0.0;
   const double inv_n = 1.0 / n;  // one division, not nine

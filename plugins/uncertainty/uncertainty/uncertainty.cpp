@@ -206,9 +206,8 @@ class UncertaintyStage : public Uncertainty {
   void foldWaitingPoints(const SemanticMap& map) {
     if (!world_W_.empty()) groupWorldPoints(map);
     // Runs bucketed by block (a counting sort, stable: each block's runs stay in scan
-    // order). BlockBucketing could do it with a voxel of each run's block as the key, but
-    // its parallel chunks cost more than this serial pass over a few thousand runs a scan
-    // (fold 0.44-0.46 against 0.40-0.41 ms per scan).
+    // order). Not BlockBucketing: for a few thousand runs a scan its parallel chunks cost
+    // more than one serial pass.
     run_table_.clear();
     bucket_stats_.clear();
     bucket_first_.assign(1, 0);
@@ -372,8 +371,8 @@ class UncertaintyStage : public Uncertainty {
   /// Whether a voxel's scores reach an output: the four-way breakdown counts surface
   /// voxels (|phi| <= voxel / 2), and a mesh vertex takes its scores from the nearer end
   /// of the voxel edge the zero level crosses (marching_cubes: inside is phi < 0). Other
-  /// hit voxels (38 % on the bench hall: behind or in front of the crossing, along grazing
-  /// rays) are not scored until they are; their EMA steps wait (scans_hit).
+  /// hit voxels (behind or in front of the crossing, along grazing rays) are not scored
+  /// until they are; their EMA steps wait (scans_hit).
   static bool carriesScores(float phi, const std::array<float, 6>& neighbour_phi, float half_voxel) {
     if (std::abs(phi) <= half_voxel) return true;
     for (float u : neighbour_phi)

@@ -12,9 +12,9 @@
 
 namespace semesh {
 
-/// Which bucket each block seen in the current scan has: an open-addressing table that
-/// is emptied in O(1) between scans (slots carry the scan's generation), because a
-/// node-based map cost more than the bucketing saved.
+/// Which bucket each block seen in the current scan has. Not a FlatKeyTable: it is emptied
+/// once per scan and chunk, in O(1) (slots carry the scan's generation), where clearing a
+/// slot array each time would cost more than the lookups.
 class ScanBlockBuckets {
  public:
   /// Forgets every entry.
@@ -48,7 +48,7 @@ class ScanBlockBuckets {
     std::uint64_t key = 0;
     std::uint32_t bucket = 0, generation = 0;
   };
-  static std::uint64_t key(const BlockIndex& b) { return FlatBlockTable<SemanticMap::Block>::pack(b); }
+  static std::uint64_t key(const BlockIndex& b) { return spatialKey(b); }
   void grow() {
     std::vector<Slot> old = std::move(slots_);
     slots_.assign(old.empty() ? 4096 : old.size() * 2, Slot{});
@@ -76,8 +76,8 @@ class ScanBlockBuckets {
 /// rather than indices because reading the points through indices in group order missed
 /// the cache on nearly every point (a group's points are spread over all the scans).
 /// Runs in the calling thread's task arena. Used by the integrator (hit blocks) and the
-/// uncertainty stage (point statistics); a serial pass over every point was a third of
-/// the latter's fold and all of the former's partition phase.
+/// uncertainty stage (point statistics), where a serial pass over every point would be
+/// the longest part of the work.
 class BlockBucketing {
  public:
   static constexpr std::size_t kChunk = 8192;
@@ -114,7 +114,7 @@ class BlockBucketing {
             continue;
           }
           const BlockIndex b = SemanticMap::blockOf(v);
-          const std::uint64_t key = FlatBlockTable<SemanticMap::Block>::pack(b);
+          const std::uint64_t key = spatialKey(b);
           int r = 0;
           while (r < recent_count && recent_key[r] != key) ++r;
           std::uint32_t local;
