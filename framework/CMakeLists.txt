@@ -4,6 +4,7 @@ add_library(semesh SHARED
   src/class_table.cpp
   src/host/config.cpp
   src/util/deskew.cpp
+  src/util/grouped_points.cpp
   src/errors.cpp
   src/host/event_reader.cpp
   src/log.cpp
@@ -19,6 +20,7 @@ add_library(semesh SHARED
   src/host/progress.cpp
   src/report.cpp
   src/host/scan_processor.cpp
+  src/host/uncertainty_feed.cpp
   src/stages.cpp
   src/util/stamped_files.cpp
   src/util/text_match.cpp

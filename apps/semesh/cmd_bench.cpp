@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "semesh/host/uncertainty_feed.hpp"
 #include "semesh/bench/bench_support.hpp"
 #include "commands.hpp"
 #include "semesh/mesh.hpp"

@@ -22,18 +22,6 @@ bool Mesher::blockMesh(const BlockIndex&, SemanticMesh& out) const {
   return false;
 }
 
-UncertaintyFeed::UncertaintyFeed(Integrator* integrator, Uncertainty* uncertainty)
-    : integrator_(integrator), uncertainty_(uncertainty) {
-  grouped_ = integrator_ && uncertainty_ && uncertainty_->takesGroupedPoints() && integrator_->keepGroupedPoints();
-}
-
-void UncertaintyFeed::operator()(const LabelledCloud& points_L, const Eigen::Isometry3d& T_W_L) const {
-  if (!uncertainty_) return;
-  const GroupedScanPoints* grouped = grouped_ ? integrator_->groupedPoints() : nullptr;
-  if (grouped) uncertainty_->observeGrouped(*grouped);
-  else uncertainty_->observe(points_L, T_W_L);
-}
-
 Exporter::~Exporter() = default;
 Observer::~Observer() = default;
 

@@ -9,6 +9,8 @@
   plugins/<stage>/<name>/          the contract and util (never the host), libraries; the
                                    folder's name is the plugin's name in YAML
   tests/                           reach a plugin's internals only through its *_testing.hpp
+  docs/ (but docs/notebook/), READMEs and code comments say what is, not what was tried:
+                                   no session numbers, dates or "not kept" trials
 
 Usage: check_layout.py SOURCE_DIR. Prints every breach and exits 1 if there is one.
 """
@@ -24,6 +26,39 @@ STAGE_FOLDER = {
     'Exporter': 'exporters', 'Observer': 'observers',
 }
 SOURCE_ENDINGS = ('.cpp', '.hpp', '.h')
+# Dated-trial prose belongs in docs/notebook/ (or the commit history), not in the docs a
+# user reads or in the code.
+HISTORY = re.compile(r'\bsession[- ]\d|\b20\d\d-\d\d-\d\d\b|\bnot kept\b|\btried and (dropped|not kept)\b', re.I)
+COMMENT = re.compile(r'(//|^\s*#(?!\s*(include|define|if|endif|else|pragma|undef)))(.*)$')
+
+
+def history_breaches(root):
+    out = []
+    docs = []
+    for d, _, files in os.walk(root):
+        rel_d = os.path.relpath(d, root)
+        if rel_d.startswith(('.git', 'build', 'docs' + os.sep + 'notebook', 'tests')) or rel_d == 'docs/notebook':
+            continue
+        for f in files:
+            if f.endswith('.md'):
+                docs.append(os.path.join(d, f))
+    for p in docs:
+        with open(p, encoding='utf-8') as fh:
+            for n, line in enumerate(fh, 1):
+                if HISTORY.search(line):
+                    out.append(f'{os.path.relpath(p, root)}:{n}: dated-trial prose belongs in docs/notebook/: {line.strip()[:80]}')
+    for top in ('framework', 'libs', 'plugins', 'apps', 'bench', 'fuzz'):
+        for d, _, files in os.walk(os.path.join(root, top)):
+            for f in files:
+                if not f.endswith(SOURCE_ENDINGS + ('.sh', '.py', '.txt')):
+                    continue
+                p = os.path.join(d, f)
+                with open(p, encoding='utf-8') as fh:
+                    for n, line in enumerate(fh, 1):
+                        m = COMMENT.search(line)
+                        if m and HISTORY.search(m.group(3)):
+                            out.append(f'{os.path.relpath(p, root)}:{n}: a comment with dated-trial prose (say what and why; timings go to docs/)')
+    return out
 
 
 def sources(root, top):
@@ -96,6 +131,8 @@ def main(root):
                         if os.path.isfile(os.path.join(root, 'libs', lib, 'include', 'semesh', lib, name)) and \
                                 not os.path.isfile(os.path.join(os.path.dirname(p), name)):
                             breaches.append(f'{rel(p)}: includes the {lib} library\'s "{name}" by bare name (semesh/{lib}/{name})')
+
+    breaches += history_breaches(root)
 
     for b in breaches:
         print('layout: ' + b)

@@ -134,20 +134,6 @@ class SEMESH_API LabelTransfer : public Stage {
   virtual void transfer(const TransferInput& in, LabelledCloud& out) = 0;
 };
 
-/// One scan's integrated points grouped by the map block their hit falls in and, within a
-/// block, by voxel (each voxel's points in scan order). An integrator groups its points
-/// this way anyway; handing the groups on spares the uncertainty stage grouping the same
-/// points again, which was two thirds of the time it spent folding them.
-struct GroupedScanPoints {
-  struct Point {
-    Eigen::Vector3f offset = Eigen::Vector3f::Zero();  ///< from the centre of its voxel [m], world axes
-    std::uint16_t local = 0;                           ///< its voxel's linear index in the block
-  };
-  std::vector<BlockIndex> blocks;     ///< group -> block
-  std::vector<std::uint32_t> starts;  ///< group g is points[starts[g], starts[g + 1])
-  std::vector<Point> points;
-};
-
 class SEMESH_API Integrator : public Stage {
  public:
   ~Integrator() override;
@@ -157,11 +143,6 @@ class SEMESH_API Integrator : public Stage {
   /// The map was read from a file (`--load-map`) before the first scan: rebuild whatever
   /// the integrator keeps beside it (e.g. which instance ids are taken).
   virtual void mapLoaded(const SemanticMap& /*map*/) {}
-  /// Asks the integrator to keep each scan's points grouped (groupedPoints()) for a later
-  /// stage. False: it cannot, and groupedPoints() stays null.
-  virtual bool keepGroupedPoints() { return false; }
-  /// The last integrated scan's points, grouped; null unless keepGroupedPoints() said yes.
-  virtual const GroupedScanPoints* groupedPoints() const { return nullptr; }
 };
 
 class SEMESH_API Uncertainty : public Stage {
@@ -170,12 +151,6 @@ class SEMESH_API Uncertainty : public Stage {
   /// The scan just integrated (points in frame L, T_W_L its pose), for evidence that
   /// needs the points themselves (e.g. their local covariance); called before update().
   virtual void observe(const LabelledCloud& /*points_L*/, const Eigen::Isometry3d& /*T_W_L*/) {}
-  /// True when observeGrouped() can stand in for observe(), given an integrator that keeps
-  /// its grouped points (UncertaintyFeed connects them).
-  virtual bool takesGroupedPoints() const { return false; }
-  /// The scan just integrated, as the integrator grouped its points; called instead of
-  /// observe() when both sides support it.
-  virtual void observeGrouped(const GroupedScanPoints& /*points*/) {}
   /// Updates the scores it is due to update (this scan's integration changed `changed`)
   /// and adds every block whose scores it changed to `changed`, which the mesher gets
   /// next: a score changed in a block the mesher is not told about stays out of the mesh
@@ -184,22 +159,6 @@ class SEMESH_API Uncertainty : public Stage {
   /// After the last scan, before the stages finish: scores what still waits and adds
   /// those blocks to `changed` (the pipeline hands them to the mesher before it finishes).
   virtual void flush(SemanticMap& /*map*/, BlockIndexSet& /*changed*/) {}
-};
-
-/// Hands an uncertainty stage the scan the integrator just fused: as the integrator's
-/// grouped points when `grouped` (from connectGroupedPoints()), else as the points.
-class SEMESH_API UncertaintyFeed {
- public:
-  /// Connects the two when the uncertainty takes grouped points and the integrator keeps
-  /// them; call before the first scan. Either may be null (nothing to feed).
-  UncertaintyFeed(Integrator* integrator, Uncertainty* uncertainty);
-  void operator()(const LabelledCloud& points_L, const Eigen::Isometry3d& T_W_L) const;
-  bool grouped() const { return grouped_; }
-
- private:
-  Integrator* integrator_;
-  Uncertainty* uncertainty_;
-  bool grouped_ = false;
 };
 
 /// A mesh vertex on a voxel edge the zero level crosses takes its voxel data (label,

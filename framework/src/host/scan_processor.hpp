@@ -5,6 +5,7 @@
 #include <memory>
 #include <vector>
 
+#include "semesh/host/uncertainty_feed.hpp"
 #include "semesh/host/map_io.hpp"
 #include "semesh/host/pipeline.hpp"
 

@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 
 #include "band_caster.hpp"
+#include "semesh/util/grouped_points.hpp"
 #include "semesh/util/block_bucketing.hpp"
 #include "semesh/stages.hpp"
 

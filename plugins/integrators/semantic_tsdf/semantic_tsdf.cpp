@@ -31,6 +31,7 @@
 #include "phase_clock.hpp"
 #include "scan_partition.hpp"
 #include "space_carver.hpp"
+#include "semesh/util/grouped_points.hpp"
 #include "semesh/plugin.hpp"
 
 namespace {
@@ -41,7 +42,7 @@ using namespace semesh::tsdf;
 enum class Strategy { Simple, Merged, Fast };
 
 
-class SemanticTsdf : public Integrator {
+class SemanticTsdf : public Integrator, public GroupedPointsSource {
  public:
   explicit SemanticTsdf(const StageInit& init) : classes_(init.classes) {
     const ParamSet& p = init.params;

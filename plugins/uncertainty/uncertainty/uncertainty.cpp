@@ -24,6 +24,7 @@
 #include "block_stats.hpp"
 #include "gradient_memo.hpp"
 #include "parameters.hpp"
+#include "semesh/util/grouped_points.hpp"
 #include "semesh/util/block_bucketing.hpp"
 #include "semesh/errors.hpp"
 #include "semesh/log.hpp"
@@ -52,7 +53,7 @@ const std::vector<StencilOffset> kStencil = [] {
   return out;
 }();
 
-class UncertaintyStage : public Uncertainty {
+class UncertaintyStage : public Uncertainty, public GroupedPointsSink {
  public:
   explicit UncertaintyStage(const StageInit& init) {
     const ParamSet& p = init.params;

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "semantic_tsdf_testing.hpp"
+#include "semesh/util/grouped_points.hpp"
 #include "stage_factory.hpp"
 
 using namespace semesh;
@@ -346,8 +347,10 @@ TEST(SemanticTsdf, HandsOnItsPointsGroupedByBlockAndVoxel) {
     SCOPED_TRACE(strategy);
     auto tsdf = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf",
                                             std::string("{voxel_size: 0.1, strategy: ") + strategy + "}");
-    EXPECT_EQ(tsdf->groupedPoints(), nullptr);  // not kept unless asked for
-    ASSERT_TRUE(tsdf->keepGroupedPoints());
+    auto* source = dynamic_cast<GroupedPointsSource*>(tsdf.get());
+    ASSERT_NE(source, nullptr);
+    EXPECT_EQ(source->groupedPoints(), nullptr);  // not kept unless asked for
+    ASSERT_TRUE(source->keepGroupedPoints());
     RunReport report;
     tsdf->start(report);
     LabelledCloud pts = patchAtX3(3);
@@ -371,7 +374,7 @@ TEST(SemanticTsdf, HandsOnItsPointsGroupedByBlockAndVoxel) {
     SemanticMap map(0.1);
     BlockIndexSet changed;
     tsdf->integrate(pts, T_W_L, map, changed);
-    const GroupedScanPoints* g = tsdf->groupedPoints();
+    const GroupedScanPoints* g = source->groupedPoints();
     ASSERT_NE(g, nullptr);
     ASSERT_EQ(g->points.size(), valid);
     ASSERT_EQ(g->starts.size(), g->blocks.size() + 1);

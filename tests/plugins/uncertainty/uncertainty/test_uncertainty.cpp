@@ -7,6 +7,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
+#include "semesh/host/uncertainty_feed.hpp"
 #include "uncertainty_testing.hpp"
 #include "stage_factory.hpp"
 
@@ -371,9 +372,11 @@ TEST(UncertaintyStage, PointsGroupedByTheIntegratorGiveTheScoresOfPointsGroupedH
 TEST(UncertaintyStage, RefusesGroupedPointsThatDoNotHoldTogether) {
   // What another integrator plugin hands on is checked before it is read: a clear error,
   // not an out-of-bounds read.
-  auto stage = test::makeStage<Uncertainty>(StageKind::Uncertainty, "uncertainty", "{update_every: 1}");
+  auto uncertainty = test::makeStage<Uncertainty>(StageKind::Uncertainty, "uncertainty", "{update_every: 1}");
   RunReport report;
-  stage->start(report);
+  uncertainty->start(report);
+  auto* stage = dynamic_cast<GroupedPointsSink*>(uncertainty.get());
+  ASSERT_NE(stage, nullptr);
   GroupedScanPoints good;
   good.blocks = {BlockIndex(0, 0, 0), BlockIndex(1, 0, 0)};
   good.starts = {0, 2, 3};
