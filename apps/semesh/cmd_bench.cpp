@@ -350,7 +350,7 @@ void addBenchCommands(CLI::App& app, Action& action) {
   integrate->add_option("--columns", i->columns, "columns per revolution")->check(wholeIn(16, 8192))->capture_default_str();
   integrate->add_option("--voxel", i->voxels, "voxel sizes in metres")->check(finiteListIn(0.01, 10))->capture_default_str();
   integrate->add_option("--strategies", i->strategies, "integration strategies")
-      ->check(listOf({"simple", "merged", "fast"}))->capture_default_str();
+      ->check(listOf({"simple", "merged", "fast", "reference"}))->capture_default_str();
   integrate->add_option("--semantics", i->semantics, "label-aware fusion on, off or both")->check(listOf({"on", "off"}))->capture_default_str();
   integrate->add_option("--scans", i->scans, "scans per configuration")->check(wholeIn(1, 100000))->capture_default_str();
   integrate->add_option("--threads", i->threads, "integrator threads, 0 = all cores")->check(wholeIn(0, 1024))->capture_default_str();

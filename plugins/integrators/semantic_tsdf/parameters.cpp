@@ -29,8 +29,9 @@ std::vector<ParamSpec> parameterSchema() {
           ParamSpec::boolean("use_scores", true, "scale label increments by the mask scores"),
           ParamSpec::text("strategy", "simple",
                           "simple: every point casts its band; merged: one band per voxel of points, from their mean (Voxblox); "
-                          "fast: at most fast_rays_per_voxel bands per hit voxel, the rest skipped")
-              .oneOf({"simple", "merged", "fast"}),
+                          "fast: at most fast_rays_per_voxel bands per hit voxel, the rest skipped; reference: simple's "
+                          "equations written plainly, serial, without instances or carving (reference_integration.hpp)")
+              .oneOf({"simple", "merged", "fast", "reference"}),
           ParamSpec::integer("fast_rays_per_voxel", 1, "fast: bands cast per hit voxel and scan").range(1, 1000),
           ParamSpec::boolean("space_carving", false, "fuse the free space from the sensor up to each band into existing blocks"),
           ParamSpec::boolean("instances", true, "greedy assignment of mask segments to map instances"),

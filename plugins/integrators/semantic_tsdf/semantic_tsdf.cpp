@@ -29,6 +29,7 @@
 #include "label_histogram.hpp"
 #include "parameters.hpp"
 #include "phase_clock.hpp"
+#include "reference_integration.hpp"
 #include "scan_partition.hpp"
 #include "space_carver.hpp"
 #include "semesh/util/grouped_points.hpp"
@@ -39,7 +40,7 @@ namespace {
 using namespace semesh;
 using namespace semesh::tsdf;
 
-enum class Strategy { Simple, Merged, Fast };
+enum class Strategy { Simple, Merged, Fast, Reference };
 
 
 class SemanticTsdf : public Integrator, public GroupedPointsSource {
@@ -73,7 +74,10 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     confidence_ = ConfidenceTable(p.getDouble("confidence_r0"), p.getDouble("confidence_mu"), p.getDouble("confidence_sigma"));
     use_scores_ = p.getBool("use_scores");
     const std::string strategy = p.getString("strategy");
-    strategy_ = strategy == "merged" ? Strategy::Merged : (strategy == "fast" ? Strategy::Fast : Strategy::Simple);
+    strategy_ = strategy == "merged" ? Strategy::Merged
+              : strategy == "fast"     ? Strategy::Fast
+              : strategy == "reference" ? Strategy::Reference
+                                        : Strategy::Simple;
     fast_rays_ = static_cast<int>(p.getInt("fast_rays_per_voxel"));
     carving_ = p.getBool("space_carving");
     InstanceParams ip;
@@ -96,6 +100,8 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
       f_label_[c.id] = static_cast<float>(c.truncation_multiplier);
       known_[c.id] = 1;
     }
+    settings_ = TsdfSettings{voxel_, mu0_, mu_min_, mu_max_, min_range_, max_range_, semantics_, dynamic_, use_scores_, weighting_,
+                             rules_, rules_without_drop_off_, edges_, mults_, confidence_, f_label_, drop_off_by_label_};
   }
 
 
@@ -111,12 +117,19 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     if (std::abs(map.voxelSize() - voxel_) > 1e-9 * voxel_)
       throw Error("semantic_tsdf was set up for " + std::to_string(voxel_) + " m voxels and handed a map of " +
                   std::to_string(map.voxelSize()) + " m ones");
+    if (strategy_ == Strategy::Reference) {
+      PhaseClock clock(report_);
+      ReferenceIntegration(settings_).integrate(pts, T_W_L, map, changed, report_);
+      clock.lap("integrator.reference");
+      return;
+    }
     arena_->execute([&] { integrateScan(pts, T_W_L, map, changed); });
   }
 
   /// The points are grouped by hit block and sorted by hit voxel for planning anyway:
   /// copying them out as offsets costs a 16-byte write per point in the plan phase.
   bool keepGroupedPoints() override {
+    if (strategy_ == Strategy::Reference) return false;  // it does not group its points
     keep_grouped_ = true;
     return true;
   }
@@ -566,6 +579,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
   std::size_t budget_blocks_ = 0;
   std::unique_ptr<tbb::task_arena> arena_;
   InstanceTracker tracker_;
+  TsdfSettings settings_;  ///< the same settings, for strategy: reference
 
   // Per-scan scratch, kept to reuse its memory.
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
