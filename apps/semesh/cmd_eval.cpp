@@ -85,6 +85,7 @@ void addEvalCommands(CLI::App& app, Action& action) {
 
   addEvalMeshCommand(*eval, action);
   addEvalUncertaintyCommand(*eval, action);
+  addEvalPanopticCommand(*eval, action);
 }
 
 }  // namespace semesh::cli

@@ -13,6 +13,7 @@
 #include "eval_pictures.hpp"
 #include "semesh/eval/mesh_metrics.hpp"
 #include "semesh/eval/uncertainty_metrics.hpp"
+#include "semesh/eval/panoptic_metrics.hpp"
 #include "semesh/class_table.hpp"
 #include "semesh/errors.hpp"
 #include "semesh/util/ply.hpp"
@@ -27,6 +28,14 @@ struct MeshArgs {
   std::string mesh_path, gt_path, json, md, error_prefix, samples_out, pictures, pictures_camera = "iso", classes = "ade20k";
   std::string align, distance = "points", thresholds;
   eval::MeshEvalOptions options;
+};
+
+struct PanopticArgs {
+  std::string mesh_path, gt_path, align, json, md, samples_out, classes = "ade20k";
+  double density = 400, max_distance = 0.1;
+  std::uint64_t seed = 1;
+  bool count_unreconstructed = false;
+  eval::PanopticOptions options;
 };
 
 struct UncertaintyArgs {
@@ -125,6 +134,41 @@ int evalMesh(const MeshArgs& m) {
   return kOk;
 }
 
+int evalPanoptic(const PanopticArgs& a) {
+  const ClassTable table = ClassTable::fromSpec(a.classes);
+  const Eigen::Matrix4d T = a.align.empty() ? Eigen::Matrix4d::Identity() : readAlignment(a.align);
+  const eval::LabelledSurfaceSamples rec = eval::sampleFaces(readSemanticMeshPly(a.mesh_path), a.density, a.seed);
+  if (rec.points.empty()) throw DataError(a.mesh_path, "has no surface to evaluate");
+  const eval::LabelledSurfaceSamples gt = eval::loadPanopticGroundTruth(a.gt_path, a.density, a.seed + 1);
+  const std::vector<eval::PanopticSample> samples = eval::panopticSamples(rec, gt, T, a.max_distance, a.count_unreconstructed);
+  const eval::PanopticResult r = eval::evaluatePanoptic(samples, table, a.options);
+  const std::string md = r.markdown(table);
+  std::printf("%zu samples (%.1f m^2 of mesh at %.0f per m^2): %zu on unlabelled faces (left out), %zu without a ground-truth class "
+              "within %.2f m (void), %zu of the ground truth not reconstructed\n\n%s",
+              r.samples, rec.area, a.density, r.pred_void, r.gt_void, a.max_distance, r.unreconstructed, md.c_str());
+  if (a.align.empty() && r.samples && r.gt_void * 2 > r.samples)
+    std::fprintf(stderr, "semesh eval panoptic: warning: most of the mesh is farther than %.2f m from the ground truth: a mesh in the "
+                 "odometry's frame needs --align (eval traj's JSON)\n", a.max_distance);
+  if (!a.json.empty()) {
+    std::ofstream out(a.json);
+    out << r.toJson(table).dump(2) << "\n";
+    if (!out) throw DataError(a.json, "cannot write");
+  }
+  if (!a.md.empty()) {
+    std::ofstream out(a.md);
+    out << "# Panoptic quality\n\n`" << a.mesh_path << "` against `" << a.gt_path << "`\n\n" << md;
+    if (!out) throw DataError(a.md, "cannot write");
+  }
+  if (!a.samples_out.empty()) {
+    std::ofstream out(a.samples_out);
+    out << "gt_class,gt_instance,pred_class,pred_instance,reconstructed\n";
+    for (const eval::PanopticSample& s : samples)
+      out << s.gt_class << ',' << s.gt_instance << ',' << s.pred_class << ',' << s.pred_instance << ',' << (s.reconstructed ? 1 : 0) << '\n';
+    if (!out) throw DataError(a.samples_out, "cannot write");
+  }
+  return kOk;
+}
+
 int evalUncertainty(const UncertaintyArgs& u) {
   const auto& [mesh_path, gt_path, json, md, o] = u;
   eval::FeatureEdges edges;
@@ -206,6 +250,35 @@ void addEvalUncertaintyCommand(CLI::App& eval, Action& action) {
   cmd->add_option("--json", u->json, "write the rows as JSON");
   cmd->add_option("--md", u->md, "write the rows as a Markdown table");
   cmd->callback([&action, u] { action = [u] { return evalUncertainty(*u); }; });
+}
+
+void addEvalPanopticCommand(CLI::App& eval, Action& action) {
+  auto a = std::make_shared<PanopticArgs>();
+  CLI::App* cmd = eval.add_subcommand(
+      "panoptic",
+      "panoptic quality of a labelled mesh (Kirillov et al.): both surfaces sampled at one density, each mesh sample\n"
+      "given the class and instance of its nearest ground-truth sample, each ground-truth sample far from the mesh\n"
+      "counted as not reconstructed; PQ, SQ, RQ per class and averaged over things and stuff (stuff: one segment per\n"
+      "class), whole objects and predicted instances per object (docs/evaluation.md)");
+  cmd->add_option("--mesh", a->mesh_path, "the mesh (PLY with per-face label and instance)")->required();
+  cmd->add_option("--gt", a->gt_path, "the ground truth: a mesh or points with label and instance (the simulator's gt_mesh.ply or gt_points.ply)")
+      ->required();
+  cmd->add_option("--align", a->align, "4x4 taking the mesh into the ground truth's frame (16 numbers, or eval traj's JSON: T_gt_est)")
+      ->type_name("FILE");
+  cmd->add_option("--density", a->density, "samples per m^2 on both sides (points given as ground truth are taken at this density)")
+      ->check(finiteIn(1, 100000))->capture_default_str();
+  cmd->add_option("--max-dist", a->max_distance, "a mesh sample farther than this from the ground truth is void [m]")
+      ->check(finiteIn(1e-4, 10))->capture_default_str();
+  cmd->add_option("--seed", a->seed, "sampling seed")->check(wholeIn(0, 1e15))->capture_default_str();
+  cmd->add_flag("--count-unreconstructed", a->count_unreconstructed,
+               "also count ground truth far from the mesh, as not reconstructed (for a ground truth of only what was seen)");
+  cmd->add_option("--iou", a->options.match_iou, "a match needs more than this IoU")->check(finiteIn(0.5, 1))->capture_default_str();
+  cmd->add_option("--classes", a->classes, "class table: names and which classes are things")->capture_default_str();
+  cmd->add_option("--json", a->json, "write the metrics as JSON");
+  cmd->add_option("--md", a->md, "write the metrics as Markdown tables");
+  cmd->add_option("--samples-out", a->samples_out, "the evaluated samples as CSV (gt_class, gt_instance, pred_class, pred_instance, reconstructed)")
+      ->type_name("CSV");
+  cmd->callback([&action, a] { action = [a] { return evalPanoptic(*a); }; });
 }
 
 }  // namespace semesh::cli

@@ -39,6 +39,7 @@ void addSimCommand(CLI::App& app, Action& action);
 void addEvalCommands(CLI::App& app, Action& action);  // eval traj|labels|mesh|uncertainty
 void addEvalMeshCommand(CLI::App& eval, Action& action);
 void addEvalUncertaintyCommand(CLI::App& eval, Action& action);
+void addEvalPanopticCommand(CLI::App& eval, Action& action);
 void addBenchCommands(CLI::App& app, Action& action);  // bench integrate|mesh|uncertainty
 void addAblateCommand(CLI::App& app, Action& action);
 void addViewCommand(CLI::App& app, Action& action);

@@ -26,6 +26,8 @@ const char* kUsageText =
     "                        label-transfer precision and coverage per class\n"
     "  eval mesh --mesh M.ply --gt G.ply|G.pcd [...]\n"
     "                        mesh accuracy, completeness and F1 (per threshold, per class)\n"
+    "  eval panoptic --mesh M.ply --gt G.ply [--align T.json] [--json OUT] [--md OUT]\n"
+    "                        panoptic quality (PQ, SQ, RQ) per class, things and stuff; whole objects\n"
     "  eval uncertainty --mesh M.ply --gt-mesh G.ply [...]\n"
     "                        where uncertainty flags land against creases and class boundaries\n"
     "  ablate GRID.yaml [--out DIR] [--jobs N]\n"

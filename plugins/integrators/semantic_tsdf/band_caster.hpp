@@ -19,18 +19,28 @@
 namespace semesh::tsdf {
 
 constexpr int kEdge = SemanticMap::kBlockEdge;
-static_assert(kEdge == 8, "walkBand indexes voxels with shifts by 3 and masks of 7");
+constexpr int kEdgeBits = 3;            ///< kEdge = 1 << kEdgeBits: voxel -> block by a shift
+constexpr int kEdgeMask = kEdge - 1;    ///< voxel -> its coordinate within the block
+static_assert(kEdge == 1 << kEdgeBits, "walkBand indexes voxels with shifts and masks");
+constexpr int kNeighbourhoodSlots = 27;  ///< the 3 x 3 x 3 blocks around a hit block
+constexpr int kCentreSlot = 13;          ///< the hit block itself: neighbourSlot(0, 0, 0)
+
+/// A voxel's index within its block (VoxelBlock::linear of its in-block coordinates).
+inline std::uint16_t localVoxelIndex(int x, int y, int z) {
+  return static_cast<std::uint16_t>(SemanticMap::Block::linear(x & kEdgeMask, y & kEdgeMask, z & kEdgeMask));
+}
 
 /// The 27 blocks around a hit block (index (dx+1) + 3 (dy+1) + 9 (dz+1)); nullptr where
 /// none is needed.
 struct BlockNeighbourhood {
   BlockIndex centre = BlockIndex::Zero();
-  std::array<SemanticMap::Block*, 27> blocks{};
+  std::array<SemanticMap::Block*, kNeighbourhoodSlots> blocks{};
   std::uint32_t touched = 0;     ///< bit per block: a voxel was written
   std::uint64_t updates = 0;     ///< voxel updates made
 };
 
-inline int neighbourSlot(int dx, int dy, int dz) { return (dx + 1) + 3 * (dy + 1) + 9 * (dz + 1); }
+constexpr int neighbourSlot(int dx, int dy, int dz) { return (dx + 1) + 3 * (dy + 1) + 9 * (dz + 1); }
+static_assert(neighbourSlot(0, 0, 0) == kCentreSlot);
 
 /// Bits of the neighbourhood slots that the band from voxel va to voxel vb (global
 /// indices) can touch: the blocks of the box spanned by its end voxels, a superset of the
@@ -88,8 +98,8 @@ inline void walkBand(BlockNeighbourhood& nb, double voxel_size, const Eigen::Vec
   const int max_steps = std::min(WalkedBand::kMaxVoxels - 1, 3 * (static_cast<int>(len * inv) + 2));
   for (int s = 0; s <= max_steps; ++s) {
     if (std::abs(phi) <= mu) {
-      const int slot = (x >> 3) + 3 * ((y >> 3) + 3 * (z >> 3));
-      SemanticVoxel* vox = &nb.blocks[static_cast<std::size_t>(slot)]->voxels[static_cast<std::size_t>((x & 7) + kEdge * ((y & 7) + kEdge * (z & 7)))];
+      const int slot = (x >> kEdgeBits) + 3 * ((y >> kEdgeBits) + 3 * (z >> kEdgeBits));
+      SemanticVoxel* vox = &nb.blocks[static_cast<std::size_t>(slot)]->voxels[localVoxelIndex(x, y, z)];
       __builtin_prefetch(vox, 1);
       band.voxels[count] = vox;
       band.phis[count] = phi;

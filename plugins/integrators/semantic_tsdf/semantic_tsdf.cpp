@@ -230,7 +230,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
         if (P.label != kNoLabel && q.instance != 0) segment_key_[i] = (static_cast<std::uint64_t>(P.label) << 32) | q.instance;
         P.instance = 0;
         P.voxel = (P.p * inv).array().floor().cast<int>();
-        P.local = static_cast<std::uint16_t>((P.voxel.x() & 7) + 8 * ((P.voxel.y() & 7) + 8 * (P.voxel.z() & 7)));
+        P.local = localVoxelIndex(P.voxel.x(), P.voxel.y(), P.voxel.z());
         hit_voxel_[i] = P.voxel;
       }
       skipped += skipped_here;
@@ -257,7 +257,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
   /// safe in parallel) and the points sorted by (hit voxel, scan position): unique keys,
   /// so the order is fully determined. Their hit voxels are prefetched for planGroup.
   void sortGroup(SemanticMap& map, HitBlockGroup& g) {
-    const SemanticMap::Block* hit = g.nb.blocks[13] = map.find(g.index);
+    const SemanticMap::Block* hit = g.nb.blocks[kCentreSlot] = map.find(g.index);
     std::uint32_t* idx = partition_.order.data() + g.begin;
     const std::uint32_t n = g.end - g.begin;
     thread_local std::vector<std::uint64_t> keys;
@@ -270,7 +270,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
   }
 
   void planGroup(HitBlockGroup& g) {
-    const SemanticMap::Block* hit = g.nb.blocks[13];
+    const SemanticMap::Block* hit = g.nb.blocks[kCentreSlot];
     std::uint32_t* idx = partition_.order.data() + g.begin;
     const std::uint32_t n = g.end - g.begin;
     g.needed = 0;
@@ -389,10 +389,10 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     new_blocks_.clear();
     for (std::uint32_t gi = 0; gi < partition_.groups.size(); ++gi) {
       HitBlockGroup& g = partition_.groups[gi];
-      for (int slot = 0; slot < 27; ++slot) {
+      for (int slot = 0; slot < kNeighbourhoodSlots; ++slot) {
         if (!(g.needed >> slot & 1u)) continue;
         const BlockIndex key = g.index + BlockIndex(slot % 3 - 1, slot / 3 % 3 - 1, slot / 9 - 1);
-        SemanticMap::Block* b = slot == 13 ? g.nb.blocks[13] : map.find(key);
+        SemanticMap::Block* b = slot == kCentreSlot ? g.nb.blocks[kCentreSlot] : map.find(key);
         g.nb.blocks[static_cast<std::size_t>(slot)] = b;
         if (!b) {
           pending.push_back({gi, slot, key});
@@ -480,7 +480,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     double inc = confidence_(win.mean_range);
     if (use_scores_) inc *= win.mean_score;
     if (!(inc > 0)) return;
-    SemanticVoxel& v = g.nb.blocks[13]->voxels[local];
+    SemanticVoxel& v = g.nb.blocks[kCentreSlot]->voxels[local];
     const std::uint16_t before = v.label;
     addToHistogram(v, win.label, static_cast<float>(inc));
     // Instances are sticky: a voxel keeps its map instance while its class stays, so that
@@ -490,7 +490,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     if (v.label != before) v.instance = win.instance;
     else if (v.instance == 0 && v.label == win.label) v.instance = win.instance;
     if (v.instance != had && v.instance != 0) g.noteInstance(v.instance);
-    g.nb.touched |= 1u << 13;
+    g.nb.touched |= 1u << kCentreSlot;
   }
 
   // Phase 7. Three serial chores: the changed set (the framework's node-based set, a
@@ -507,14 +507,14 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
           for (const HitBlockGroup& g : partition_.groups) {
             updates += g.nb.updates;
             skipped += g.skipped_rays;
-            for (int slot = 0; slot < 27; ++slot)
+            for (int slot = 0; slot < kNeighbourhoodSlots; ++slot)
               if (g.nb.touched >> slot & 1u) changed.insert(g.index + BlockIndex(slot % 3 - 1, slot / 3 % 3 - 1, slot / 9 - 1));
           }
         },
         [&] {
           for (const HitBlockGroup& g : partition_.groups) {
             if (g.instances_overflow) {
-              instance_blocks_.noteBlock(*g.nb.blocks[13]);
+              instance_blocks_.noteBlock(*g.nb.blocks[kCentreSlot]);
             } else {
               for (int i = 0; i < g.instances_count; ++i) instance_blocks_.note(g.instances_set[static_cast<std::size_t>(i)], g.index);
             }

@@ -68,12 +68,12 @@ TEST(Cli, TheTopLevelHelpNamesEveryCommandAndSubcommand) {
   const auto help = runCommand(cli("--help"));
   ASSERT_EQ(help.exit_code, 0);
   for (const char* c : {"run PIPELINE", "validate PIPELINE", "plugins [NAME]", "sim [", "eval traj", "eval labels", "eval mesh",
-                        "eval uncertainty", "ablate GRID", "remesh MAP", "view FILE", "bench integrate|mesh|uncertainty"})
+                        "eval uncertainty", "eval panoptic", "ablate GRID", "remesh MAP", "view FILE", "bench integrate|mesh|uncertainty"})
     EXPECT_NE(help.output.find(c), std::string::npos) << c << "\n" << help.output;
 }
 
 TEST(Cli, EverySubcommandHasHelp) {
-  for (const char* c : {"run", "validate", "plugins", "sim", "eval", "eval traj", "eval labels", "eval mesh", "eval uncertainty", "ablate",
+  for (const char* c : {"run", "validate", "plugins", "sim", "eval", "eval traj", "eval labels", "eval mesh", "eval uncertainty", "eval panoptic", "ablate",
                         "remesh", "view", "bench", "bench integrate", "bench mesh", "bench uncertainty"}) {
     const auto r = runCommand(cli(std::string(c) + " --help"));
     EXPECT_EQ(r.exit_code, 0) << c << ": " << r.output;
@@ -97,6 +97,8 @@ TEST(Cli, ABadOptionValueExitsWithTwoAndNamesTheOption) {
       {"eval mesh --mesh m.ply --gt g.ply --tau nan", "--tau"},
       {"eval traj --est a.tum --gt b.tum --max-diff abc", "--max-diff"},
       {"eval uncertainty --mesh m.ply --gt-mesh g.ply --radius inf", "--radius"},
+      {"eval panoptic --mesh m.ply --gt g.ply --density nan", "--density"},
+      {"eval panoptic --mesh m.ply --gt g.ply --iou 0.3", "--iou"},
       {"sim --duration nan --out " + d.file("x"), "--duration"},
       {"sim --speed nan --out " + d.file("x"), "--speed"},
       {"sim --seed 1.5 --out " + d.file("x"), "--seed"},
