@@ -35,4 +35,4 @@ uncertainty:
   plugin: uncertainty
 mesher:
   plugin: marching_cubes
-# No exporters given: the run writes mesh.ply and mesh.usda (+ mesh.usdz) into --out.
+# No exporters given: the run writes mesh.ply and mesh.usda into --out.

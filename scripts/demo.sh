@@ -18,5 +18,5 @@ build/bin/semesh eval labels --labelled "$out/labelled" --gt "$rec/gt_labels" --
 build/bin/semesh eval mesh --mesh "$out/mesh.ply" --gt "$rec/gt_mesh.ply" --distance surface --align "$out/trajectory_eval.json" \
   --samples 200000 --json "$out/mesh_eval.json" --md "$out/mesh_eval.md"
 echo
-echo "demo done: results in $out: mesh.ply, mesh.usda, mesh.usdz (+ mesh_eval.json / .md), report.json,"
+echo "demo done: results in $out: mesh.ply, mesh.usda (+ mesh_eval.json / .md), report.json,"
 echo "  trajectory.tum (+ trajectory_eval.json), labelled/ (+ labels_eval.json)"

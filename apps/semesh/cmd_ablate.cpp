@@ -20,6 +20,7 @@
 #include "semesh/viewer/display.hpp"
 #include "eval_pictures.hpp"
 #include "semesh/eval/mesh_metrics.hpp"
+#include "semesh/eval/panoptic_metrics.hpp"
 #include "semesh/class_table.hpp"
 #include "semesh/host/config.hpp"
 #include "semesh/errors.hpp"
@@ -45,6 +46,8 @@ const char* kGridHelp =
     "      - {name: semantic_full, set: []}\n"
     "    eval: {samples: 500000, dmax: 1.0, tau: 0.30, thresholds: [0.03, 0.05, 0.10, 0.20, 0.30], observed_voxel: 0,\n"
     "           distance: points}              # or surface: to the nearest triangle (gt must be a mesh)\n"
+    "    panoptic: false                     # true: panoptic quality of each run's classes and instances too\n"
+    "                                        # (gt must carry instances, as the simulator's gt_mesh.ply does)\n"
     "    pictures: false                     # true: each run's mesh and error map as PNGs in results.md\n"
     "    pictures_camera: iso                # top, iso or fit\n"
     "  Relative paths in `set` and `gt` resolve against the grid file's folder.\n";
@@ -60,6 +63,7 @@ struct Grid {
   std::vector<Named> recordings, variants;
   eval::MeshEvalOptions eval;
   int jobs = 0;
+  bool panoptic = false;              ///< per run: `eval panoptic`'s PQ, objects whole, instances per object
   bool pictures = false;              ///< per run: mesh / error pictures beside the numbers
   std::string pictures_camera = "iso";
 };
@@ -130,6 +134,7 @@ Grid readGrid(const std::string& file) {
   }
   if (root["jobs"]) g.jobs = root["jobs"].as<int>();
   if (root["pictures"]) g.pictures = root["pictures"].as<bool>();
+  if (root["panoptic"]) g.panoptic = root["panoptic"].as<bool>();
   if (root["pictures_camera"]) g.pictures_camera = root["pictures_camera"].as<std::string>();
   (void)at;
   return g;
@@ -164,6 +169,7 @@ std::string fingerprint(const Grid& g, const Named& rec, const Named& var) {
   for (double t : g.eval.thresholds) e << ' ' << t;
   if (g.eval.distance == eval::DistanceMode::Surface) e << " surface";
   if (g.pictures) e << " pictures " << g.pictures_camera;
+  if (g.panoptic) e << " panoptic";
   text += "\nE " + e.str() + "\n" + rec.gt + "\n" + SEMESH_VERSION_STRING;
   boost::crc_32_type crc;
   crc.process_bytes(text.data(), text.size());
@@ -177,6 +183,7 @@ std::string fingerprint(const Grid& g, const Named& rec, const Named& var) {
 struct GroundTruth {
   std::vector<eval::SamplePoint> points;
   std::optional<SemanticMesh> mesh;
+  std::optional<eval::LabelledSurfaceSamples> panoptic;  ///< with `panoptic: true`
 };
 
 nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const std::string& out_dir, const GroundTruth& gt,
@@ -215,6 +222,14 @@ nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const s
   const SemanticMesh reconstruction = readSemanticMeshPly(mesh);
   const eval::MeshEvalResult m = evaluateMesh(reconstruction, gt.points, mesh_options, gt.mesh ? &*gt.mesh : nullptr);
   r["mesh"] = m.toJson(class_names);
+  if (gt.panoptic) {
+    // As `semesh eval panoptic` with its defaults (400 samples per m^2, 0.1 m).
+    const eval::PanopticOptions defaults;
+    const eval::LabelledSurfaceSamples faces = eval::sampleFaces(reconstruction, 400, 1);
+    const eval::PanopticResult p = eval::evaluatePanoptic(eval::panopticSamples(faces, *gt.panoptic, mesh_options.initial, 0.1), classes, defaults);
+    r["panoptic"] = {{"pq", p.pq}, {"pq_thing", p.pq_thing}, {"pq_stuff", p.pq_stuff}, {"objects_whole", p.objects_whole},
+                     {"instances_per_object", p.instances_per_object}};
+  }
   if (g.pictures) {
     std::lock_guard<std::mutex> lock(g_render_mutex);
     r["pictures"] = writeEvalPictures(reconstruction, m, g.eval.tau, classes, out_dir + "/eval", g.pictures_camera);
@@ -232,7 +247,7 @@ void writeOutputs(const Grid& g, const std::string& out, const std::vector<nlohm
   std::ofstream csv(out + "/results.csv");
   csv << "recording,variant,acc_rmse_cm,acc_percent,comp_percent,f1_percent";
   for (double t : g.eval.thresholds) csv << ",f1_at_" << t << ",acc_at_" << t << ",comp_at_" << t;
-  csv << ",integrator_ms,uncertainty_ms,mesher_ms,wall_s,ate_rmse_m,error\n";
+  csv << ",integrator_ms,uncertainty_ms,mesher_ms,wall_s,ate_rmse_m,pq,pq_thing,pq_stuff,objects_whole,instances_per_object,error\n";
   std::ostringstream md;
   md << "# Ablation: " << fs::path(g.file).filename().string() << "\n\nBase `" << fs::path(g.base).filename().string() << "`; accuracy is the inlier RMSE at tau = "
      << g.eval.tau << " m, completeness and F1 in % at tau (and F1 at each threshold); times are medians per scan.\n";
@@ -259,7 +274,10 @@ void writeOutputs(const Grid& g, const std::string& out, const std::vector<nlohm
         csv << ',' << (err.empty() ? metric(r, t, "f1_percent") : NAN) << ',' << (err.empty() ? metric(r, t, "acc_percent") : NAN) << ','
             << (err.empty() ? metric(r, t, "comp_percent") : NAN);
       csv << ',' << r.value("integrator_ms", NAN) << ',' << r.value("uncertainty_ms", NAN) << ',' << r.value("mesher_ms", NAN) << ','
-          << r.value("wall_s", NAN) << ',' << r.value("ate_rmse_m", NAN) << ',' << '"' << err << '"' << "\n";
+          << r.value("wall_s", NAN) << ',' << r.value("ate_rmse_m", NAN);
+      for (const char* k : {"pq", "pq_thing", "pq_stuff", "objects_whole", "instances_per_object"})
+        csv << ',' << (r.contains("panoptic") ? r["panoptic"][k].get<double>() : NAN);
+      csv << ',' << '"' << err << '"' << "\n";
       std::snprintf(line, sizeof line, "| %s | %.2f | %.2f | %.2f |", r["variant"].get<std::string>().c_str(), acc, comp, f1);
       md << line;
       Series s{r["variant"].get<std::string>(), {}};
@@ -285,6 +303,18 @@ void writeOutputs(const Grid& g, const std::string& out, const std::vector<nlohm
       std::snprintf(title, sizeof title, "%s: F1 at %.2f m", rec.name.c_str(), bar_tau);
       plotBars(out + "/f1_bars_" + rec.name + ".png", title, "F1 [%]", bar_labels, bar_values);
       md << "\n![F1 against the threshold](f1_vs_threshold_" << rec.name << ".png)\n![F1 per variant](f1_bars_" << rec.name << ".png)\n";
+    }
+    if (g.panoptic) {
+      md << "\n| " << rec.name << " | PQ | PQ things | PQ stuff | objects whole (%) | instances per object |\n|---|---|---|---|---|---|\n";
+      for (const auto& r : results) {
+        if (r["recording"] != rec.name || !r.contains("panoptic")) continue;
+        const auto& p = r["panoptic"];
+        char line[256];
+        std::snprintf(line, sizeof line, "| %s | %.3f | %.3f | %.3f | %.1f | %.2f |\n", r["variant"].get<std::string>().c_str(), p["pq"].get<double>(),
+                      p["pq_thing"].get<double>(), p["pq_stuff"].get<double>(), 100 * p["objects_whole"].get<double>(),
+                      p["instances_per_object"].get<double>());
+        md << line;
+      }
     }
     if (g.pictures) {
       md << "\n| " << rec.name << " | mesh by class | accuracy error (0 .. " << g.eval.tau << " m) |\n|---|---|---|\n";
@@ -316,6 +346,7 @@ int ablate(const std::string& grid_file, std::string out, int jobs) {
   for (const Named& r : g.recordings) {
     GroundTruth& gt = gts[r.name];
     gt.points = eval::loadGroundTruth(r.gt, g.eval.samples, g.eval.seed);
+    if (g.panoptic) gt.panoptic = eval::loadPanopticGroundTruth(r.gt, 400, 2);
     if (g.eval.distance == eval::DistanceMode::Surface) {
       gt.mesh = eval::loadGroundTruthMesh(r.gt);
       if (!gt.mesh) throw DataError(r.gt, "eval.distance: surface needs recording '" + r.name + "'s gt to be a mesh (a PLY with faces)");

@@ -2,10 +2,12 @@
 // recording, with some masks missing (those frames go on geometry-only, counted).
 #include <algorithm>
 #include <cmath>
+#include <set>
 #include <unordered_map>
 
 #include <gtest/gtest.h>
 
+#include "semesh/class_table.hpp"
 #include "semesh/util/ply.hpp"
 #include <nlohmann/json.hpp>
 
@@ -139,6 +141,22 @@ TEST(DemoPipeline, ShippedPipelineWithLioAndLabelTransferOnASimulatedRecording) 
   const Eigen::Isometry3d T = *gt_first * est_poses.front().T_W_I.inverse();
   for (MeshVertex& v : mesh.vertices) v.getVector3fMap() = (T * v.getVector3fMap().cast<double>()).cast<float>();
   EXPECT_TRUE(boost::filesystem::exists(d.file("out/mesh.usda")));
+  EXPECT_FALSE(boost::filesystem::exists(d.file("out/mesh.usdz")));  // only with usdz: true
+  {
+    // A USD scene of objects: at most two Mesh prims per object and stuff class of the scene.
+    const SemanticMesh scene = readSemanticMeshPly(rec.file("gt_mesh.ply"));
+    const ClassTable ade = ClassTable::ade20k();
+    std::set<std::pair<std::uint16_t, std::uint32_t>> segments;
+    for (std::size_t f = 0; f < scene.faces.size(); ++f) {
+      const ClassInfo* info = ade.find(scene.face_label[f]);
+      segments.insert({scene.face_label[f], info && info->is_thing ? scene.face_instance[f] : 0u});
+    }
+    const std::string usda = readFile(d.file("out/mesh.usda"));
+    std::size_t prims = 0;
+    for (std::size_t at = usda.find("def Mesh "); at != std::string::npos; at = usda.find("def Mesh ", at + 1)) ++prims;
+    EXPECT_GT(prims, 3u);
+    EXPECT_LE(prims, 2 * segments.size()) << segments.size() << " objects and stuff classes in the scene";
+  }
   ASSERT_GT(mesh.faces.size(), 5000u);
   const PlyData gt = readPly(rec.file("gt_points.ply"));
   const PlyElement* gv = gt.find("vertex");

@@ -16,7 +16,7 @@
 namespace semesh {
 
 /// Bumped whenever a stage interface or the descriptor changes layout.
-constexpr int kPluginAbiVersion = 6;  // 6: StageInit::voxel_size (the map owns it), Integrator::voxelSize gone
+constexpr int kPluginAbiVersion = 7;  // 7: Integrator::flush
 
 struct PluginDescriptor {
   int abi_version;

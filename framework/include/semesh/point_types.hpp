@@ -36,7 +36,9 @@ struct EIGEN_ALIGN16 LabelledPoint {
   std::int32_t t_ns;
   std::uint16_t ring;
   std::uint16_t label;     ///< semantic class id, kNoLabel when geometry-only
-  std::uint32_t instance;  ///< panoptic instance / segment id, 0 when none
+  /// Mask segment, 0 when none: unique within the scan, bits 16-31 the camera frame it
+  /// came from (one frame's segments are distinct objects; two frames' may be one).
+  std::uint32_t instance;
   float confidence;        ///< score of the mask that gave the label, 0 when none
   std::uint32_t index;     ///< index of this point in the input scan
   std::uint8_t views;      ///< how many cameras' images the point projects into

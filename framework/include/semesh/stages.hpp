@@ -143,6 +143,9 @@ class SEMESH_API Integrator : public Stage {
   /// The map was read from a file (`--load-map`) before the first scan: rebuild whatever
   /// the integrator keeps beside it (e.g. which instance ids are taken).
   virtual void mapLoaded(const SemanticMap& /*map*/) {}
+  /// After the last scan, before the final mesh: whatever the integrator settles once the
+  /// input ends (e.g. folding instance fragments); adds the blocks it changed to `changed`.
+  virtual void flush(SemanticMap& /*map*/, BlockIndexSet& /*changed*/) {}
 };
 
 class SEMESH_API Uncertainty : public Stage {

@@ -246,7 +246,7 @@ void runPipeline(Pipeline& p, const RunOptions& options, RunResult& result) {
 
   // Whatever happened, finish the stages and export what exists.
   try {
-    proc.flushScores();
+    proc.flush();
     finishStages(p);
     ExportInput in;
     in.mesh = p.mesher ? &p.mesher->mesh() : nullptr;

@@ -101,16 +101,20 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
   }
 }
 
-void ScanProcessor::flushScores() {
-  if (!p_.uncertainty || !map_) return;
-  BlockIndexSet rescored;
-  {
-    StageTimer t(report_, "uncertainty");
-    p_.uncertainty->flush(*map_, rescored);
+void ScanProcessor::flush() {
+  if (!map_) return;
+  BlockIndexSet changed;
+  if (p_.integrator) {
+    StageTimer t(report_, "integrator");
+    p_.integrator->flush(*map_, changed);
   }
-  if (p_.mesher && !rescored.empty()) {
+  if (p_.uncertainty) {
+    StageTimer t(report_, "uncertainty");
+    p_.uncertainty->flush(*map_, changed);
+  }
+  if (p_.mesher && !changed.empty()) {
     StageTimer t(report_, "mesher");
-    p_.mesher->update(*map_, rescored);  // meshed now or by its finish(), which meshes all it was told
+    p_.mesher->update(*map_, changed);  // meshed now or by its finish(), which meshes all it was told
   }
 }
 

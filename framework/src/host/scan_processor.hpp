@@ -17,9 +17,10 @@ class ScanProcessor {
   /// Processes one scan with the camera frames near it.
   void process(const LidarScan& scan, const std::vector<LabelledFrame>& frames);
   /// After the last scan (also after an interruption), before the stages finish: the
-  /// uncertainty stage scores what still waits, and the mesher is told which blocks'
-  /// scores changed, so that the exported mesh carries the final scores.
-  void flushScores();
+  /// integrator settles what it settles once (instance fragments), the uncertainty stage
+  /// scores what still waits, and the mesher is told which blocks changed, so that the
+  /// exported mesh carries the final instances and scores.
+  void flush();
   /// Continues from a loaded map: checks its voxel size against the integrator's, lets
   /// the integrator index it, and has the first scan treat every block as changed (so
   /// the mesher and the uncertainty see all of it).

@@ -65,11 +65,17 @@ Colouring colourVertices(const ViewData& data, const ColourRequest& req) {
     }
   } else if (req.mode == "instance") {
     const auto& inst = data.property("instance", "--color instance");
+    const std::vector<float>* labels = data.has("label") ? &data.property("label", "--color instance") : nullptr;
+    c.title = "objects";
     c.colours.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
       const auto id = clampTo<std::int64_t>(inst[i]);
       c.colours[i] = id > 0 ? distinctColour(static_cast<std::uint32_t>(id)) : kNoValueGrey;
       ++c.counts[id > 0 ? id : 0];
+      if (labels && id > 0) {
+        const float l = (*labels)[i];
+        ++c.instance_classes[id][l >= 0 && l < kNoLabel ? static_cast<std::int64_t>(l) : -1];
+      }
     }
   } else if (req.mode == "s_sem" || req.mode == "s_geom") {
     rampOver(data.property(req.mode, "--color " + req.mode), req, 0.0, 1.0, c);
@@ -105,11 +111,60 @@ Colouring colourVertices(const ViewData& data, const ColourRequest& req) {
   return c;
 }
 
+void addCounts(const Colouring& from, Colouring& into) {
+  for (const auto& [id, n] : from.counts) into.counts[id] += n;
+  for (const auto& [id, by_class] : from.instance_classes)
+    for (const auto& [cls, n] : by_class) into.instance_classes[id][cls] += n;
+}
+
+namespace {
+
+/// Instances named by their class: one row per class with its object count, most objects
+/// first, then the surface in no object. An instance's class is its most frequent label.
+void fillObjectLegend(const ClassTable& classes, Colouring& c) {
+  std::map<std::int64_t, std::size_t> objects_of;  // class -> objects
+  for (const auto& [id, by_class] : c.instance_classes) {
+    std::int64_t best = -1;
+    std::size_t best_n = 0;
+    for (const auto& [cls, n] : by_class)
+      if (n > best_n) {
+        best = cls;
+        best_n = n;
+      }
+    ++objects_of[best];
+  }
+  std::vector<std::pair<std::size_t, std::int64_t>> order;
+  std::size_t total = 0;
+  for (const auto& [cls, n] : objects_of) {
+    order.emplace_back(n, cls);
+    total += n;
+  }
+  std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
+  c.title = std::to_string(total) + (total == 1 ? " object" : " objects");
+  for (const auto& [n, cls] : order) {
+    if (c.legend.size() + 1 >= kLegendRows) {
+      ++c.more;
+      continue;
+    }
+    const std::string name = cls < 0 ? "unlabelled" : classes.nameOf(static_cast<std::uint16_t>(cls));
+    const Rgb colour = cls < 0 ? kNoValueGrey : classes.colourOf(static_cast<std::uint16_t>(cls));
+    c.legend.emplace_back(name + ": " + std::to_string(n) + (n == 1 ? " object" : " objects"), colour);
+  }
+  const auto none = c.counts.find(0);
+  if (none != c.counts.end() && none->second > 0) c.legend.emplace_back("in no object (stuff, remainder)", kNoValueGrey);
+}
+
+}  // namespace
+
 void fillLegend(const ColourRequest& req, Colouring& c) {
   c.legend.clear();
   c.more = 0;
   if (req.mode == "rgb") return;
   const ClassTable& classes = tableOf(req);
+  if (req.mode == "instance" && !c.instance_classes.empty()) {
+    fillObjectLegend(classes, c);
+    return;
+  }
   auto entry = [&](std::int64_t id) -> std::pair<std::string, Rgb> {
     if (req.mode == "label") {
       if (id < 0) return {"unlabelled", kNoValueGrey};

@@ -1,9 +1,10 @@
 // Exporter `usd`: the mesh as a USD layer (.usda text, optionally packaged as .usdz), one
-// UsdGeom.Mesh per map instance under /World/Semantics/<class>/, for USD viewers and
-// engines (usdview, Omniverse, Blender, three.js).
+// UsdGeom.Mesh per object under /World/Semantics/<class>/ (a stuff class is one mesh), for
+// USD viewers and engines (usdview, Omniverse, Blender, three.js).
 #include <cstdio>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <sstream>
 
 #include <boost/filesystem.hpp>
@@ -38,7 +39,8 @@ class UsdExporter : public Exporter {
       : classes_(init.classes),
         file_(init.params.getString("file")),
         usdz_(init.params.getBool("usdz")),
-        colour_(init.params.getString("colour")) {}
+        colour_(init.params.getString("colour")),
+        min_object_faces_(static_cast<std::size_t>(init.params.getInt("min_object_faces"))) {}
 
   void prepare(const std::string& out_dir) override {
     path_ = prepareOutputFile(out_dir, file_);
@@ -64,14 +66,38 @@ class UsdExporter : public Exporter {
  private:
   std::string className(std::uint16_t label) const { return label == kNoLabel ? "unlabelled" : classes_.nameOf(label); }
 
+  /// One part per object: a stuff class's faces are one part whatever instances they carry,
+  /// and a thing instance of fewer than min_object_faces faces joins its class's remainder
+  /// (instance 0), so that a person browsing the scene sees objects, not specks.
+  std::vector<MeshPart> objectParts(const SemanticMesh& m) const {
+    std::vector<std::uint32_t> instances = m.face_instance;
+    instances.resize(m.faces.size(), 0);
+    std::map<std::pair<std::uint16_t, std::uint32_t>, std::size_t> faces_of;
+    for (std::size_t f = 0; f < m.faces.size(); ++f) {
+      const std::uint16_t label = f < m.face_label.size() ? m.face_label[f] : kNoLabel;
+      const ClassInfo* info = label == kNoLabel ? nullptr : classes_.find(label);
+      if (!info || !info->is_thing) instances[f] = 0;  // stuff, unlabelled, or outside the table
+      ++faces_of[{label, instances[f]}];
+    }
+    for (std::size_t f = 0; f < m.faces.size(); ++f) {
+      const std::uint16_t label = f < m.face_label.size() ? m.face_label[f] : kNoLabel;
+      if (instances[f] && faces_of.at({label, instances[f]}) < min_object_faces_) instances[f] = 0;
+    }
+    SemanticMesh by_object;
+    by_object.faces = m.faces;
+    by_object.face_label = m.face_label;
+    by_object.face_instance = std::move(instances);
+    return splitMeshParts(by_object, true);
+  }
+
   std::string layer(const SemanticMesh& m) const {
-    const std::vector<MeshPart> parts = splitMeshParts(m, true);
+    const std::vector<MeshPart> parts = objectParts(m);
     std::vector<std::string> class_names;
     for (const MeshPart& p : parts) class_names.push_back(className(p.label));
     const auto class_ids = uniqueIdentifiers(class_names);
     std::ostringstream o;
     o << "#usda 1.0\n(\n    defaultPrim = \"World\"\n    metersPerUnit = 1\n    upAxis = \"Z\"\n"
-      << "    doc = \"semesh semantic mesh: one Mesh per map instance under /World/Semantics/<class>\"\n)\n\n";
+      << "    doc = \"semesh semantic mesh: one Mesh per object under /World/Semantics/<class>\"\n)\n\n";
     o << "def Xform \"World\"\n{\n    def Scope \"Semantics\"\n    {\n";
     std::size_t i = 0;
     while (i < parts.size()) {
@@ -81,15 +107,21 @@ class UsdExporter : public Exporter {
         << "                string className = " << quoted(cls) << "\n"
         << "                int classId = " << (label == kNoLabel ? -1 : static_cast<int>(label)) << "\n"
         << "            }\n        )\n        {\n";
-      for (; i < parts.size() && parts[i].label == label; ++i) writeMesh(o, m, parts[i], cls);
+      const ClassInfo* info = label == kNoLabel ? nullptr : classes_.find(label);
+      const bool thing = info && info->is_thing;
+      for (int object = 1; i < parts.size() && parts[i].label == label; ++i) {
+        // Objects are numbered within their class (bench_1, bench_2, ...); the map's
+        // instance id stays in customData. A thing class's faces in no object: remainder.
+        const std::string name = !thing ? class_ids.at(cls) : parts[i].instance ? class_ids.at(cls) + "_" + std::to_string(object++) : "remainder";
+        writeMesh(o, m, parts[i], cls, name);
+      }
       o << "        }\n";
     }
     o << "    }\n}\n";
     return o.str();
   }
 
-  void writeMesh(std::ostringstream& o, const SemanticMesh& m, const MeshPart& p, const std::string& cls) const {
-    const std::string name = p.instance ? "instance_" + std::to_string(p.instance) : "unassigned";
+  void writeMesh(std::ostringstream& o, const SemanticMesh& m, const MeshPart& p, const std::string& cls, const std::string& name) const {
     const int class_id = p.label == kNoLabel ? -1 : static_cast<int>(p.label);
     char buf[128];
     Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::max()), hi = -lo;
@@ -145,17 +177,19 @@ class UsdExporter : public Exporter {
 
   const ClassTable& classes_;
   std::string file_, path_, usdz_path_;
-  bool usdz_ = true;
+  bool usdz_ = false;
   std::string colour_;
+  std::size_t min_object_faces_ = 20;
 };
 
 std::vector<ParamSpec> schema() {
   return {ParamSpec::text("file", "mesh.usda", "output layer (.usda text), relative to the run's output folder"),
-          ParamSpec::boolean("usdz", true, "also package the layer as .usdz beside it"),
+          ParamSpec::boolean("usdz", false, "also package the layer as .usdz beside it (the same bytes again, zipped)"),
+          ParamSpec::integer("min_object_faces", 20, "a thing instance with fewer faces joins its class's remainder mesh").range(0, 1000000000),
           ParamSpec::text("colour", "class", "displayColor: class colours or instance colours").oneOf({"class", "instance"})};
 }
 
 }  // namespace
 
 SEMESH_PLUGIN(UsdExporter, "usd", semesh::StageKind::Exporter,
-              "USD layer (.usda, .usdz): one Mesh per instance under /World/Semantics/<class>, with class and instance metadata", schema)
+              "USD layer (.usda, .usdz): one Mesh per object under /World/Semantics/<class>, with class and instance metadata", schema)

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <set>
+#include <tuple>
 #include <unordered_map>
 #include <unordered_set>
 #include <vector>
@@ -34,6 +35,18 @@ class InstanceBlockIndex {
     if (it == blocks_.end()) return {};
     std::vector<BlockIndex> out = std::move(it->second);
     blocks_.erase(it);
+    return out;
+  }
+
+  /// Every block noted for some instance, once each, in (x, y, z) order.
+  std::vector<BlockIndex> allBlocks() const {
+    std::vector<BlockIndex> out;
+    for (const auto& [id, list] : blocks_) out.insert(out.end(), list.begin(), list.end());
+    auto less = [](const BlockIndex& a, const BlockIndex& b) {
+      return std::tie(a.x(), a.y(), a.z()) < std::tie(b.x(), b.y(), b.z());
+    };
+    std::sort(out.begin(), out.end(), less);
+    out.erase(std::unique(out.begin(), out.end()), out.end());
     return out;
   }
 

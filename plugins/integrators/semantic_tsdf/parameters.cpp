@@ -34,11 +34,25 @@ std::vector<ParamSpec> parameterSchema() {
               .oneOf({"simple", "merged", "fast", "reference"}),
           ParamSpec::integer("fast_rays_per_voxel", 1, "fast: bands cast per hit voxel and scan").range(1, 1000),
           ParamSpec::boolean("space_carving", false, "fuse the free space from the sensor up to each band into existing blocks"),
-          ParamSpec::boolean("instances", true, "greedy assignment of mask segments to map instances"),
+          ParamSpec::boolean("instances", true, "greedy assignment of mask segments of thing classes to map instances"),
+          ParamSpec::boolean("stuff_instances", false, "also give stuff classes (wall, floor: the class table's thing: false) map instances"),
           ParamSpec::boolean("consolidation", true, "merge map instances that segments keep covering together"),
           ParamSpec::real("instance_min_overlap", 0.2, "share of a segment's points that must hit a map instance to match it").range(0.0, 1.0),
           ParamSpec::integer("instance_min_points", 10, "unmatched segments with fewer points get no new instance").range(1, 1000000),
           ParamSpec::integer("instance_merge_after", 3, "frames of co-occurrence before two instances merge").range(1, 100000),
+          ParamSpec::real("instance_merge_containment", 0.5,
+                          "co-occurrence needs the segment to hold this share of the other instance's hits in the frame")
+              .range(0.0, 1.0),
+          ParamSpec::boolean("fragment_folding", true, "fold small instances into the larger instance of their class they touch"),
+          ParamSpec::integer("fragment_voxels", 40, "instances with fewer surface voxels are folded into a touching larger one").range(0, 1000000),
+          ParamSpec::real("fragment_share", 0.2, "... and so are instances smaller than this share of the one they touch most").range(0.0, 1.0),
+          ParamSpec::integer("instance_min_voxels", 8, "an instance this small touching none of its class joins the class's remainder (instance 0)")
+              .range(0, 1000000),
+          ParamSpec::integer("touch_voxels", 8, "folding: two instances of a class whose surfaces touch over this many voxel pairs, "
+                             "and that no frame showed as two segments, become one").range(1, 1000000),
+          ParamSpec::integer("orphan_rounds", 3, "folding: thing surface without an instance joins a touching instance of its class, "
+                             "growing this many voxels").range(0, 100),
+          ParamSpec::integer("fragment_folding_every", 20, "scans between foldings while the map is built (and once after the last)").range(1, 1000000),
           ParamSpec::real("instance_band_voxels", 1.0, "a hit overlaps a voxel's instance when |phi| is within this many voxels").range(0, 7),
           ParamSpec::integer("threads", 0, "worker threads (0: all cores); results do not depend on it").range(0, 1024),
           ParamSpec::real("memory_budget_mb", 8192, "the map may not grow beyond this; the run stops with an error and exports what exists [MiB]")

@@ -10,7 +10,8 @@
 //   4. segment -> map instance assignment (serial, small), side by side with
 //   5. allocate missing blocks (serial; the memory budget is checked before any);
 //   6. colour by colour, hit blocks in parallel: cast bands, fuse label votes;
-//   7. bookkeeping: changed blocks, unused new blocks freed, instance merges, carving.
+//   7. bookkeeping: changed blocks, unused new blocks freed, instance merges and fragment
+//      folding (map_instances.hpp), carving.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -24,9 +25,8 @@
 
 #include "band_caster.hpp"
 #include "fusion_rules.hpp"
-#include "instance_blocks.hpp"
-#include "instance_tracker.hpp"
 #include "label_histogram.hpp"
+#include "map_instances.hpp"
 #include "parameters.hpp"
 #include "phase_clock.hpp"
 #include "reference_integration.hpp"
@@ -86,8 +86,17 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     ip.min_overlap = p.getDouble("instance_min_overlap");
     ip.min_segment_points = static_cast<int>(p.getInt("instance_min_points"));
     ip.merge_after = static_cast<int>(p.getInt("instance_merge_after"));
+    ip.merge_containment = p.getDouble("instance_merge_containment");
+    FragmentParams fp;
+    fp.enabled = ip.assign && p.getBool("fragment_folding");
+    fp.fragment_voxels = static_cast<int>(p.getInt("fragment_voxels"));
+    fp.fragment_share = p.getDouble("fragment_share");
+    fp.min_voxels = static_cast<int>(p.getInt("instance_min_voxels"));
+    fp.every_scans = static_cast<int>(p.getInt("fragment_folding_every"));
     instance_band_ = p.getDouble("instance_band_voxels") * voxel_;
-    tracker_ = InstanceTracker(ip);
+    fp.orphan_rounds = static_cast<int>(p.getInt("orphan_rounds"));
+    fp.touch_voxels = static_cast<int>(p.getInt("touch_voxels"));
+    const bool stuff_instances = p.getBool("stuff_instances");
     budget_blocks_ = static_cast<std::size_t>(p.getDouble("memory_budget_mb") * 1024 * 1024 / sizeof(SemanticMap::Block));
     const auto threads = p.getInt("threads");
     arena_ = std::make_unique<tbb::task_arena>(threads > 0 ? static_cast<int>(threads) : tbb::task_arena::automatic);
@@ -95,22 +104,25 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     f_label_.assign(0x10000, 1.0f);
     known_.assign(0x10000, 0);
     drop_off_by_label_.assign(0x10000, 1);
+    // A label outside the class table may be a thing: it keeps its segments' instances.
+    instanced_.assign(0x10000, 1);
     for (const ClassInfo& c : classes_.all()) {
       drop_off_by_label_[c.id] = !class_drop_off_ || c.drop_off;
       f_label_[c.id] = static_cast<float>(c.truncation_multiplier);
       known_[c.id] = 1;
+      instanced_[c.id] = c.is_thing || stuff_instances;
     }
+    instances_ = MapInstances(ip, fp, instance_band_, instanced_);
     settings_ = TsdfSettings{voxel_, mu0_, mu_min_, mu_max_, min_range_, max_range_, semantics_, dynamic_, use_scores_, weighting_,
                              rules_, rules_without_drop_off_, edges_, mults_, confidence_, f_label_, drop_off_by_label_};
   }
 
 
-  /// A loaded map: its instance ids are taken, and the instance -> blocks index is rebuilt
-  /// so that merges still find every voxel.
-  void mapLoaded(const SemanticMap& map) override {
-    std::uint16_t max_id = 0;
-    for (const BlockIndex& b : map.blockIndices()) max_id = std::max(max_id, instance_blocks_.noteBlock(*map.find(b)));
-    tracker_.reserveIds(max_id);
+  void mapLoaded(const SemanticMap& map) override { instances_.mapLoaded(map); }
+
+  /// The fragments still standing are folded into their objects before the last mesh.
+  void flush(SemanticMap& map, BlockIndexSet& changed) override {
+    if (semantics_ && strategy_ != Strategy::Reference) instances_.flush(map, changed, report_);
   }
 
   void integrate(const LabelledCloud& pts, const Eigen::Isometry3d& T_W_L, SemanticMap& map, BlockIndexSet& changed) override {
@@ -174,7 +186,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
       });
     clock.lap("integrator.cast");
     finishScan(map, changed, pending);
-    applyMerges(map, changed);
+    if (semantics_) instances_.afterScan(map, changed, report_);
     clock.lap("integrator.finish");
     if (carving_ && !origin_inside_) {
       const std::int64_t updates = carveFreeSpace(map, prepared_, origin_, rules_, changed);
@@ -226,8 +238,8 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
         P.score = score_ok ? c : (c > 1.0f ? 1.0f : 0.0f);
         if (!score_ok && P.label != kNoLabel) ++bad_scores_here;
         if (P.label != kNoLabel && !known_[P.label]) ++unknown_here;  // open class table: fused, counted
-        // A segment is a class and a mask instance (none without either).
-        if (P.label != kNoLabel && q.instance != 0) segment_key_[i] = (static_cast<std::uint64_t>(P.label) << 32) | q.instance;
+        // A segment is a thing class and a mask instance (none without either).
+        if (P.label != kNoLabel && q.instance != 0 && instanced_[P.label]) segment_key_[i] = (static_cast<std::uint64_t>(P.label) << 32) | q.instance;
         P.instance = 0;
         P.voxel = (P.p * inv).array().floor().cast<int>();
         P.local = localVoxelIndex(P.voxel.x(), P.voxel.y(), P.voxel.z());
@@ -338,38 +350,10 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     first.weight = static_cast<float>(w);
   }
 
-  // Phase 4: this frame's segments (class + mask instance) matched to map instances.
-  // Serial (segments are numbered in order of first appearance), over compact per-point
-  // arrays rather than the prepared points, whose 100 bytes each made this phase a
-  // memory stream.
+  // Phase 4: this frame's segments (thing class + mask instance) matched to map instances
+  // (serial, over compact per-point arrays rather than the 100-byte prepared points).
   void assignInstances() {
-    segment_ids_.clear();
-    segments_.clear();
-    std::uint64_t last_key = 0;
-    std::uint32_t last_seg = 0;
-    for (std::size_t i = 0; i < segment_key_.size(); ++i) {
-      const std::uint64_t key = segment_key_[i];
-      if (key == 0) continue;  // invalid, unlabelled or no mask instance
-      if (key != last_key) {
-        auto [it, fresh] = segment_ids_.try_emplace(key, static_cast<std::uint32_t>(segments_.size()));
-        if (fresh) {
-          segments_.emplace_back();
-          segments_.back().label = static_cast<std::uint16_t>(key >> 32);
-        }
-        last_key = key;
-        last_seg = it->second;
-      }
-      segment_of_[i] = last_seg + 1;
-      SegmentObservation& s = segments_[last_seg];
-      ++s.points;
-      if (const std::uint16_t seen = seen_instance_[i]; seen != 0) {
-        auto& ov = s.overlaps;
-        auto it = std::find_if(ov.begin(), ov.end(), [&](const auto& e) { return e.first == seen; });
-        if (it == ov.end()) ov.emplace_back(seen, 1);
-        else ++it->second;
-      }
-    }
-    const std::vector<std::uint16_t> assigned = tracker_.assign(segments_);
+    const std::vector<std::uint16_t>& assigned = instances_.assign(segment_key_, seen_instance_, segment_of_);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, prepared_.size(), 4096), [&](const auto& range) {
       for (std::size_t i = range.begin(); i != range.end(); ++i)
         if (segment_of_[i]) prepared_[i].instance = assigned[segment_of_[i] - 1];
@@ -514,9 +498,9 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
         [&] {
           for (const HitBlockGroup& g : partition_.groups) {
             if (g.instances_overflow) {
-              instance_blocks_.noteBlock(*g.nb.blocks[kCentreSlot]);
+              instances_.blocks().noteBlock(*g.nb.blocks[kCentreSlot]);
             } else {
-              for (int i = 0; i < g.instances_count; ++i) instance_blocks_.note(g.instances_set[static_cast<std::size_t>(i)], g.index);
+              for (int i = 0; i < g.instances_count; ++i) instances_.blocks().note(g.instances_set[static_cast<std::size_t>(i)], g.index);
             }
           }
           for (const auto& [key, nb] : new_blocks_)
@@ -530,32 +514,6 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     report_->count("integrator.points_integrated", static_cast<std::int64_t>(partition_.order.size()));
     report_->count("integrator.blocks_allocated", static_cast<std::int64_t>(new_blocks_.size()) - freed);
     if (skipped) report_->count("integrator.rays_skipped_fast", static_cast<std::int64_t>(skipped));
-  }
-
-  /// Temporal consolidation: voxels of a merged instance take the survivor's id in place,
-  /// in the blocks the instance -> blocks index names (not the whole map).
-  void applyMerges(SemanticMap& map, BlockIndexSet& changed) {
-    const auto merges = tracker_.takeMerges();
-    if (merges.empty()) return;
-    if (report_) report_->count("integrator.instance_merges", static_cast<std::int64_t>(merges.size()));
-    for (const auto& [from, to] : merges) {
-      const std::vector<BlockIndex> blocks = instance_blocks_.take(from);
-      const std::uint16_t survivor = tracker_.resolve(to);
-      for (const BlockIndex& bi : blocks) {
-        SemanticMap::Block* b = map.find(bi);
-        if (!b) continue;
-        bool touched = false;
-        for (SemanticVoxel& v : b->voxels)
-          if (v.instance == from) {
-            v.instance = survivor;
-            touched = true;
-          }
-        if (touched) {
-          changed.insert(bi);
-          instance_blocks_.note(survivor, bi);
-        }
-      }
-    }
   }
 
   struct NewBlock {
@@ -576,9 +534,10 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
   std::vector<double> edges_, mults_;
   std::vector<float> f_label_;
   std::vector<std::uint8_t> known_;
+  std::vector<std::uint8_t> instanced_;  ///< per label: its segments become map instances (thing classes)
   std::size_t budget_blocks_ = 0;
   std::unique_ptr<tbb::task_arena> arena_;
-  InstanceTracker tracker_;
+  MapInstances instances_;
   TsdfSettings settings_;  ///< the same settings, for strategy: reference
 
   // Per-scan scratch, kept to reuse its memory.
@@ -596,9 +555,6 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
   GroupedScanPoints grouped_;   ///< in partition_.order's order
   std::unordered_map<BlockIndex, NewBlock, BlockIndexHash> new_blocks_;
   std::vector<NewBlock*> made_;
-  std::unordered_map<std::uint64_t, std::uint32_t> segment_ids_;
-  std::vector<SegmentObservation> segments_;
-  InstanceBlockIndex instance_blocks_;
 };
 
 }  // namespace

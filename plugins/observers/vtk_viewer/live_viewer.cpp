@@ -91,7 +91,7 @@ struct LiveViewer::Scene {
   struct Chunk {
     std::map<BlockIndex, std::shared_ptr<const SemanticMesh>, BlockOrder> blocks;
     vtkSmartPointer<vtkActor> actor;
-    std::map<std::int64_t, std::size_t> counts;
+    view::Colouring counts;  ///< only its counts, for the legend over every chunk
     bool dirty = true;
   };
 
@@ -225,7 +225,8 @@ struct LiveViewer::Scene {
       }
       const view::ViewData data = view::viewDataFromMesh(joined, "live mesh");
       const view::Colouring colouring = view::colourVertices(data, request);
-      c.counts = colouring.counts;
+      c.counts.counts = colouring.counts;
+      c.counts.instance_classes = colouring.instance_classes;
       vtkSmartPointer<vtkPolyData> poly = view::makePolyData(data, colouring.colours);
       if (!c.actor) {
         c.actor = view::makeActor(poly, false, s.point_size);
@@ -248,8 +249,7 @@ struct LiveViewer::Scene {
       c.lo = request.range ? request.range->first : 0.0;
       c.hi = request.range ? request.range->second : 1.0;
     } else {
-      for (const auto& [key, chunk] : chunks)
-        for (const auto& [id, n] : chunk.counts) c.counts[id] += n;
+      for (const auto& [key, chunk] : chunks) view::addCounts(chunk.counts, c);
       view::fillLegend(request, c);
     }
     if (legend) renderer->RemoveViewProp(legend);

@@ -79,6 +79,47 @@ TEST(Colouring, ScalarModesRampOverTheirRange) {
   EXPECT_EQ(i.colours[0], kNoValueGrey);
 }
 
+TEST(Colouring, TheInstanceLegendCountsObjectsPerClass) {
+  // Three benches (69) and one column (42), walls (0) in no instance; 40 bench objects
+  // besides would once have listed "instance 24 ... 19 more".
+  ViewData d;
+  d.source = "objects.ply";
+  auto& label = d.properties["label"];
+  auto& instance = d.properties["instance"];
+  auto add = [&](float l, float id, int n) {
+    for (int k = 0; k < n; ++k) {
+      d.points.emplace_back(0.0f, 0.0f, 0.0f);
+      label.push_back(l);
+      instance.push_back(id);
+    }
+  };
+  add(0, 0, 50);
+  for (int b = 0; b < 43; ++b) add(69, static_cast<float>(10 + b), 3);
+  add(42, 7, 20);
+  add(0, 7, 2);  // a column's stray wall vertices: the column is still a column
+  ColourRequest req;
+  req.mode = "instance";
+  const Colouring c = colourVertices(d, req);
+  EXPECT_EQ(c.title, "44 objects");
+  ASSERT_EQ(c.legend.size(), 3u);
+  EXPECT_EQ(c.legend[0].first, "bench: 43 objects");
+  EXPECT_EQ(c.legend[1].first, "column: 1 object");
+  EXPECT_EQ(c.legend[1].second, ClassTable::ade20k().colourOf(42));
+  EXPECT_EQ(c.legend[2].first, "in no object (stuff, remainder)");
+  EXPECT_EQ(c.more, 0u);
+  // Summed over pieces (the live viewer's blocks), the legend is the same.
+  Colouring sum;
+  addCounts(c, sum);
+  fillLegend(req, sum);
+  EXPECT_EQ(sum.legend, c.legend);
+  // Without labels the instances are listed by id.
+  d.properties.erase("label");
+  const Colouring by_id = colourVertices(d, req);
+  ASSERT_GE(by_id.legend.size(), 2u);
+  EXPECT_EQ(by_id.legend[0].first, "no instance");
+  EXPECT_EQ(by_id.legend[1].first, "instance 7");
+}
+
 TEST(Colouring, AMissingPropertyIsNamedWithTheFile) {
   ViewData d = fourVertices();
   d.properties.erase("s_geom");

@@ -1,6 +1,9 @@
 // The exporters, each read back by a reader semesh does not contain: Open3D (Debian's
 // python3-open3d) for PLY and OBJ, three.js's USDLoader (npm `three`, in Node) for USD.
 #include <fstream>
+#include <map>
+
+#include <boost/filesystem.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -124,10 +127,10 @@ TEST(ObjExporter, Open3DReadsItWithOneGroupAndMaterialPerClass) {
   EXPECT_NE(test::readFile(dir.file("by_instance.obj")).find("g chest_of_drawers_11\n"), std::string::npos);
 }
 
-TEST(UsdExporter, ThreeJsLoadsOneMeshPerInstanceUnderItsClass) {
+TEST(UsdExporter, ThreeJsLoadsOneMeshPerObjectUnderItsClass) {
   const SemanticMesh mesh = twoClassSphere();
   TempDir dir;
-  exportWith("usd", "", mesh, dir.str());
+  exportWith("usd", "{usdz: true}", mesh, dir.str());
   const std::vector<MeshPart> parts = splitMeshParts(mesh, true);
   ASSERT_EQ(parts.size(), 2u);
   for (const std::string& file : {dir.file("mesh.usda"), dir.file("mesh.usdz")}) {
@@ -143,7 +146,7 @@ TEST(UsdExporter, ThreeJsLoadsOneMeshPerInstanceUnderItsClass) {
     }
     EXPECT_EQ(faces, mesh.faces.size());
     EXPECT_EQ(got["meshes"][0]["parent"], "chest_of_drawers");
-    EXPECT_EQ(got["meshes"][0]["name"], "instance_11");
+    EXPECT_EQ(got["meshes"][0]["name"], "chest_of_drawers_1");
     EXPECT_EQ(got["meshes"][0]["faces"].get<std::size_t>(), parts[0].faces.size());
     EXPECT_EQ(got["meshes"][1]["parent"], "S__ule__Marmor_");
     EXPECT_EQ(got["meshes"][1]["faces"].get<std::size_t>(), parts[1].faces.size());
@@ -159,6 +162,59 @@ TEST(UsdExporter, ThreeJsLoadsOneMeshPerInstanceUnderItsClass) {
   const auto u16 = [&](std::size_t at) { return static_cast<std::size_t>(static_cast<unsigned char>(z[at]) | static_cast<unsigned char>(z[at + 1]) << 8); };
   EXPECT_EQ((30 + u16(26) + u16(28)) % 64, 0u);
   EXPECT_EQ(z.substr(30 + u16(26) + u16(28), 10), "#usda 1.0\n");
+}
+
+namespace {
+
+/// A strip of `n` triangles with one class and instance each, appended to `m`.
+void addStrip(SemanticMesh& m, std::size_t n, std::uint16_t label, std::uint32_t instance, float y) {
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto base = static_cast<std::uint32_t>(m.vertices.size());
+    for (int c = 0; c < 3; ++c) {
+      MeshVertex v{};
+      v.x = static_cast<float>(k) * 0.1f + (c == 1 ? 0.1f : 0.0f);
+      v.y = y + (c == 2 ? 0.1f : 0.0f);
+      v.z = 0;
+      v.normal_z = 1;
+      v.label = label;
+      v.instance = instance;
+      m.vertices.push_back(v);
+    }
+    m.faces.push_back({{base, base + 1, base + 2}});
+    m.face_label.push_back(label);
+    m.face_instance.push_back(instance);
+  }
+}
+
+}  // namespace
+
+TEST(UsdExporter, StuffIsOneMeshSpecksJoinTheRemainderAndNoUsdzUnlessAsked) {
+  // ade20k: 0 wall (stuff), 69 bench (thing). The wall's faces carry three instances (a map
+  // made with stuff_instances: true); bench 7 and 9 are objects, bench 8 a speck of 5 faces.
+  SemanticMesh mesh;
+  addStrip(mesh, 30, 0, 1, 0.0f);
+  addStrip(mesh, 30, 0, 2, 1.0f);
+  addStrip(mesh, 30, 0, 0, 2.0f);
+  addStrip(mesh, 40, 69, 7, 3.0f);
+  addStrip(mesh, 5, 69, 8, 4.0f);
+  addStrip(mesh, 25, 69, 9, 5.0f);
+  addStrip(mesh, 3, 69, 0, 6.0f);
+  TempDir dir;
+  exportWith("usd", "", mesh, dir.str());
+  EXPECT_FALSE(boost::filesystem::exists(dir.file("mesh.usdz")));
+  const nlohmann::json got = threeRead(dir.file("mesh.usda"));
+  ASSERT_EQ(got["meshes"].size(), 4u) << got.dump();
+  std::map<std::string, std::size_t> faces;
+  for (const auto& m : got["meshes"]) faces[m["parent"].get<std::string>() + "/" + m["name"].get<std::string>()] = m["faces"].get<std::size_t>();
+  EXPECT_EQ(faces["wall/wall"], 90u);
+  EXPECT_EQ(faces["bench/bench_1"], 40u);
+  EXPECT_EQ(faces["bench/bench_2"], 25u);
+  EXPECT_EQ(faces["bench/remainder"], 8u);  // the speck and the faces in no object
+  const std::string text = test::readFile(dir.file("mesh.usda"));
+  EXPECT_NE(text.find("int semantics:instanceId = 9"), std::string::npos);  // the map's id stays
+  // min_object_faces: 0 keeps every instance as its own mesh.
+  exportWith("usd", "{min_object_faces: 0, file: all.usda}", mesh, dir.str());
+  EXPECT_EQ(threeRead(dir.file("all.usda"))["meshes"].size(), 5u);
 }
 
 TEST(Exporters, AnEmptyMeshGivesValidEmptyFiles) {
@@ -199,7 +255,7 @@ TEST(Exporters, ARelativeOutputFolderKeepsEveryFileInIt) {
   const SemanticMesh mesh = twoClassSphere();
   const std::string rel = "semesh_relative_export_test";
   boost::filesystem::remove_all(rel);
-  exportWith("usd", "", mesh, rel);
+  exportWith("usd", "{usdz: true}", mesh, rel);
   exportWith("obj", "", mesh, rel);
   EXPECT_TRUE(boost::filesystem::exists(rel + "/mesh.usdz"));
   EXPECT_TRUE(boost::filesystem::exists(rel + "/mesh.mtl"));

@@ -1,4 +1,4 @@
-// The semantic TSDF's strategies, threads, map instances, space carving and bad scans.
+// The semantic TSDF's strategies, threads, space carving and bad scans (instances: test_instances.cpp).
 #include <cstring>
 #include <limits>
 #include <set>
@@ -124,97 +124,6 @@ TEST_P(StrategyTest, AWallSeenHeadOnGetsItsSignedDistance) {
 
 INSTANTIATE_TEST_SUITE_P(Strategies, StrategyTest, ::testing::Values("simple", "merged", "fast"));
 
-TEST(InstanceTracker, MatchesGreedilyAndStartsNewInstances) {
-  InstanceTracker t;
-  // Frame 1: two segments, nothing in the map yet -> instances 1 and 2 (small one: none).
-  auto a = t.assign({{0, 100, {}}, {69, 50, {}}, {69, 3, {}}});
-  EXPECT_EQ(a, (std::vector<std::uint16_t>{1, 2, 0}));
-  // Frame 2: two segments both overlap instance 1; the bigger overlap wins it, the other
-  // starts instance 3; a segment mostly on instance 2 keeps it.
-  a = t.assign({{0, 100, {{1, 30}}}, {0, 100, {{1, 80}}}, {69, 40, {{2, 35}, {1, 2}}}});
-  EXPECT_EQ(a, (std::vector<std::uint16_t>{3, 1, 2}));
-  // An overlap under min_overlap (20 %) does not match.
-  a = t.assign({{0, 100, {{1, 10}}}});
-  EXPECT_EQ(a, (std::vector<std::uint16_t>{4}));
-  EXPECT_EQ(t.instanceCount(), 4u);
-}
-
-TEST(InstanceTracker, MergesInstancesThatKeepCoOccurring) {
-  InstanceTracker t;  // merge_after 3
-  t.assign({{0, 100, {}}, {0, 100, {}}});  // instances 1 and 2
-  for (int frame = 0; frame < 2; ++frame) {
-    t.assign({{0, 200, {{1, 100}, {2, 90}}}});
-    EXPECT_TRUE(t.takeMerges().empty());
-  }
-  t.assign({{0, 200, {{1, 100}, {2, 90}}}});
-  const auto merges = t.takeMerges();
-  ASSERT_EQ(merges.size(), 1u);
-  EXPECT_EQ(merges[0], (std::pair<std::uint16_t, std::uint16_t>{2, 1}));
-  EXPECT_EQ(t.resolve(2), 1);
-  // Overlaps reported under the merged id count for the survivor.
-  EXPECT_EQ(t.assign({{0, 100, {{2, 60}}}}), (std::vector<std::uint16_t>{1}));
-}
-
-TEST(InstanceTracker, BothStepsCanBeSwitchedOff) {
-  InstanceParams p;
-  p.consolidate = false;
-  InstanceTracker t(p);
-  t.assign({{0, 100, {}}, {0, 100, {}}});
-  for (int frame = 0; frame < 10; ++frame) t.assign({{0, 200, {{1, 100}, {2, 90}}}});
-  EXPECT_TRUE(t.takeMerges().empty());
-  p.assign = false;
-  InstanceTracker off(p);
-  EXPECT_EQ(off.assign({{0, 100, {}}}), (std::vector<std::uint16_t>{0}));
-}
-
-namespace {
-
-/// The wall x = 3 as two mask segments (y < 0: `left`, y >= 0: `right`; equal ids: one).
-LabelledCloud wallScan(std::uint32_t left, std::uint32_t right) {
-  LabelledCloud pts;
-  for (int i = -40; i < 40; ++i)
-    for (int j = -20; j <= 20; ++j) {
-      LabelledPoint p;
-      p.x = 3.0f;
-      p.y = 0.025f * i + 0.0013f;
-      p.z = 0.025f * j + 0.0011f;
-      p.label = 0;
-      p.instance = p.y < 0 ? left : right;
-      p.confidence = 1.0f;
-      pts.push_back(p);
-    }
-  return pts;
-}
-
-std::set<std::uint16_t> instancesOnTheWall(const SemanticMap& map) {
-  std::set<std::uint16_t> out;
-  for (double y = -0.95; y < 0.95; y += 0.1)
-    if (const SemanticVoxel* v = map.voxel(map.voxelIndexOf(Eigen::Vector3d(3.05, y, 0.05))); v && v->instance) out.insert(v->instance);
-  return out;
-}
-
-}  // namespace
-
-TEST(SemanticTsdf, MaskInstancesBecomeStableMapInstancesAndMerge) {
-  auto tsdf = makeTsdf("{voxel_size: 0.1}");
-  RunReport report;
-  tsdf->start(report);
-  SemanticMap map(0.1);
-  BlockIndexSet changed;
-  // Two segments in the first frames: two map instances, kept although the mask's own ids
-  // change from frame to frame.
-  tsdf->integrate(wallScan(4, 5), Eigen::Isometry3d::Identity(), map, changed);
-  tsdf->integrate(wallScan(11, 12), Eigen::Isometry3d::Identity(), map, changed);
-  const auto two = instancesOnTheWall(map);
-  EXPECT_EQ(two.size(), 2u);
-  // Then the model sees one wall: after instance_merge_after frames, one instance.
-  for (int k = 0; k < 3; ++k) tsdf->integrate(wallScan(20 + k, 20 + k), Eigen::Isometry3d::Identity(), map, changed);
-  const auto one = instancesOnTheWall(map);
-  EXPECT_EQ(one.size(), 1u);
-  EXPECT_EQ(*one.begin(), *two.begin());  // the older id survives
-  EXPECT_EQ(report.counter("integrator.instance_merges"), 1);
-}
-
 TEST(SemanticTsdf, SpaceCarvingClearsASurfaceThatMovedAway) {
   for (const bool carving : {false, true}) {
     auto tsdf = makeTsdf(std::string("{semantics: false, voxel_size: 0.1, space_carving: ") + (carving ? "true" : "false") + "}");
@@ -248,17 +157,38 @@ TEST(SemanticTsdf, SpaceCarvingClearsASurfaceThatMovedAway) {
   }
 }
 
+namespace {
+
+/// The wall x = 3, y in [-1, 1), z in [-0.5, 0.5], class 0, one mask segment.
+LabelledCloud wallScan() {
+  LabelledCloud pts;
+  for (int i = -40; i < 40; ++i)
+    for (int j = -20; j <= 20; ++j) {
+      LabelledPoint p;
+      p.x = 3.0f;
+      p.y = 0.025f * i + 0.0013f;
+      p.z = 0.025f * j + 0.0011f;
+      p.label = 0;
+      p.instance = 1;
+      p.confidence = 1.0f;
+      pts.push_back(p);
+    }
+  return pts;
+}
+
+}  // namespace
+
 TEST(SemanticTsdf, ASensorInsideAWallAndBadPointsAreCountedNotFatal) {
   auto tsdf = makeTsdf("{voxel_size: 0.1, space_carving: true}");
   RunReport report;
   tsdf->start(report);
   SemanticMap map(0.1);
   BlockIndexSet changed;
-  tsdf->integrate(wallScan(1, 1), Eigen::Isometry3d::Identity(), map, changed);
+  tsdf->integrate(wallScan(), Eigen::Isometry3d::Identity(), map, changed);
   // The next scan's origin lies just behind the wall surface (an odometry failure).
   Eigen::Isometry3d inside = Eigen::Isometry3d::Identity();
   inside.translation() = Eigen::Vector3d(3.12, 0.05, 0.05);
-  LabelledCloud pts = wallScan(1, 1);
+  LabelledCloud pts = wallScan();
   LabelledPoint nan_point = pts[0];
   nan_point.x = std::numeric_limits<float>::quiet_NaN();
   pts.push_back(nan_point);

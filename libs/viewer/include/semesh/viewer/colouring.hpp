@@ -42,7 +42,13 @@ struct Colouring {
   /// Categorical modes: vertices per category id (class id, -1 = unlabelled; instance id;
   /// UncertaintyCategory), so that legends of several pieces can be summed.
   std::map<std::int64_t, std::size_t> counts;
+  /// Mode instance with a `label` property: per instance, vertices per class (summable like
+  /// `counts`); the legend then names objects by class ("bench: 6 objects"), not by id.
+  std::map<std::int64_t, std::map<std::int64_t, std::size_t>> instance_classes;
 };
+
+/// Adds `from`'s counts (and instance classes) to `into`'s, for legends over several pieces.
+void addCounts(const Colouring& from, Colouring& into);
 
 /// Throws DataError (naming the file and the property) when the data lacks what the mode
 /// needs.
