@@ -6,9 +6,11 @@
 
 #include "semantic_tsdf_testing.hpp"
 #include "stage_factory.hpp"
+#include "wall_scan.hpp"
 
 using namespace semesh;
 using namespace semesh::tsdf;
+using semesh::test::wallScan;
 
 namespace {
 
@@ -186,25 +188,6 @@ namespace {
 
 std::unique_ptr<Integrator> makeTsdf(const std::string& yaml) {
   return test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", yaml);
-}
-
-/// The wall x = 3 of class `label`, y in [-1, 1), as mask segments: y < 0 `left`, y >= 0
-/// `right` (0: that half not in view; equal ids: one segment). Segment ids carry the
-/// camera frame in bits 16-31, as the label transfer writes them.
-LabelledCloud wallScan(std::uint16_t label, std::uint32_t left, std::uint32_t right) {
-  LabelledCloud pts;
-  for (int i = -40; i < 40; ++i)
-    for (int j = -20; j <= 20; ++j) {
-      LabelledPoint p;
-      p.x = 3.0f;
-      p.y = 0.025f * i + 0.0013f;
-      p.z = 0.025f * j + 0.0011f;
-      p.label = label;
-      p.instance = p.y < 0 ? left : right;
-      p.confidence = 1.0f;
-      if (p.instance != 0) pts.push_back(p);
-    }
-  return pts;
 }
 
 std::set<std::uint16_t> instancesOnTheWall(const SemanticMap& map) {

@@ -7,6 +7,7 @@
 
 #include "semantic_tsdf_testing.hpp"
 #include "stage_factory.hpp"
+#include "wall_scan.hpp"
 
 using namespace semesh;
 using namespace semesh::tsdf;
@@ -157,38 +158,17 @@ TEST(SemanticTsdf, SpaceCarvingClearsASurfaceThatMovedAway) {
   }
 }
 
-namespace {
-
-/// The wall x = 3, y in [-1, 1), z in [-0.5, 0.5], class 0, one mask segment.
-LabelledCloud wallScan() {
-  LabelledCloud pts;
-  for (int i = -40; i < 40; ++i)
-    for (int j = -20; j <= 20; ++j) {
-      LabelledPoint p;
-      p.x = 3.0f;
-      p.y = 0.025f * i + 0.0013f;
-      p.z = 0.025f * j + 0.0011f;
-      p.label = 0;
-      p.instance = 1;
-      p.confidence = 1.0f;
-      pts.push_back(p);
-    }
-  return pts;
-}
-
-}  // namespace
-
 TEST(SemanticTsdf, ASensorInsideAWallAndBadPointsAreCountedNotFatal) {
   auto tsdf = makeTsdf("{voxel_size: 0.1, space_carving: true}");
   RunReport report;
   tsdf->start(report);
   SemanticMap map(0.1);
   BlockIndexSet changed;
-  tsdf->integrate(wallScan(), Eigen::Isometry3d::Identity(), map, changed);
+  tsdf->integrate(test::wallScan(0, 1, 1), Eigen::Isometry3d::Identity(), map, changed);
   // The next scan's origin lies just behind the wall surface (an odometry failure).
   Eigen::Isometry3d inside = Eigen::Isometry3d::Identity();
   inside.translation() = Eigen::Vector3d(3.12, 0.05, 0.05);
-  LabelledCloud pts = wallScan();
+  LabelledCloud pts = test::wallScan(0, 1, 1);
   LabelledPoint nan_point = pts[0];
   nan_point.x = std::numeric_limits<float>::quiet_NaN();
   pts.push_back(nan_point);
