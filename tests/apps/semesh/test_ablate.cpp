@@ -57,6 +57,40 @@ TEST(Ablate, RunsAGridWritesTablesAndPlotsAndReusesFinishedRuns) {
   EXPECT_NE(bad.output.find("nowhere.yaml"), std::string::npos) << bad.output;
 }
 
+TEST(Ablate, PanopticPutsEvalPanopticsFiguresInTheTables) {
+  const auto& rec = test::smallRecording();
+  TempDir d;
+  // The demo pipeline (masks, transfer, instances) with ground-truth poses on the small recording.
+  writeFile(d.file("grid.yaml"),
+            std::string("base: ") + SEMESH_SOURCE_DIR + "/configs/demo.yaml\n"
+            "recordings:\n"
+            "  - name: small\n"
+            "    set: [source.path=" + rec.file("recording.bag") + ", \"source.topics={lidar: /os_cloud_node/points, imu: /imu/data, cameras: [/cam0/image_raw]}\", "
+            "masks.path=" + rec.file("masks") + ", calibration.camchain=" + rec.file("camchain.yaml") + ", calibration.lidar_imu=" +
+            rec.file("lidar_imu.yaml") + ", odometry.plugin=trajectory_file, odometry.path=" + rec.file("gt_trajectory.tum") + "]\n"
+            "    gt: " + rec.file("gt_mesh.ply") + "\n"
+            "variants:\n"
+            "  - {name: full, set: []}\n"
+            "panoptic: true\n"
+            "eval: {samples: 20000, thresholds: [0.1, 0.3]}\n");
+  const auto r = runCommand(std::string("'") + SEMESH_CLI + "' ablate " + d.file("grid.yaml") + " --out " + d.file("out"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string md = readFile(d.file("out/results.md"));
+  EXPECT_NE(md.find("| small | PQ | PQ things | PQ stuff | objects whole (%) | instances per object |"), std::string::npos) << md;
+  const nlohmann::json result = nlohmann::json::parse(readFile(d.file("out/small/full/ablate_result.json")));
+  ASSERT_TRUE(result.contains("panoptic")) << result.dump();
+  // The same figures as `semesh eval panoptic` with its defaults on the run's mesh.
+  const auto e = runCommand(std::string("'") + SEMESH_CLI + "' eval panoptic --mesh " + d.file("out/small/full/mesh.ply") + " --gt " +
+                            rec.file("gt_mesh.ply") + " --json " + d.file("pq.json"));
+  ASSERT_EQ(e.exit_code, 0) << e.output;
+  const nlohmann::json pq = nlohmann::json::parse(readFile(d.file("pq.json")));
+  EXPECT_DOUBLE_EQ(result["panoptic"]["pq"].get<double>(), pq["pq"].get<double>());
+  EXPECT_DOUBLE_EQ(result["panoptic"]["objects_whole"].get<double>(), pq["objects_whole"].get<double>());
+  EXPECT_GT(pq["pq"].get<double>(), 0.0);
+  const std::string csv = readFile(d.file("out/results.csv"));
+  EXPECT_NE(csv.find(",pq,pq_thing,pq_stuff,objects_whole,instances_per_object,"), std::string::npos) << csv;
+}
+
 TEST(Ablate, AnOdometryFrameIsAlignedToTheGroundTruthBeforeTheMeshIsCompared) {
   const auto& rec = test::smallRecording();
   TempDir d;

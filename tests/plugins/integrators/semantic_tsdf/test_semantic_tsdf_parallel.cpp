@@ -55,6 +55,7 @@ SemanticMap integrateSequence(Integrator& tsdf, RunReport& report) {
     T.translation() = Eigen::Vector3d(0.3 * k, -0.2 * k, 1.2);
     tsdf.integrate(roomScan(T.translation()), T, map, changed);
   }
+  tsdf.flush(map, changed);  // the end-of-run instance folding, under the same threads
   return map;
 }
 
