@@ -122,7 +122,8 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
 
   /// The fragments still standing are folded into their objects before the last mesh.
   void flush(SemanticMap& map, BlockIndexSet& changed) override {
-    if (semantics_ && strategy_ != Strategy::Reference) instances_.flush(map, changed, report_);
+    // In the stage's arena, so that the merges' rewrites keep to `threads` too.
+    if (semantics_ && strategy_ != Strategy::Reference) arena_->execute([&] { instances_.flush(map, changed, report_); });
   }
 
   void integrate(const LabelledCloud& pts, const Eigen::Isometry3d& T_W_L, SemanticMap& map, BlockIndexSet& changed) override {
