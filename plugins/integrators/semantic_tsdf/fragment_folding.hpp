@@ -22,6 +22,8 @@
 #include <utility>
 #include <vector>
 
+#include "band_caster.hpp"
+#include "instance_blocks.hpp"
 #include "semesh/voxel_block_map.hpp"
 
 namespace semesh::tsdf {
@@ -55,19 +57,21 @@ class NeighbourBlocks {
  public:
   template <typename Map>
   NeighbourBlocks(Map& map, const BlockIndex& centre) {
-    for (int k = 0; k < 27; ++k) blocks_[static_cast<std::size_t>(k)] = map.find(centre + BlockIndex(k % 3 - 1, k / 3 % 3 - 1, k / 9 - 1));
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) blocks_[static_cast<std::size_t>(neighbourSlot(dx, dy, dz))] = map.find(centre + BlockIndex(dx, dy, dz));
   }
-  BlockT* centre() const { return blocks_[13]; }
+  BlockT* centre() const { return blocks_[kCentreSlot]; }
   /// The voxel at local coordinates (each in [-1, kEdge]) or nullptr when its block is absent.
   auto* at(int x, int y, int z) const {
     constexpr int n = SemanticMap::kBlockEdge;
-    const int bx = x < 0 ? 0 : (x >= n ? 2 : 1), by = y < 0 ? 0 : (y >= n ? 2 : 1), bz = z < 0 ? 0 : (z >= n ? 2 : 1);
-    BlockT* b = blocks_[static_cast<std::size_t>(bz * 9 + by * 3 + bx)];
-    return b ? &b->at(x - (bx - 1) * n, y - (by - 1) * n, z - (bz - 1) * n) : nullptr;
+    const int bx = x < 0 ? -1 : (x >= n ? 1 : 0), by = y < 0 ? -1 : (y >= n ? 1 : 0), bz = z < 0 ? -1 : (z >= n ? 1 : 0);
+    BlockT* b = blocks_[static_cast<std::size_t>(neighbourSlot(bx, by, bz))];
+    return b ? &b->at(x - bx * n, y - by * n, z - bz * n) : nullptr;
   }
 
  private:
-  std::array<BlockT*, 27> blocks_{};
+  std::array<BlockT*, kNeighbourhoodSlots> blocks_{};
 };
 
 /// Counts over `blocks` (every block holding an instance voxel). Contacts are 26-neighbour
@@ -228,10 +232,7 @@ inline std::vector<BlockIndex> adoptOrphans(SemanticMap& map, const std::vector<
     if (adopted.empty()) break;
     for (const auto& [v, id] : adopted) v->instance = id;
   }
-  std::sort(changed.begin(), changed.end(), [](const BlockIndex& a, const BlockIndex& b) {
-    return std::tie(a.x(), a.y(), a.z()) < std::tie(b.x(), b.y(), b.z());
-  });
-  changed.erase(std::unique(changed.begin(), changed.end()), changed.end());
+  sortUniqueBlocks(changed);
   return changed;
 }
 

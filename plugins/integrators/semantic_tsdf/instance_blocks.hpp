@@ -14,6 +14,15 @@
 
 namespace semesh::tsdf {
 
+/// Sorts blocks into (x, y, z) order and drops repeats: the folding visits blocks in one
+/// fixed order, so that its result does not depend on how the blocks were collected.
+inline void sortUniqueBlocks(std::vector<BlockIndex>& blocks) {
+  std::sort(blocks.begin(), blocks.end(), [](const BlockIndex& a, const BlockIndex& b) {
+    return std::tie(a.x(), a.y(), a.z()) < std::tie(b.x(), b.y(), b.z());
+  });
+  blocks.erase(std::unique(blocks.begin(), blocks.end()), blocks.end());
+}
+
 class InstanceBlockIndex {
  public:
   /// Block b holds voxels of instance id (noting it again changes nothing).
@@ -42,11 +51,7 @@ class InstanceBlockIndex {
   std::vector<BlockIndex> allBlocks() const {
     std::vector<BlockIndex> out;
     for (const auto& [id, list] : blocks_) out.insert(out.end(), list.begin(), list.end());
-    auto less = [](const BlockIndex& a, const BlockIndex& b) {
-      return std::tie(a.x(), a.y(), a.z()) < std::tie(b.x(), b.y(), b.z());
-    };
-    std::sort(out.begin(), out.end(), less);
-    out.erase(std::unique(out.begin(), out.end()), out.end());
+    sortUniqueBlocks(out);
     return out;
   }
 

@@ -104,14 +104,11 @@ class MapInstances {
     // Orphans may lie in a block next to the object's, one no instance voxel was noted in.
     std::vector<BlockIndex> around;
     for (const BlockIndex& b : where)
-      for (int k = 0; k < 27; ++k) {
-        const BlockIndex nb = b + BlockIndex(k % 3 - 1, k / 3 % 3 - 1, k / 9 - 1);
-        if (map.find(nb)) around.push_back(nb);
-      }
-    std::sort(around.begin(), around.end(), [](const BlockIndex& a, const BlockIndex& b) {
-      return std::tie(a.x(), a.y(), a.z()) < std::tie(b.x(), b.y(), b.z());
-    });
-    around.erase(std::unique(around.begin(), around.end()), around.end());
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx)
+            if (map.find(b + BlockIndex(dx, dy, dz))) around.push_back(b + BlockIndex(dx, dy, dz));
+    sortUniqueBlocks(around);
     for (const BlockIndex& bi : adoptOrphans(map, around, band_, instanced_, folding_.orphan_rounds)) {
       changed.insert(bi);
       blocks_.noteBlock(*map.find(bi));
