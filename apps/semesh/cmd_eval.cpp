@@ -5,6 +5,8 @@
 
 #include "commands.hpp"
 #include "semesh/errors.hpp"
+#include "semesh/calibration.hpp"
+#include "semesh/util/ply.hpp"
 #include "semesh/util/trajectory.hpp"
 #include "semesh/eval/label_metrics.hpp"
 #include "semesh/class_table.hpp"
@@ -23,6 +25,8 @@ struct LabelArgs {
   std::string labelled, gt, json, classes = "ade20k";
   int columns = 0;
   double rate = 0;
+  std::string map, trajectory, lidar_imu;  // --map: score the finished map's labels
+  double map_distance = 0.1;
 };
 
 int evalTraj(TrajArgs t) {
@@ -44,9 +48,13 @@ int evalTraj(TrajArgs t) {
 }
 
 int evalLabels(const LabelArgs& l) {
-  const auto& [labelled, gt, json, classes, columns, rate] = l;
+  const auto& [labelled, gt, json, classes, columns, rate, map, trajectory, lidar_imu, map_distance] = l;
   const ClassTable table = ClassTable::fromSpec(classes);
-  const auto m = eval::evaluateLabels(labelled, gt, columns, rate);
+  std::unique_ptr<eval::MapLabels> map_labels;
+  if (!map.empty())
+    map_labels = std::make_unique<eval::MapLabels>(readSemanticMeshPly(map), readTumTrajectory(trajectory),
+                                                   loadCalibration("", lidar_imu).T_I_L, static_cast<float>(map_distance));
+  const auto m = eval::evaluateLabels(labelled, gt, columns, rate, map_labels.get());
   std::cout << m.toText(table);
   if (!json.empty()) {
     std::ofstream out(json);
@@ -74,13 +82,19 @@ void addEvalCommands(CLI::App& app, Action& action) {
   traj->callback([&action, t] { action = [t] { return evalTraj(*t); }; });
 
   auto l = std::make_shared<LabelArgs>();
-  CLI::App* labels = eval->add_subcommand("labels", "label-transfer precision and coverage per class, with the confusion matrix");
+  CLI::App* labels = eval->add_subcommand("labels", "label precision and recall per class (the transfer's, or with --map the finished map's), with the confusion matrix");
   labels->add_option("--labelled", l->labelled, "the run's labelled/ folder")->required();
   labels->add_option("--gt", l->gt, "the recording's gt_labels/ folder")->required();
   labels->add_option("--classes", l->classes, "class table for names")->capture_default_str();
   labels->add_option("--columns", l->columns, "LiDAR columns per revolution (0: from the files)")->check(wholeIn(0, 1e6))->capture_default_str();
   labels->add_option("--rate", l->rate, "LiDAR rate in Hz (0: from the files)")->check(finiteIn(0, 1e4))->capture_default_str();
   labels->add_option("--json", l->json, "also write the metrics as JSON");
+  CLI::Option* map = labels->add_option("--map", l->map, "score the labels this mesh (PLY, the run's frame) gives the same points instead");
+  labels->add_option("--trajectory", l->trajectory, "with --map: the run's trajectory.tum (T_W_I at each scan's end)")->needs(map);
+  labels->add_option("--lidar-imu", l->lidar_imu, "with --map: the LiDAR-IMU extrinsic the run used")->needs(map);
+  labels->add_option("--map-distance", l->map_distance, "with --map: a point takes the nearest face's class within this distance [m]")
+      ->check(finiteIn(0.001, 10))->capture_default_str()->needs(map);
+  map->needs(labels->get_option("--trajectory"))->needs(labels->get_option("--lidar-imu"));
   labels->callback([&action, l] { action = [l] { return evalLabels(*l); }; });
 
   addEvalMeshCommand(*eval, action);
