@@ -24,6 +24,7 @@ filters:
   - {plugin: mask_erosion}
   - {plugin: boundary_distance}
   - {plugin: depth_discontinuity}
+  - {plugin: thin_segments}     # railings, posts: the filters above leave them whole, this one tests them
 transfer:
   plugin: direct_projection
   write_labelled: true

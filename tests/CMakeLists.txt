@@ -87,7 +87,7 @@ semesh_add_test(test_transfer framework/test_camera_model.cpp plugins/transfer/d
   plugins/transfer/direct_projection/test_real_frames.cpp
   LIBS opencv_calib3d opencv_imgcodecs ${PCL_IO_LIBRARIES})
 add_dependencies(test_transfer semesh_plugin_direct_projection semesh_plugin_mask_erosion semesh_plugin_boundary_distance
-  semesh_plugin_depth_discontinuity)
+  semesh_plugin_depth_discontinuity semesh_plugin_thin_segments)
 
 # Integration: the label-aware TSDF.
 semesh_add_test(test_integration plugins/integrators/semantic_tsdf/test_semantic_tsdf.cpp

@@ -81,6 +81,9 @@ ClassTable ClassTable::ade20k() {
   // drop-off (eq. 4a) only skews their zero crossing there (grazing rays weigh less behind
   // the surface than in front), so they fuse without it.
   for (const char* plane : {"floor", "ceiling"}) t.classes_[*t.idOf(plane)].drop_off = false;
+  // A few centimetres across: at a few metres a mask of one is a few pixels wide, less than
+  // the model's boundary error (docs/thin_structures.md).
+  for (const char* thin : {"railing", "bannister", "pole"}) t.classes_[*t.idOf(thin)].thin = true;
   // A few colours people expect to recognise at a glance.
   t.classes_[0].rgb = {{150, 150, 150}};   // wall
   t.classes_[3].rgb = {{140, 100, 70}};    // floor
@@ -132,6 +135,13 @@ ClassTable ClassTable::load(const std::string& path) {
           info.drop_off = d.as<bool>();
         } catch (const YAML::Exception&) {
           throw fail(d, "'" + key + ".drop_off': expected true or false");
+        }
+      }
+      if (const YAML::Node th = c["thin"]) {
+        try {
+          info.thin = th.as<bool>();
+        } catch (const YAML::Exception&) {
+          throw fail(th, "'" + key + ".thin': expected true or false");
         }
       }
       if (c["color"]) {

@@ -30,19 +30,24 @@ TEST(ClassTable, BuiltInRulesTightenThinClassesAndSpareFloorsTheDropOff) {
   EXPECT_TRUE(byName(t, "wall").drop_off);
   EXPECT_FALSE(byName(t, "floor").drop_off);
   EXPECT_FALSE(byName(t, "ceiling").drop_off);
+  for (const char* thin : {"railing", "bannister", "pole"}) EXPECT_TRUE(byName(t, thin).thin) << thin;
+  for (const char* wide : {"wall", "column", "bench"}) EXPECT_FALSE(byName(t, wide).thin) << wide;
 }
 
 TEST(ClassTable, AFileOverridesTheBuiltInRules) {
   test::TempDir dir;
   test::writeFile(dir.file("c.yaml"),
                   "base: ade20k\nclasses:\n  - {id: 0, truncation: 1.2}\n  - {id: 3, truncation: 1.2, drop_off: true}\n"
-                  "  - {id: 69, drop_off: false}\n");
+                  "  - {id: 69, drop_off: false, thin: true}\n  - {id: 38, thin: false}\n");
   const ClassTable t = ClassTable::load(dir.file("c.yaml"));
   EXPECT_DOUBLE_EQ(byName(t, "wall").truncation_multiplier, 1.2);
   EXPECT_TRUE(byName(t, "floor").drop_off);
   EXPECT_DOUBLE_EQ(byName(t, "bench").truncation_multiplier, 0.5);  // kept from the base
   EXPECT_FALSE(byName(t, "bench").drop_off);
-  EXPECT_FALSE(byName(t, "ceiling").drop_off);  // untouched entries keep the built-in rule
+  EXPECT_TRUE(byName(t, "bench").thin);
+  EXPECT_FALSE(byName(t, "railing").thin);
+  EXPECT_TRUE(byName(t, "bannister").thin);     // untouched entries keep the built-in rule
+  EXPECT_FALSE(byName(t, "ceiling").drop_off);
 }
 
 TEST(ClassTable, BadRulesNameTheFileAndLine) {
@@ -59,6 +64,9 @@ TEST(ClassTable, BadRulesNameTheFileAndLine) {
   const std::string drop = message("base: ade20k\nclasses:\n  - {id: 3, drop_off: sometimes}\n");
   EXPECT_NE(drop.find("bad.yaml:3"), std::string::npos) << drop;
   EXPECT_NE(drop.find("drop_off"), std::string::npos) << drop;
+  const std::string thin = message("base: ade20k\nclasses:\n  - {id: 38, thin: maybe}\n");
+  EXPECT_NE(thin.find("bad.yaml:3"), std::string::npos) << thin;
+  EXPECT_NE(thin.find("'classes[0].thin': expected true or false"), std::string::npos) << thin;
   const std::string trunc = message("base: ade20k\nclasses:\n  - {id: 38, truncation: -1}\n");
   EXPECT_NE(trunc.find("bad.yaml:3"), std::string::npos) << trunc;
   EXPECT_NE(trunc.find("must be positive"), std::string::npos) << trunc;

@@ -20,6 +20,9 @@ struct ClassInfo {
   bool is_thing = false;
   double truncation_multiplier = 1.0;  ///< f_label of the dynamic truncation
   bool drop_off = true;                ///< eq. 4a behind this class's surfaces (false: nothing thin lies behind them)
+  /// Narrower than a mask's boundary error (railings, bannisters, poles): the mask filters
+  /// keep its segments whole, and the map lets its label win on a share of the votes.
+  bool thin = false;
 };
 
 class SEMESH_API ClassTable {
@@ -31,7 +34,7 @@ class SEMESH_API ClassTable {
   ///   base: ade20k          # optional: start from the built-in table, then override
   ///   closed: true          # labels outside the table are errors (false: "unknown")
   ///   classes:
-  ///     - {id: 38, name: railing, color: [255, 0, 0], thing: true, truncation: 0.5, drop_off: true}
+  ///     - {id: 38, name: railing, color: [255, 0, 0], thing: true, truncation: 0.5, drop_off: true, thin: true}
   static ClassTable load(const std::string& path);
   /// "ade20k" or a file path.
   static ClassTable fromSpec(const std::string& spec);

@@ -1,7 +1,10 @@
 // ProjectionFilter `depth_discontinuity`: a z-buffer of the projected points on a grid of
 // `cell` pixels; a point deeper than the nearest point around its pixel by more than
 // max(abs_gap, ratio * nearest) is occluded or behind a foreground edge, where the mask
-// belongs to the foreground: rejected.
+// belongs to the foreground: rejected. With `bleed_check`, the mirror case too: a point
+// nearer than its own segment's points around it by that gap lies in front of the surface
+// the segment covers, where the mask bled over a foreground object (a wall's mask over a
+// railing post): rejected, so that the post's views keep only the labels of its own mask.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -17,7 +20,13 @@ class DepthDiscontinuity : public ProjectionFilter {
  public:
   explicit DepthDiscontinuity(const StageInit& init)
       : cell_(static_cast<int>(init.params.getInt("cell"))), ratio_(static_cast<float>(init.params.getDouble("ratio"))),
-        gap_(static_cast<float>(init.params.getDouble("abs_gap"))) {}
+        gap_(static_cast<float>(init.params.getDouble("abs_gap"))), bleed_check_(init.params.getBool("bleed_check")) {
+    // A thin segment's far points are its own bleeding onto the background (thin_segments
+    // rejects those), not a sign that its near points are a foreground it covers.
+    if (init.params.getBool("keep_thin"))
+      for (const ClassInfo& c : init.classes.all())
+        if (c.thin) thin_.push_back(c.id);
+  }
 
   void filter(const PanopticMask& mask, ProjectedPoints& pts) override {
     const int gw = mask.segment_ids.cols / cell_ + 1, gh = mask.segment_ids.rows / cell_ + 1;
@@ -45,18 +54,67 @@ class DepthDiscontinuity : public ProjectionFilter {
       }
     }
     if (report_) report_->count("transfer.rejected_depth_discontinuity", rejected);
+    if (bleed_check_) rejectBleeding(mask, pts, gw, gh, cellOf);
   }
 
  private:
+  /// Points in front of their own segment's surface (see the file comment).
+  template <class CellOf>
+  void rejectBleeding(const PanopticMask& mask, ProjectedPoints& pts, int gw, int gh, const CellOf& cellOf) {
+    const std::size_t n = pts.indices.size();
+    // The points by cell (a counting sort), each with its segment id.
+    cell_start_.assign(static_cast<std::size_t>(gw) * gh + 1, 0);
+    segment_.resize(n);
+    point_cell_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto [cx, cy] = cellOf(k);
+      point_cell_[k] = static_cast<std::uint32_t>(cy * gw + cx);
+      ++cell_start_[point_cell_[k] + 1];
+      const int u = static_cast<int>(std::lround(pts.pixels[k].x)), v = static_cast<int>(std::lround(pts.pixels[k].y));
+      segment_[k] = mask.segment_ids.at<std::int32_t>(v, u);
+    }
+    thin_segment_.clear();
+    for (const PanopticSegment& s : mask.segments)
+      if (std::find(thin_.begin(), thin_.end(), s.category_id) != thin_.end()) thin_segment_.push_back(static_cast<std::int32_t>(s.id));
+    for (std::size_t c = 1; c < cell_start_.size(); ++c) cell_start_[c] += cell_start_[c - 1];
+    by_cell_.resize(n);
+    fill_ = cell_start_;
+    for (std::size_t k = 0; k < n; ++k) by_cell_[fill_[point_cell_[k]]++] = static_cast<std::uint32_t>(k);
+    std::int64_t rejected = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (!pts.keep[k] || segment_[k] == 0) continue;
+      if (std::find(thin_segment_.begin(), thin_segment_.end(), segment_[k]) != thin_segment_.end()) continue;
+      const auto [cx, cy] = cellOf(k);
+      float farthest = 0;
+      for (int y = std::max(0, cy - 1); y <= std::min(gh - 1, cy + 1); ++y)
+        for (int x = std::max(0, cx - 1); x <= std::min(gw - 1, cx + 1); ++x) {
+          const std::size_t c = static_cast<std::size_t>(y) * gw + x;
+          for (std::uint32_t e = cell_start_[c]; e < cell_start_[c + 1]; ++e)
+            if (segment_[by_cell_[e]] == segment_[k]) farthest = std::max(farthest, pts.depths[by_cell_[e]]);
+        }
+      if (farthest - pts.depths[k] > std::max(gap_, ratio_ * pts.depths[k])) {
+        pts.keep[k] = 0;
+        ++rejected;
+      }
+    }
+    if (report_) report_->count("transfer.rejected_bleeding", rejected);
+  }
+
   int cell_;
   float ratio_, gap_;
+  bool bleed_check_;
   std::vector<float> zbuf_;
+  std::vector<std::uint32_t> cell_start_, fill_, point_cell_, by_cell_;
+  std::vector<std::int32_t> segment_, thin_segment_;
+  std::vector<std::uint16_t> thin_;  ///< class ids whose segments the bleed check leaves alone
 };
 
 std::vector<ParamSpec> schema() {
   return {ParamSpec::integer("cell", 4, "z-buffer cell size [px]; the neighbourhood is 3x3 cells").range(1, 256),
           ParamSpec::real("ratio", 0.3, "relative depth gap that marks a discontinuity").range(0, 10),
-          ParamSpec::real("abs_gap", 0.5, "absolute depth gap that marks a discontinuity [m]").range(0, 100)};
+          ParamSpec::real("abs_gap", 0.5, "absolute depth gap that marks a discontinuity [m]").range(0, 100),
+          ParamSpec::boolean("bleed_check", true, "also reject points that far in front of their own segment's points around them"),
+          ParamSpec::boolean("keep_thin", true, "the bleed check leaves segments of thin classes (class table thin: true) alone")};
 }
 
 }  // namespace

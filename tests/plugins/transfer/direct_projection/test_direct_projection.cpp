@@ -256,3 +256,127 @@ TEST(ProjectionFilters, DepthDiscontinuityRejectsPointsBehindAForegroundEdge) {
   EXPECT_EQ(out[static_cast<std::size_t>(20 * kW + 5)].label, 0);  // open wall, far from the post
   EXPECT_GT(tr.report.counter("transfer.rejected_depth_discontinuity"), 0);
 }
+
+// Thin structures (railing class 38, thin: true in the built-in table). The scene: the wall
+// at 5 m and a post 2 m from the camera covering the image columns 20..23.
+namespace {
+
+constexpr std::uint32_t kRailing = 38;
+
+/// The wall's points, then the post's (kH rows x 4 columns, `post_first` their first index).
+LidarCloud::Ptr wallWithPost(std::size_t& post_first) {
+  std::vector<int> truth;
+  auto pts = wallPoints(0, 0, truth);
+  post_first = pts->size();
+  for (int v = 0; v < kH; ++v)
+    for (int u = 20; u < 24; ++u) {
+      LidarPoint q;
+      const double z = 2.0;
+      q.x = static_cast<float>((u - kCx) / kF * z);
+      q.y = static_cast<float>((v - kCy) / kF * z);
+      q.z = static_cast<float>(z);
+      pts->push_back(q);
+    }
+  return pts;
+}
+std::size_t wallAt(int v, int u) { return static_cast<std::size_t>(v * kW + u); }
+std::size_t postAt(std::size_t post_first, int v, int u) { return post_first + static_cast<std::size_t>(v * 4 + (u - 20)); }
+
+/// Wall (segment 1, class 0) everywhere, a railing segment 3 over columns [u0, u1).
+std::shared_ptr<PanopticMask> railingMask(int u0, int u1, float score = 0.9f) {
+  auto m = std::make_shared<PanopticMask>();
+  m->segment_ids = cv::Mat(kH, kW, CV_32S, cv::Scalar(1));
+  m->segment_ids(cv::Rect(u0, 0, u1 - u0, kH)).setTo(3);
+  m->segments = {{1, 0, false, 0.9f}, {3, kRailing, true, score}};
+  return m;
+}
+
+}  // namespace
+
+TEST(ThinStructures, TheBorderFiltersLeaveThinSegmentsWhole) {
+  for (bool keep : {true, false}) {
+    Transfer tr(1, "");
+    tr.addFilter("mask_erosion", std::string("{kernel: 3, keep_thin: ") + (keep ? "true" : "false") + "}");
+    auto m = railingMask(20, 22);  // two pixels wide: no 3 x 3 window inside it
+    tr.filters[0]->prepareMask(*m);
+    EXPECT_EQ(m->segment_ids.at<std::int32_t>(10, 20), keep ? 3 : 0) << keep;
+    EXPECT_EQ(m->segment_ids.at<std::int32_t>(10, 19), 0);  // the wall beside it is still eroded
+  }
+  std::size_t post = 0;
+  const auto pts = wallWithPost(post);
+  for (bool keep : {true, false}) {
+    Transfer tr(1, "");
+    tr.addFilter("boundary_distance", std::string("{min_distance: 4, keep_thin: ") + (keep ? "true" : "false") + "}");
+    const LabelledCloud out = tr.run(pts, 0, {frame(0, 0, railingMask(20, 24))});
+    EXPECT_EQ(out[postAt(post, 20, 21)].label, keep ? kRailing : kNoLabel) << keep;
+    EXPECT_EQ(out[wallAt(20, 18)].label, kNoLabel);  // the wall's own border points still go
+  }
+}
+
+TEST(ThinStructures, TheBleedCheckRejectsAWallLabelOnAPost) {
+  // The wall's mask covers the post whole (its boundary error is wider than the post).
+  std::size_t post = 0;
+  const auto pts = wallWithPost(post);
+  auto wall_only = std::make_shared<PanopticMask>();
+  wall_only->segment_ids = cv::Mat(kH, kW, CV_32S, cv::Scalar(1));
+  wall_only->segments = {{1, 0, false, 0.9f}};
+  for (bool check : {true, false}) {
+    Transfer tr(1, "");
+    tr.addFilter("depth_discontinuity", std::string("{bleed_check: ") + (check ? "true" : "false") + "}");
+    const LabelledCloud out = tr.run(pts, 0, {frame(0, 0, wall_only)});
+    EXPECT_EQ(out[postAt(post, 20, 21)].label, check ? kNoLabel : 0) << check;
+    EXPECT_EQ(out[wallAt(20, 10)].label, 0);  // the wall itself keeps its label
+    EXPECT_EQ(tr.report.counter("transfer.rejected_bleeding") > 0, check);
+  }
+  // A thin segment's own far points (its bleeding) do not make its near points suspect.
+  Transfer tr(1, "");
+  tr.addFilter("depth_discontinuity", "");
+  const LabelledCloud out = tr.run(pts, 0, {frame(0, 0, railingMask(18, 26))});
+  EXPECT_EQ(out[postAt(post, 20, 21)].label, kRailing);
+}
+
+TEST(ThinStructures, ThinSegmentsKeepThePostAndRejectWhatTheMaskBledOnto) {
+  // The railing's mask bled two pixels onto the wall on each side (columns 18..25). At this
+  // camera's 50 px focal length the post is 16 cm across: the width bound is raised.
+  std::size_t post = 0;
+  const auto pts = wallWithPost(post);
+  Transfer tr(1, "");
+  tr.addFilter("thin_segments", "{max_half_width: 0.5}");
+  const LabelledCloud out = tr.run(pts, 0, {frame(0, 0, railingMask(18, 26))});
+  for (int u = 20; u < 24; ++u) EXPECT_EQ(out[postAt(post, 20, u)].label, kRailing) << u;
+  for (int u : {18, 19, 24, 25}) EXPECT_EQ(out[wallAt(20, u)].label, kNoLabel) << u;  // 3 m behind the post
+  EXPECT_EQ(out[wallAt(20, 10)].label, 0);
+  EXPECT_GT(tr.report.counter("transfer.rejected_thin_behind"), 0);
+}
+
+TEST(ThinStructures, ThinSegmentsRejectRailingLabelsOnAFlatWall) {
+  std::vector<int> truth;
+  const auto wall = wallPoints(0, 0, truth);
+  {
+    // Two pixels (10 cm each at 5 m) of "railing" on the bare wall: nothing lies behind them.
+    Transfer tr(1, "");
+    tr.addFilter("thin_segments", "");
+    const LabelledCloud out = tr.run(wall, 0, {frame(0, 0, railingMask(40, 42))});
+    EXPECT_EQ(out[wallAt(20, 41)].label, kNoLabel);
+    EXPECT_EQ(tr.report.counter("transfer.rejected_thin_not_in_front"), 2 * kH);
+  }
+  {
+    // Twenty pixels at 5 m are a metre across: a wall segment given the railing class.
+    Transfer tr(1, "");
+    tr.addFilter("thin_segments", "");
+    const LabelledCloud out = tr.run(wall, 0, {frame(0, 0, railingMask(30, 50))});
+    EXPECT_EQ(out[wallAt(20, 31)].label, kNoLabel);
+    EXPECT_EQ(out[wallAt(20, 40)].label, kNoLabel);
+    EXPECT_EQ(tr.report.counter("transfer.rejected_thin_blob"), 20 * kH);
+  }
+  {
+    // A doubtful thin segment gives nothing, even on the post.
+    std::size_t post = 0;
+    const auto pts = wallWithPost(post);
+    Transfer tr(1, "");
+    tr.addFilter("thin_segments", "{min_score: 0.5, max_half_width: 0.5}");
+    const LabelledCloud out = tr.run(pts, 0, {frame(0, 0, railingMask(20, 24, 0.4f))});
+    EXPECT_EQ(out[postAt(post, 20, 21)].label, kNoLabel);
+    EXPECT_GT(tr.report.counter("transfer.rejected_thin_unsure"), 0);
+  }
+}

@@ -1,0 +1,1 @@
+semesh_add_plugin(thin_segments SOURCES thin_segments.cpp LIBRARIES opencv_imgproc)
