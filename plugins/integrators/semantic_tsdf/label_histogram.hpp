@@ -12,10 +12,41 @@
 
 namespace semesh::tsdf {
 
+/// Which label a voxel's histogram gives it. The argmax, except for thin classes (railings,
+/// posts: the class table's thin: true): their masks are narrower than the masks' boundary
+/// error, so the wall behind a post wins most views of it even where the post's own segment
+/// is right. A thin class holding at least `thin_share` of the voxel's votes takes the voxel
+/// (the largest such one); thin_share 0 (or no thin class) is the plain argmax.
+struct LabelRule {
+  std::vector<std::uint8_t> thin;  ///< by label id (empty: none)
+  float thin_share = 0;
+
+  bool isThin(std::uint16_t label) const { return label < thin.size() && thin[label]; }
+  std::uint16_t labelOf(const SemanticVoxel& v) const {
+    int top = 0;
+    std::uint32_t sum = 0;
+    for (int k = 0; k < kLabelSlots; ++k) {
+      const auto c = v.hist_count[static_cast<std::size_t>(k)];
+      sum += c;
+      if (c > v.hist_count[static_cast<std::size_t>(top)]) top = k;
+    }
+    if (thin_share > 0 && !thin.empty()) {
+      int best_thin = -1;
+      for (int k = 0; k < kLabelSlots; ++k) {
+        const auto c = v.hist_count[static_cast<std::size_t>(k)];
+        if (c == 0 || !isThin(v.hist_label[static_cast<std::size_t>(k)]) || static_cast<float>(c) < thin_share * static_cast<float>(sum)) continue;
+        if (best_thin < 0 || c > v.hist_count[static_cast<std::size_t>(best_thin)]) best_thin = k;
+      }
+      if (best_thin >= 0) top = best_thin;
+    }
+    return v.hist_label[static_cast<std::size_t>(top)];
+  }
+};
+
 /// Adds `inc` (in confidence units) to `label`'s histogram slot and updates the voxel's
-/// label to the histogram's argmax. A label not in the histogram takes the weakest slot
+/// label to the one `rule` picks (without a rule: the argmax). A label not in the histogram takes the weakest slot
 /// only if it outweighs it (top-K). Counts are fixed point; on overflow all are halved.
-inline void addToHistogram(SemanticVoxel& v, std::uint16_t label, float inc) {
+inline void addToHistogram(SemanticVoxel& v, std::uint16_t label, float inc, const LabelRule& rule = LabelRule{}) {
   // One vote is at most a full slot (an increment beyond 64 confidence units, or NaN,
   // cannot be stored and would never fit by halving the others).
   if (!(inc > 0)) return;
@@ -36,11 +67,8 @@ inline void addToHistogram(SemanticVoxel& v, std::uint16_t label, float inc) {
   while (c > 0 && static_cast<std::uint32_t>(c) + units > 0xFFFF)  // halve all: the ratios stay
     for (auto& h : v.hist_count) h = static_cast<std::uint16_t>(h / 2);
   c = static_cast<std::uint16_t>(std::min<std::uint32_t>(0xFFFF, static_cast<std::uint32_t>(c) + units));
-  int top = 0;
-  for (int k = 1; k < kLabelSlots; ++k)
-    if (v.hist_count[static_cast<std::size_t>(k)] > v.hist_count[static_cast<std::size_t>(top)]) top = k;
   // Unlabelled points never vote, so a label is never overwritten by "no label".
-  v.label = v.hist_label[static_cast<std::size_t>(top)];
+  v.label = rule.labelOf(v);
 }
 
 /// The labelled points of one voxel in one scan. The winner is the label with most

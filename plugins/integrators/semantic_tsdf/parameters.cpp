@@ -34,6 +34,9 @@ std::vector<ParamSpec> parameterSchema() {
               .oneOf({"simple", "merged", "fast", "reference"}),
           ParamSpec::integer("fast_rays_per_voxel", 1, "fast: bands cast per hit voxel and scan").range(1, 1000),
           ParamSpec::boolean("space_carving", false, "fuse the free space from the sensor up to each band into existing blocks"),
+          ParamSpec::real("thin_label_share", 0.0,
+                          "a thin class (class table thin: true) labels a voxel holding this share of its label votes; 0: the majority always")
+              .range(0.0, 1.0),
           ParamSpec::boolean("instances", true, "greedy assignment of mask segments of thing classes to map instances"),
           ParamSpec::boolean("stuff_instances", false, "also give stuff classes (wall, floor: the class table's thing: false) map instances"),
           ParamSpec::boolean("consolidation", true, "merge map instances that segments keep covering together"),

@@ -38,7 +38,7 @@ void ReferenceIntegration::integrate(const LabelledCloud& points_L, const Eigen:
       if (s_.use_scores) increment *= win.mean_score;
       if (!(increment > 0)) continue;
       const VoxelIndex v(std::get<0>(key), std::get<1>(key), std::get<2>(key));
-      addToHistogram(map.voxelAllocating(v), win.label, static_cast<float>(increment));
+      addToHistogram(map.voxelAllocating(v), win.label, static_cast<float>(increment), s_.label_rule);
       changed.insert(SemanticMap::blockOf(v));
     }
   }

@@ -22,6 +22,7 @@
 #include <Eigen/Geometry>
 
 #include "fusion_rules.hpp"
+#include "label_histogram.hpp"
 #include "semesh/point_types.hpp"
 #include "semesh/report.hpp"
 #include "semesh/voxel_block_map.hpp"
@@ -40,6 +41,7 @@ struct TsdfSettings {
   ConfidenceTable confidence;                          ///< eq. 2's increment eta(r)
   std::vector<float> f_label;                          ///< truncation multiplier by label id
   std::vector<std::uint8_t> drop_off_by_label;         ///< eq. 4a applies, by label id
+  LabelRule label_rule;                                ///< the label a histogram gives its voxel
 };
 
 class ReferenceIntegration {

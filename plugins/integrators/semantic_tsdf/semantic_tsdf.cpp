@@ -112,9 +112,14 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
       known_[c.id] = 1;
       instanced_[c.id] = c.is_thing || stuff_instances;
     }
+    label_rule_.thin_share = static_cast<float>(p.getDouble("thin_label_share"));
+    if (label_rule_.thin_share > 0) {
+      label_rule_.thin.assign(0x10000, 0);
+      for (const ClassInfo& c : classes_.all()) label_rule_.thin[c.id] = c.thin;
+    }
     instances_ = MapInstances(ip, fp, instance_band_, instanced_);
     settings_ = TsdfSettings{voxel_, mu0_, mu_min_, mu_max_, min_range_, max_range_, semantics_, dynamic_, use_scores_, weighting_,
-                             rules_, rules_without_drop_off_, edges_, mults_, confidence_, f_label_, drop_off_by_label_};
+                             rules_, rules_without_drop_off_, edges_, mults_, confidence_, f_label_, drop_off_by_label_, label_rule_};
   }
 
 
@@ -467,7 +472,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     if (!(inc > 0)) return;
     SemanticVoxel& v = g.nb.blocks[kCentreSlot]->voxels[local];
     const std::uint16_t before = v.label;
-    addToHistogram(v, win.label, static_cast<float>(inc));
+    addToHistogram(v, win.label, static_cast<float>(inc), label_rule_);
     // Instances are sticky: a voxel keeps its map instance while its class stays, so that
     // segments covering two instances keep providing co-occurrence evidence until the
     // consolidation merges them; a class change resets it.
@@ -535,6 +540,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
   std::vector<double> edges_, mults_;
   std::vector<float> f_label_;
   std::vector<std::uint8_t> known_;
+  LabelRule label_rule_;                 ///< which label a voxel's histogram gives it (thin classes)
   std::vector<std::uint8_t> instanced_;  ///< per label: its segments become map instances (thing classes)
   std::size_t budget_blocks_ = 0;
   std::unique_ptr<tbb::task_arena> arena_;

@@ -314,6 +314,30 @@ TEST(SemanticTsdf, MaskScoresOutsideZeroToOneAreClampedAndCounted) {
   EXPECT_EQ(w.hist_count[0], 0xFFFF);
 }
 
+TEST(SemanticTsdf, AThinClassTakesAVoxelOnAShareOfTheVotes) {
+  // A post's voxel: the wall's mask covers the post in most views, the railing's in some.
+  tsdf::LabelRule rule;
+  rule.thin.assign(0x10000, 0);
+  rule.thin[38] = 1;
+  auto voxel = [](const tsdf::LabelRule& r, float wall_votes, float railing_votes, float bench_votes) {
+    SemanticVoxel v;
+    tsdf::addToHistogram(v, 0, wall_votes, r);
+    tsdf::addToHistogram(v, 38, railing_votes, r);
+    if (bench_votes > 0) tsdf::addToHistogram(v, 69, bench_votes, r);
+    return v.label;
+  };
+  rule.thin_share = 0.4f;
+  EXPECT_EQ(voxel(rule, 6, 4, 0), 38);  // 40 % of the votes
+  EXPECT_EQ(voxel(rule, 6, 3, 0), 0);   // 33 %: the majority
+  EXPECT_EQ(voxel(rule, 1, 6, 0), 38);  // the majority anyway
+  // A non-thin minority does not win that way, and does not change the share's base.
+  EXPECT_EQ(voxel(rule, 5, 1, 4), 0);
+  EXPECT_EQ(voxel(rule, 3, 4, 3), 38);
+  rule.thin_share = 0;  // the plain argmax
+  EXPECT_EQ(voxel(rule, 6, 4, 0), 0);
+  EXPECT_EQ(voxel(tsdf::LabelRule{}, 6, 5.9f, 0), 0);
+}
+
 TEST(SemanticTsdf, RefusesToGrowBeyondTheMemoryBudget) {
   auto tsdf = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", "{voxel_size: 0.05, memory_budget_mb: 1}");
   RunReport report;
