@@ -20,6 +20,7 @@
 #include "semesh/viewer/display.hpp"
 #include "eval_pictures.hpp"
 #include "semesh/eval/mesh_metrics.hpp"
+#include "semesh/eval/label_metrics.hpp"
 #include "semesh/eval/panoptic_metrics.hpp"
 #include "semesh/class_table.hpp"
 #include "semesh/host/config.hpp"
@@ -47,6 +48,9 @@ const char* kGridHelp =
     "    eval: {samples: 500000, dmax: 1.0, tau: 0.30, thresholds: [0.03, 0.05, 0.10, 0.20, 0.30], observed_voxel: 0,\n"
     "           distance: points}              # or surface: to the nearest triangle (gt must be a mesh)\n"
     "    panoptic: false                     # true: panoptic quality of each run's classes and instances too\n"
+    "    labels: [railing]                   # per-class label precision and recall of these classes, the\n"
+    "                                        # transfer's and the finished map's (`eval labels` with and without\n"
+    "                                        # --map); recordings then need gt_labels: their gt_labels/ folder\n"
     "                                        # (gt must carry instances, as the simulator's gt_mesh.ply does)\n"
     "    pictures: false                     # true: each run's mesh and error map as PNGs in results.md\n"
     "    pictures_camera: iso                # top, iso or fit\n"
@@ -55,7 +59,7 @@ const char* kGridHelp =
 struct Named {
   std::string name;
   std::vector<std::string> set;
-  std::string gt, gt_trajectory;
+  std::string gt, gt_trajectory, gt_labels;
 };
 
 struct Grid {
@@ -64,6 +68,7 @@ struct Grid {
   eval::MeshEvalOptions eval;
   int jobs = 0;
   bool panoptic = false;              ///< per run: `eval panoptic`'s PQ, objects whole, instances per object
+  std::vector<std::string> label_classes;  ///< per run: `eval labels` (transfer and map) of these classes
   bool pictures = false;              ///< per run: mesh / error pictures beside the numbers
   std::string pictures_camera = "iso";
 };
@@ -94,6 +99,7 @@ std::vector<Named> readNamed(const YAML::Node& list, const std::string& key, con
     };
     n.gt = path("gt");
     n.gt_trajectory = path("gt_trajectory");
+    n.gt_labels = path("gt_labels");
     out.push_back(n);
   }
   return out;
@@ -135,6 +141,14 @@ Grid readGrid(const std::string& file) {
   if (root["jobs"]) g.jobs = root["jobs"].as<int>();
   if (root["pictures"]) g.pictures = root["pictures"].as<bool>();
   if (root["panoptic"]) g.panoptic = root["panoptic"].as<bool>();
+  if (const YAML::Node l = root["labels"]) {
+    if (!l.IsSequence()) throw ConfigError(SourceLocation{file, l.Mark().line + 1, l.Mark().column + 1, ""}, "'labels': expected a list of class names");
+    for (const auto& c : l) g.label_classes.push_back(c.as<std::string>());
+    for (const Named& r : g.recordings)
+      if (r.gt_labels.empty())
+        throw ConfigError(SourceLocation{file, l.Mark().line + 1, l.Mark().column + 1, ""},
+                          "'labels' needs every recording's gt_labels (recording '" + r.name + "' has none)");
+  }
   if (root["pictures_camera"]) g.pictures_camera = root["pictures_camera"].as<std::string>();
   (void)at;
   return g;
@@ -170,7 +184,8 @@ std::string fingerprint(const Grid& g, const Named& rec, const Named& var) {
   if (g.eval.distance == eval::DistanceMode::Surface) e << " surface";
   if (g.pictures) e << " pictures " << g.pictures_camera;
   if (g.panoptic) e << " panoptic";
-  text += "\nE " + e.str() + "\n" + rec.gt + "\n" + SEMESH_VERSION_STRING;
+  for (const auto& c : g.label_classes) e << " labels " << c;
+  text += "\nE " + e.str() + "\n" + rec.gt + "\n" + rec.gt_labels + "\n" + SEMESH_VERSION_STRING;
   boost::crc_32_type crc;
   crc.process_bytes(text.data(), text.size());
   char hex[16];
@@ -184,7 +199,20 @@ struct GroundTruth {
   std::vector<eval::SamplePoint> points;
   std::optional<SemanticMesh> mesh;
   std::optional<eval::LabelledSurfaceSamples> panoptic;  ///< with `panoptic: true`
+  Eigen::Isometry3d T_I_L = Eigen::Isometry3d::Identity();  ///< with `labels`: the runs' LiDAR-IMU extrinsic
 };
+
+/// `eval labels`' figures of one run: overall, and precision / recall of the grid's classes.
+nlohmann::json labelFigures(const eval::LabelMetrics& m, const ClassTable& classes, const std::vector<std::string>& names) {
+  const nlohmann::json all = m.toJson(classes);
+  nlohmann::json j = {{"precision", all["precision"]}, {"coverage", all["coverage"]}, {"classes", nlohmann::json::object()}};
+  for (const auto& n : names) {
+    const bool seen = all["per_class"].contains(n);
+    j["classes"][n] = {{"precision", seen ? all["per_class"][n]["precision"].get<double>() : 0.0},
+                       {"recall", seen ? all["per_class"][n]["recall"].get<double>() : 0.0}};
+  }
+  return j;
+}
 
 nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const std::string& out_dir, const GroundTruth& gt,
                       const std::map<std::uint16_t, std::string>& class_names, const ClassTable& classes) {
@@ -192,6 +220,7 @@ nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const s
   std::string cmd = "cd " + quote(g.dir) + " && " + quote(self) + " run " + quote(g.base) + " --quiet --out " + quote(out_dir);
   for (const auto& s : rec.set) cmd += " --set " + quote(s);
   for (const auto& s : var.set) cmd += " --set " + quote(s);
+  if (!g.label_classes.empty()) cmd += " --set transfer.write_labelled=true";
   cmd += " > " + quote(out_dir + "/run.log") + " 2>&1";
   fs::create_directories(out_dir);
   const auto t0 = std::chrono::steady_clock::now();
@@ -230,6 +259,12 @@ nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const s
     r["panoptic"] = {{"pq", p.pq}, {"pq_thing", p.pq_thing}, {"pq_stuff", p.pq_stuff}, {"objects_whole", p.objects_whole},
                      {"instances_per_object", p.instances_per_object}};
   }
+  if (!g.label_classes.empty()) {
+    // As `semesh eval labels`, once on the transfer's labels and once on the map's (--map).
+    const eval::MapLabels map(reconstruction, readTumTrajectory(out_dir + "/trajectory.tum"), gt.T_I_L, 0.1f);
+    r["labels"] = {{"transfer", labelFigures(eval::evaluateLabels(out_dir + "/labelled", rec.gt_labels), classes, g.label_classes)},
+                   {"map", labelFigures(eval::evaluateLabels(out_dir + "/labelled", rec.gt_labels, 0, 0, &map), classes, g.label_classes)}};
+  }
   if (g.pictures) {
     std::lock_guard<std::mutex> lock(g_render_mutex);
     r["pictures"] = writeEvalPictures(reconstruction, m, g.eval.tau, classes, out_dir + "/eval", g.pictures_camera);
@@ -247,7 +282,12 @@ void writeOutputs(const Grid& g, const std::string& out, const std::vector<nlohm
   std::ofstream csv(out + "/results.csv");
   csv << "recording,variant,acc_rmse_cm,acc_percent,comp_percent,f1_percent";
   for (double t : g.eval.thresholds) csv << ",f1_at_" << t << ",acc_at_" << t << ",comp_at_" << t;
-  csv << ",integrator_ms,uncertainty_ms,mesher_ms,wall_s,ate_rmse_m,pq,pq_thing,pq_stuff,objects_whole,instances_per_object,error\n";
+  csv << ",integrator_ms,uncertainty_ms,mesher_ms,wall_s,ate_rmse_m,pq,pq_thing,pq_stuff,objects_whole,instances_per_object";
+  for (const char* side : {"labels", "map_labels"}) {
+    csv << ',' << side << "_precision," << side << "_coverage";
+    for (const auto& c : g.label_classes) csv << ',' << side << '_' << c << "_precision," << side << '_' << c << "_recall";
+  }
+  csv << ",error\n";
   std::ostringstream md;
   md << "# Ablation: " << fs::path(g.file).filename().string() << "\n\nBase `" << fs::path(g.base).filename().string() << "`; accuracy is the inlier RMSE at tau = "
      << g.eval.tau << " m, completeness and F1 in % at tau (and F1 at each threshold); times are medians per scan.\n";
@@ -277,6 +317,13 @@ void writeOutputs(const Grid& g, const std::string& out, const std::vector<nlohm
           << r.value("wall_s", NAN) << ',' << r.value("ate_rmse_m", NAN);
       for (const char* k : {"pq", "pq_thing", "pq_stuff", "objects_whole", "instances_per_object"})
         csv << ',' << (r.contains("panoptic") ? r["panoptic"][k].get<double>() : NAN);
+      for (const char* side : {"transfer", "map"}) {
+        const bool has = r.contains("labels");
+        csv << ',' << (has ? r["labels"][side]["precision"].get<double>() : NAN) << ',' << (has ? r["labels"][side]["coverage"].get<double>() : NAN);
+        for (const auto& c : g.label_classes)
+          csv << ',' << (has ? r["labels"][side]["classes"][c]["precision"].get<double>() : NAN) << ','
+              << (has ? r["labels"][side]["classes"][c]["recall"].get<double>() : NAN);
+      }
       csv << ',' << '"' << err << '"' << "\n";
       std::snprintf(line, sizeof line, "| %s | %.2f | %.2f | %.2f |", r["variant"].get<std::string>().c_str(), acc, comp, f1);
       md << line;
@@ -316,6 +363,28 @@ void writeOutputs(const Grid& g, const std::string& out, const std::vector<nlohm
         md << line;
       }
     }
+    if (!g.label_classes.empty()) {
+      md << "\n| " << rec.name << " | labels: precision / coverage (%) | map's labels: precision / coverage (%) |";
+      for (const auto& c : g.label_classes) md << ' ' << c << ": precision / recall (%) | map's " << c << ": precision / recall (%) |";
+      md << "\n|---|---|---|";
+      for (std::size_t k = 0; k < g.label_classes.size(); ++k) md << "---|---|";
+      md << '\n';
+      for (const auto& r : results) {
+        if (r["recording"] != rec.name || !r.contains("labels")) continue;
+        const auto& l = r["labels"];
+        char line[256];
+        std::snprintf(line, sizeof line, "| %s | %.2f / %.2f | %.2f / %.2f |", r["variant"].get<std::string>().c_str(), 100 * l["transfer"]["precision"].get<double>(),
+                      100 * l["transfer"]["coverage"].get<double>(), 100 * l["map"]["precision"].get<double>(), 100 * l["map"]["coverage"].get<double>());
+        md << line;
+        for (const auto& c : g.label_classes) {
+          std::snprintf(line, sizeof line, " %.1f / %.1f | %.1f / %.1f |", 100 * l["transfer"]["classes"][c]["precision"].get<double>(),
+                        100 * l["transfer"]["classes"][c]["recall"].get<double>(), 100 * l["map"]["classes"][c]["precision"].get<double>(),
+                        100 * l["map"]["classes"][c]["recall"].get<double>());
+          md << line;
+        }
+        md << '\n';
+      }
+    }
     if (g.pictures) {
       md << "\n| " << rec.name << " | mesh by class | accuracy error (0 .. " << g.eval.tau << " m) |\n|---|---|---|\n";
       for (const auto& r : results) {
@@ -326,6 +395,23 @@ void writeOutputs(const Grid& g, const std::string& out, const std::vector<nlohm
     }
   }
   std::ofstream(out + "/results.md") << md.str();
+}
+
+/// The LiDAR-IMU extrinsic the recording's runs use: the base pipeline with the
+/// recording's overrides, read from the grid's folder as the runs are.
+Eigen::Isometry3d runsLidarImu(const Grid& g, const Named& rec) {
+  const fs::path here = fs::current_path();
+  fs::current_path(g.dir);
+  PipelineConfig cfg;
+  try {
+    cfg = loadPipelineConfig(g.base, rec.set);
+  } catch (...) {
+    fs::current_path(here);
+    throw;
+  }
+  fs::current_path(here);
+  if (cfg.lidar_imu_file.empty()) throw ConfigError(SourceLocation{g.file, -1, -1, ""}, "'labels': recording '" + rec.name + "' runs without calibration.lidar_imu");
+  return loadCalibration("", fs::absolute(cfg.lidar_imu_file, g.dir).string()).T_I_L;
 }
 
 int ablate(const std::string& grid_file, std::string out, int jobs) {
@@ -347,6 +433,7 @@ int ablate(const std::string& grid_file, std::string out, int jobs) {
     GroundTruth& gt = gts[r.name];
     gt.points = eval::loadGroundTruth(r.gt, g.eval.samples, g.eval.seed);
     if (g.panoptic) gt.panoptic = eval::loadPanopticGroundTruth(r.gt, 400, 2);
+    if (!g.label_classes.empty()) gt.T_I_L = runsLidarImu(g, r);
     if (g.eval.distance == eval::DistanceMode::Surface) {
       gt.mesh = eval::loadGroundTruthMesh(r.gt);
       if (!gt.mesh) throw DataError(r.gt, "eval.distance: surface needs recording '" + r.name + "'s gt to be a mesh (a PLY with faces)");

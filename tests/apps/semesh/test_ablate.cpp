@@ -91,6 +91,55 @@ TEST(Ablate, PanopticPutsEvalPanopticsFiguresInTheTables) {
   EXPECT_NE(csv.find(",pq,pq_thing,pq_stuff,objects_whole,instances_per_object,"), std::string::npos) << csv;
 }
 
+TEST(Ablate, LabelsPutEvalLabelsFiguresInTheTables) {
+  const auto& rec = test::smallRecording();
+  TempDir d;
+  writeFile(d.file("grid.yaml"),
+            std::string("base: ") + SEMESH_SOURCE_DIR + "/configs/demo.yaml\n"
+            "recordings:\n"
+            "  - name: small\n"
+            "    set: [source.path=" + rec.file("recording.bag") + ", \"source.topics={lidar: /os_cloud_node/points, imu: /imu/data, cameras: [/cam0/image_raw]}\", "
+            "masks.path=" + rec.file("masks") + ", calibration.camchain=" + rec.file("camchain.yaml") + ", calibration.lidar_imu=" +
+            rec.file("lidar_imu.yaml") + ", odometry.plugin=trajectory_file, odometry.path=" + rec.file("gt_trajectory.tum") + "]\n"
+            "    gt: " + rec.file("gt_mesh.ply") + "\n"
+            "    gt_labels: " + rec.file("gt_labels") + "\n"
+            "variants:\n"
+            "  - {name: full, set: [transfer.write_labelled=false]}\n"  // ablate asks for the labelled scans itself
+            "labels: [wall, railing]\n"
+            "eval: {samples: 20000, thresholds: [0.1, 0.3]}\n");
+  const auto r = runCommand(std::string("'") + SEMESH_CLI + "' ablate " + d.file("grid.yaml") + " --out " + d.file("out"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string md = readFile(d.file("out/results.md"));
+  EXPECT_NE(md.find("| small | labels: precision / coverage (%) | map's labels: precision / coverage (%) | wall: precision / recall (%) |"),
+            std::string::npos) << md;
+  const nlohmann::json result = nlohmann::json::parse(readFile(d.file("out/small/full/ablate_result.json")));
+  ASSERT_TRUE(result.contains("labels")) << result.dump();
+  // The same figures as `semesh eval labels` on the run's labelled scans, without and with --map.
+  const std::string run = d.file("out/small/full/");
+  const auto plain = runCommand(std::string("'") + SEMESH_CLI + "' eval labels --labelled " + run + "labelled --gt " + rec.file("gt_labels") +
+                                " --json " + d.file("l.json"));
+  ASSERT_EQ(plain.exit_code, 0) << plain.output;
+  const auto mapped = runCommand(std::string("'") + SEMESH_CLI + "' eval labels --labelled " + run + "labelled --gt " + rec.file("gt_labels") +
+                                 " --map " + run + "mesh.ply --trajectory " + run + "trajectory.tum --lidar-imu " + rec.file("lidar_imu.yaml") +
+                                 " --json " + d.file("m.json"));
+  ASSERT_EQ(mapped.exit_code, 0) << mapped.output;
+  const nlohmann::json l = nlohmann::json::parse(readFile(d.file("l.json"))), m = nlohmann::json::parse(readFile(d.file("m.json")));
+  EXPECT_DOUBLE_EQ(result["labels"]["transfer"]["precision"].get<double>(), l["precision"].get<double>());
+  EXPECT_DOUBLE_EQ(result["labels"]["map"]["coverage"].get<double>(), m["coverage"].get<double>());
+  EXPECT_DOUBLE_EQ(result["labels"]["map"]["classes"]["wall"]["recall"].get<double>(), m["per_class"]["wall"]["recall"].get<double>());
+  EXPECT_GT(m["per_class"]["wall"]["precision"].get<double>(), 0.9) << mapped.output;  // the points land on their own surfaces
+  EXPECT_NE(l["precision"], m["precision"]);  // two different evaluations
+  const std::string csv = readFile(d.file("out/results.csv"));
+  EXPECT_NE(csv.find(",labels_precision,labels_coverage,labels_wall_precision,labels_wall_recall,"), std::string::npos) << csv;
+  // A recording without gt_labels is refused up front, naming the grid.
+  std::string grid = readFile(d.file("grid.yaml"));
+  grid.erase(grid.find("    gt_labels:"), grid.find("variants:") - grid.find("    gt_labels:"));
+  writeFile(d.file("no_gt.yaml"), grid);
+  const auto bad = runCommand(std::string("'") + SEMESH_CLI + "' ablate " + d.file("no_gt.yaml") + " --out " + d.file("bad"));
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("recording 'small' has none"), std::string::npos) << bad.output;
+}
+
 TEST(Ablate, AnOdometryFrameIsAlignedToTheGroundTruthBeforeTheMeshIsCompared) {
   const auto& rec = test::smallRecording();
   TempDir d;
