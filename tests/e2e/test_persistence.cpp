@@ -1,5 +1,5 @@
 // Map persistence and determinism through the semesh command: the same recording and
-// configuration give byte-identical files; a saved map meshes again to the same mesh,
+// configuration give byte-identical files, with the stages overlapped or not; a saved map meshes again to the same mesh,
 // continues integrating, and is saved when the memory budget stops a run.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -38,6 +38,14 @@ TEST(Determinism, TheSameRunTwiceGivesByteIdenticalMeshesAndMaps) {
   EXPECT_TRUE(a == b) << "mesh.ply differs between two identical runs";
   EXPECT_TRUE(readFile(d.file("a/mesh.usda")) == readFile(d.file("b/mesh.usda")));
   EXPECT_TRUE(readFile(d.file("a/map.smap")) == readFile(d.file("b/map.smap")));
+  // Fusing on the map thread while the next scan is located (the default) changes nothing:
+  // the same files as the serial run.
+  const auto serial = runCommand(demoRun(d.file("serial"), "--set run.overlap_stages=false --save-map " + d.file("serial/map.smap")));
+  ASSERT_EQ(serial.exit_code, 0) << serial.output;
+  EXPECT_TRUE(readFile(d.file("serial/mesh.ply")) == a) << "mesh.ply differs between the overlapped and the serial run";
+  EXPECT_TRUE(readFile(d.file("serial/mesh.usda")) == readFile(d.file("a/mesh.usda")));
+  EXPECT_TRUE(readFile(d.file("serial/map.smap")) == readFile(d.file("a/map.smap")));
+  EXPECT_TRUE(readFile(d.file("serial/trajectory.tum")) == readFile(d.file("a/trajectory.tum")));
   EXPECT_TRUE(readFile(d.file("a/trajectory.tum")) == readFile(d.file("b/trajectory.tum")));
 }
 

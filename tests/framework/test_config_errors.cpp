@@ -134,6 +134,8 @@ TEST(ConfigErrors, BadStageShapes) {
   expectHas(buildError(kValid + "exporters: {plugin: test_exporter}\n"), "'exporters': expected a list of stages");
   expectHas(buildError("source: test_source\nodometry: {plugin: test_odometry}\n"), "'source': expected a mapping");
   expectHas(buildError(kValid + "run: {queue_dept: 3}\n"), "unknown key 'run.queue_dept' (did you mean 'queue_depth'?)");
+  expectHas(buildError(kValid + "run: {overlap_stages: sometimes}\n"), "'run.overlap_stages': wrong type: expected true or false");
+  EXPECT_EQ(buildError(kValid + "run: {overlap_stages: false}\n"), "");
 }
 
 TEST(ConfigErrors, OverridesApplyAndTheirErrorsNameTheCommandLine) {

@@ -54,7 +54,7 @@ namespace {
 const std::vector<std::string> kTopLevelKeys{"name", "description", "calibration", "classes", "run", "map", "base", "set"};
 const std::vector<std::string> kMapKeys{"voxel_size"};
 const std::vector<std::string> kCalibrationKeys{"camchain", "lidar_imu"};
-const std::vector<std::string> kRunKeys{"queue_depth", "camera_window", "reorder_window", "log_interval"};
+const std::vector<std::string> kRunKeys{"queue_depth", "camera_window", "reorder_window", "log_interval", "overlap_stages"};
 
 std::vector<std::string> allTopLevelKeys() {
   std::vector<std::string> keys = kTopLevelKeys;
@@ -230,7 +230,13 @@ class ConfigReader {
     else if (key == "camera_window") run.camera_window_s = number(0, 10);
     else if (key == "reorder_window") run.reorder_window_s = number(0, 10);
     else if (key == "log_interval") run.log_interval_s = number(0.1, 3600);
-    else
+    else if (key == "overlap_stages") {
+      try {
+        run.overlap_stages = v.as<bool>();
+      } catch (const YAML::Exception&) {
+        throw ConfigError(where, "'run.overlap_stages': wrong type: expected true or false");
+      }
+    } else
       throw ConfigError(where, "unknown key 'run." + key + "'" + didYouMean(key, kRunKeys) + "; known: " + joinNames(kRunKeys));
   }
 

@@ -237,6 +237,7 @@ void runPipeline(Pipeline& p, const RunOptions& options, RunResult& result) {
       failure = std::current_exception();  // reported after the readable prefix is processed
     }
     if (!result.interrupted) scheduler.drain();
+    proc.finishScans();  // the map thread's last scans; its failure, if any, is the run's
   } catch (...) {
     if (!failure) failure = std::current_exception();
     reader.stop();

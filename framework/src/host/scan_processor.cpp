@@ -7,7 +7,8 @@
 namespace semesh::detail {
 
 ScanProcessor::ScanProcessor(Pipeline& pipeline, RunReport& report)
-    : p_(pipeline), report_(report), feed_uncertainty_(p_.integrator.get(), p_.uncertainty.get()) {
+    : p_(pipeline), report_(report), feed_uncertainty_(p_.integrator.get(), p_.uncertainty.get()),
+      overlap_(pipeline.config.run.overlap_stages), located_(2) {
   for (auto& f : p_.filters) filter_ptrs_.push_back(f.get());
   if (p_.integrator) map_ = std::make_unique<SemanticMap>(p_.config.map.voxel_size);
 }
@@ -25,12 +26,46 @@ void ScanProcessor::adoptMap(SemanticMap&& map, const std::string& file) {
 
 nlohmann::json ScanProcessor::memoryOverTime() const {
   nlohmann::json out = memory_over_time_;
-  out.push_back({{"recording_s", -1}, {"scans", scans_processed_}, {"rss_mib", currentRssBytes() / 1048576.0},
+  out.push_back({{"recording_s", -1}, {"scans", scans_processed_.load()}, {"rss_mib", currentRssBytes() / 1048576.0},
                  {"peak_rss_mib", peakRssBytes() / 1048576.0}, {"map_blocks", map_ ? map_->blockCount() : 0}});
   return out;
 }
 
+ScanProcessor::~ScanProcessor() { joinMapThread(); }
+
+void ScanProcessor::joinMapThread() {
+  if (!map_thread_.joinable()) return;
+  located_.close();
+  map_thread_.join();
+}
+
+void ScanProcessor::rethrowMapFailure() {
+  if (!map_failed_.load() || !map_failure_) return;
+  std::exception_ptr e = map_failure_;
+  map_failure_ = nullptr;  // once: the runner then finishes the stages and exports
+  std::rethrow_exception(e);
+}
+
+void ScanProcessor::finishScans() {
+  joinMapThread();
+  rethrowMapFailure();
+}
+
+void ScanProcessor::mapThread() {
+  while (auto s = located_.pop()) {
+    if (map_failed_.load()) continue;  // after a failure nothing more goes into the map
+    try {
+      fuse(**s);
+    } catch (...) {
+      map_failure_ = std::current_exception();
+      map_failed_.store(true);
+    }
+  }
+}
+
 void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFrame>& frames) {
+  rethrowMapFailure();
+  if (map_failed_.load()) return;
   OdometryOutput odo;
   odo.lidar_index = scan.lidar_index;
   bool have_pose = false;
@@ -44,15 +79,30 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
   }
   trajectory_.push_back(StampedPose{odo.stamp, odo.T_W_I});
 
-  LabelledCloud labelled;
+  auto located = std::make_unique<LocatedScan>();
   if (p_.transfer) {
     StageTimer t(report_, "transfer", true);
     TransferInput in{odo, frames, *p_.odometry, *p_.calibration, filter_ptrs_};
-    p_.transfer->transfer(in, labelled);
+    p_.transfer->transfer(in, located->labelled);
   } else {
-    semesh::toUnlabelled(*odo.deskewed, labelled);
+    semesh::toUnlabelled(*odo.deskewed, located->labelled);
   }
+  located->odo = odo;
+  located->odo.deskewed.reset();  // the odometry's buffer: the map half reads the labelled copy
+  located->frames = frames;
+  located->points = scan.cloud->size();
+  if (!overlap_) {
+    fuse(*located);
+    return;
+  }
+  if (!map_thread_.joinable()) map_thread_ = std::thread([this] { mapThread(); });
+  located_.push(std::move(located));
+}
 
+void ScanProcessor::fuse(const LocatedScan& s) {
+  const OdometryOutput& odo = s.odo;
+  const LabelledCloud& labelled = s.labelled;
+  const std::vector<LabelledFrame>& frames = s.frames;
   BlockIndexSet changed;
   if (!carried_.empty()) changed.swap(carried_);
   const Eigen::Isometry3d T_W_L = odo.T_W_I * p_.calibration->T_I_L;
@@ -70,13 +120,14 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
     StageTimer t(report_, "mesher", true);
     p_.mesher->update(*map_, changed);
   }
-  ++scans_processed_;
-  points_processed_ += scan.cloud->size();
+  const std::size_t scan_number = scans_processed_.load() + 1;
+  scans_processed_.store(scan_number);
+  points_processed_ += s.points;
   if (!p_.observers.empty()) {
     StageTimer t(report_, "observers", true);
     ScanUpdate u;
     u.stamp = odo.stamp;
-    u.scan_number = scans_processed_;
+    u.scan_number = scan_number;
     u.T_W_I = odo.T_W_I;
     u.points_L = &labelled;
     u.frames = &frames;
@@ -85,23 +136,24 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
     u.stop_requested = stop_;
     for (auto& o : p_.observers) o->onScan(u);
   }
-  if (scans_processed_ == 1) first_stamp_ = odo.stamp;
+  if (scan_number == 1) first_stamp_ = odo.stamp;
   const double recording_s = toSeconds(odo.stamp - first_stamp_);
   if (recording_s >= next_memory_sample_s_) {
-    memory_over_time_.push_back({{"recording_s", recording_s}, {"scans", scans_processed_}, {"rss_mib", currentRssBytes() / 1048576.0},
+    memory_over_time_.push_back({{"recording_s", recording_s}, {"scans", scan_number}, {"rss_mib", currentRssBytes() / 1048576.0},
                                  {"peak_rss_mib", peakRssBytes() / 1048576.0}, {"map_blocks", map_ ? map_->blockCount() : 0}});
     next_memory_sample_s_ = recording_s + 10.0;
   }
-  if (save_every_ && map_ && scans_processed_ % save_every_ == 0) {
+  if (save_every_ && map_ && scan_number % save_every_ == 0) {
     StageTimer t(report_, "map_save", true);
     MapFileInfo info = save_info_;
-    info.scans += scans_processed_;
+    info.scans += scan_number;
     saveMap(*map_, info, save_path_);
     report_.count("map.periodic_saves");
   }
 }
 
 void ScanProcessor::flush() {
+  joinMapThread();  // a failure it held was rethrown by finishScans() or process()
   if (!map_) return;
   BlockIndexSet changed;
   if (p_.integrator) {

@@ -1,9 +1,20 @@
 #pragma once
 // Runs the per-scan stage chain: odometry, label transfer, integration, uncertainty,
 // meshing, observers. Owns the map and the trajectory.
+//
+// Two halves, which overlap with `run.overlap_stages`: the caller's thread locates and
+// labels a scan (odometry, transfer; neither reads the map), a map thread fuses it
+// (integration, uncertainty, meshing, observers, periodic saves), so scan k+1 is located
+// while scan k is fused. The map thread takes scans in the order they were located and
+// nothing else writes the map, so the map and the mesh are those of the serial run.
+#include <atomic>
 #include <deque>
+#include <exception>
 #include <memory>
+#include <thread>
 #include <vector>
+
+#include "semesh/host/bounded_queue.hpp"
 
 #include "semesh/host/uncertainty_feed.hpp"
 #include "semesh/host/map_io.hpp"
@@ -14,8 +25,13 @@ namespace semesh::detail {
 class ScanProcessor {
  public:
   ScanProcessor(Pipeline& pipeline, RunReport& report);
-  /// Processes one scan with the camera frames near it.
+  ~ScanProcessor();  ///< waits for the map thread
+  /// Processes one scan with the camera frames near it: locates and labels it here, fuses
+  /// it here too or hands it to the map thread. Rethrows (once) a failure of the map
+  /// thread, after which it fuses nothing more.
   void process(const LidarScan& scan, const std::vector<LabelledFrame>& frames);
+  /// Waits until every scan handed over is fused; rethrows (once) the map thread's failure.
+  void finishScans();
   /// After the last scan (also after an interruption), before the stages finish: the
   /// integrator settles what it settles once (instance fragments), the uncertainty stage
   /// scores what still waits, and the mesher is told which blocks changed, so that the
@@ -34,8 +50,9 @@ class ScanProcessor {
   /// The run's stop request, passed on to observers.
   void setStopRequest(const std::atomic<bool>* stop) { stop_ = stop; }
 
-  std::size_t scansProcessed() const { return scans_processed_; }
-  std::size_t pointsProcessed() const { return points_processed_; }
+  /// Scans fused into the map so far (read from any thread).
+  std::size_t scansProcessed() const { return scans_processed_.load(); }
+  std::size_t pointsProcessed() const { return points_processed_.load(); }
   const std::vector<StampedPose>& trajectory() const { return trajectory_; }
   const SemanticMap* map() const { return map_.get(); }
   /// Resident memory and map size every 10 s of recording time (and at the end):
@@ -43,14 +60,31 @@ class ScanProcessor {
   nlohmann::json memoryOverTime() const;
 
  private:
+  /// A located and labelled scan, waiting to be fused.
+  struct LocatedScan {
+    OdometryOutput odo;
+    LabelledCloud labelled;
+    std::vector<LabelledFrame> frames;
+    std::size_t points = 0;
+  };
+  void fuse(const LocatedScan& s);
+  void mapThread();
+  void joinMapThread();
+  void rethrowMapFailure();
+
   Pipeline& p_;
   RunReport& report_;
   std::unique_ptr<SemanticMap> map_;
   std::vector<StampedPose> trajectory_;
   std::vector<ProjectionFilter*> filter_ptrs_;
   UncertaintyFeed feed_uncertainty_;  ///< the integrator's grouped points, when both sides can
-  std::size_t scans_processed_ = 0;
+  std::atomic<std::size_t> scans_processed_{0}, points_processed_{0};
   const std::atomic<bool>* stop_ = nullptr;
+  const bool overlap_;
+  BoundedQueue<std::unique_ptr<LocatedScan>> located_;  ///< to the map thread
+  std::thread map_thread_;
+  std::atomic<bool> map_failed_{false};
+  std::exception_ptr map_failure_;  ///< set by the map thread before map_failed_
   BlockIndexSet carried_;  ///< loaded blocks the first scan reports as changed
   Timestamp first_stamp_ = 0;
   double next_memory_sample_s_ = 0;  ///< recording time of the next memory sample
@@ -58,7 +92,6 @@ class ScanProcessor {
   std::size_t save_every_ = 0;
   std::string save_path_;
   MapFileInfo save_info_;
-  std::size_t points_processed_ = 0;
 };
 
 }  // namespace semesh::detail

@@ -43,6 +43,9 @@ struct RunSettings {
   double camera_window_s = 0.1;      ///< frames this close to a scan's time span label it
   double reorder_window_s = 0.05;    ///< events are held this long (recording time) to restore order
   double log_interval_s = 5.0;       ///< seconds between log lines when not on a terminal
+  /// Scan k+1's odometry and label transfer run while scan k is fused into the map (on a
+  /// thread of its own); the map and mesh are the same either way.
+  bool overlap_stages = true;
 };
 
 struct MapSettings {
