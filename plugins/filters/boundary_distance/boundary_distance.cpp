@@ -3,6 +3,9 @@
 // on segments of thin classes (the class table's thin: true) are not tested: every pixel of
 // a mask a few pixels wide is near its border.
 #include <cmath>
+#include <deque>
+
+#include <opencv2/imgproc.hpp>
 
 #include "semesh/plugin.hpp"
 
@@ -16,13 +19,15 @@ class BoundaryDistance : public ProjectionFilter {
     if (init.params.getBool("keep_thin"))
       for (const ClassInfo& c : init.classes.all())
         if (c.thin) thin_.push_back(c.id);
+    disc_ = cv::Mat::zeros(2 * d_ + 1, 2 * d_ + 1, CV_8U);
     for (int dy = -d_; dy <= d_; ++dy)
       for (int dx = -d_; dx <= d_; ++dx)
-        if (dx * dx + dy * dy <= d_ * d_ && (dx || dy)) offsets_.emplace_back(dx, dy);
+        if (dx * dx + dy * dy <= d_ * d_) disc_.at<std::uint8_t>(dy + d_, dx + d_) = 1;
   }
 
   void filter(const PanopticMask& mask, ProjectedPoints& pts) override {
     const cv::Mat& ids = mask.segment_ids;
+    const cv::Mat& near = nearBorder(mask);
     std::int64_t rejected = 0;
     for (std::size_t k = 0; k < pts.indices.size(); ++k) {
       if (!pts.keep[k]) continue;
@@ -30,16 +35,7 @@ class BoundaryDistance : public ProjectionFilter {
       const std::int32_t id = ids.at<std::int32_t>(v, u);
       if (id == 0) continue;  // void: no label anyway
       if (!thin_.empty() && onThinSegment(mask, id)) continue;
-      bool near_border = false;
-      for (const auto& o : offsets_) {
-        const int x = u + o.first, y = v + o.second;
-        if (x < 0 || y < 0 || x >= ids.cols || y >= ids.rows) continue;  // the image edge is no segment border
-        if (ids.at<std::int32_t>(y, x) != id) {
-          near_border = true;
-          break;
-        }
-      }
-      if (near_border) {
+      if (near.at<std::uint8_t>(v, u)) {
         pts.keep[k] = 0;
         ++rejected;
       }
@@ -48,6 +44,23 @@ class BoundaryDistance : public ProjectionFilter {
   }
 
  private:
+  /// Pixels with another segment or void within min_distance (Euclidean; beyond the image
+  /// edge is no border): where the disc's smallest and largest id differ. OpenCV's erode and
+  /// dilate leave the outside of the image out of the minimum and maximum by default, and
+  /// ids are exact in float below 2^24. Once per mask, not per point: a frame labels the
+  /// three or so scans around it, so the last few masks are kept.
+  const cv::Mat& nearBorder(const PanopticMask& mask) {
+    for (const Band& b : bands_)
+      if (b.mask == &mask && b.stamp == mask.stamp && b.camera == mask.camera_index) return b.near;
+    cv::Mat ids, lo, hi;
+    mask.segment_ids.convertTo(ids, CV_32F);
+    cv::erode(ids, lo, disc_);
+    cv::dilate(ids, hi, disc_);
+    if (bands_.size() == kBands) bands_.pop_front();
+    bands_.push_back({&mask, mask.stamp, mask.camera_index, lo != hi});
+    return bands_.back().near;
+  }
+
   bool onThinSegment(const PanopticMask& mask, std::int32_t id) const {
     const PanopticSegment* seg = mask.find(static_cast<std::uint32_t>(id));
     if (!seg) return false;
@@ -56,9 +69,18 @@ class BoundaryDistance : public ProjectionFilter {
     return false;
   }
 
+  struct Band {
+    const PanopticMask* mask;
+    Timestamp stamp;
+    int camera;
+    cv::Mat near;  ///< CV_8U, non-zero within min_distance of a border
+  };
+  static constexpr std::size_t kBands = 8;  ///< masks remembered (a few frames of each camera)
+
   int d_;
   std::vector<std::uint16_t> thin_;  ///< class ids whose segments are not tested
-  std::vector<std::pair<int, int>> offsets_;
+  cv::Mat disc_;                     ///< the window: offsets within min_distance
+  std::deque<Band> bands_;
 };
 
 std::vector<ParamSpec> schema() {

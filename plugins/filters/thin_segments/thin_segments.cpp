@@ -20,6 +20,7 @@
 //    make up for it.)
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <limits>
 #include <vector>
 
@@ -57,11 +58,8 @@ class ThinSegments : public ProjectionFilter {
     if (mask.camera_index < 0 || static_cast<std::size_t>(mask.camera_index) >= focal_.size()) return;
     const float focal = focal_[static_cast<std::size_t>(mask.camera_index)];
 
-    // Distance of every thin-segment pixel to the nearest pixel of anything else.
-    cv::Mat on_thin = cv::Mat::zeros(ids.size(), CV_8U);
-    for (std::uint32_t id : thin_ids) on_thin.setTo(255, ids == static_cast<std::int32_t>(id));
-    cv::Mat to_edge;
-    cv::distanceTransform(on_thin, to_edge, cv::DIST_L2, 3);
+    const EdgeDistance& edge = edgeDistance(mask, thin_ids);
+    const cv::Mat &on_thin = edge.on_thin, &to_edge = edge.to_edge;
 
     // Per thin segment: its points, and how many lie wider than a thin structure.
     thin_points_.clear();
@@ -121,6 +119,28 @@ class ThinSegments : public ProjectionFilter {
     if (report_) report_->count("transfer.rejected_thin_unsure", rejected);
   }
 
+  /// Every thin-segment pixel's distance to the nearest pixel of anything else. It depends
+  /// on the mask alone and a frame labels the three or so scans around it: the last few
+  /// masks' are kept.
+  struct EdgeDistance {
+    const PanopticMask* mask;
+    Timestamp stamp;
+    int camera;
+    cv::Mat on_thin;  ///< CV_8U, 255 on thin segments
+    cv::Mat to_edge;  ///< CV_32F [px]
+  };
+  const EdgeDistance& edgeDistance(const PanopticMask& mask, const std::vector<std::uint32_t>& thin_ids) {
+    for (const EdgeDistance& e : edges_)
+      if (e.mask == &mask && e.stamp == mask.stamp && e.camera == mask.camera_index) return e;
+    EdgeDistance e{&mask, mask.stamp, mask.camera_index, cv::Mat::zeros(mask.segment_ids.size(), CV_8U), {}};
+    for (std::uint32_t id : thin_ids) e.on_thin.setTo(255, mask.segment_ids == static_cast<std::int32_t>(id));
+    cv::distanceTransform(e.on_thin, e.to_edge, cv::DIST_L2, 3);
+    if (edges_.size() == kEdges) edges_.pop_front();
+    edges_.push_back(std::move(e));
+    return edges_.back();
+  }
+  static constexpr std::size_t kEdges = 8;
+
   struct ThinPoint {
     std::size_t k, seg;
     bool wide;
@@ -169,6 +189,7 @@ class ThinSegments : public ProjectionFilter {
   std::size_t cells_ = 0;
   std::vector<std::uint16_t> thin_classes_;
   std::vector<float> focal_;  ///< per camera [px]
+  std::deque<EdgeDistance> edges_;
   std::vector<ThinPoint> thin_points_;
   std::vector<std::size_t> wide_, total_;
   int gw_ = 0, gh_ = 0;
