@@ -50,14 +50,16 @@ class BoundaryDistance : public ProjectionFilter {
   /// ids are exact in float below 2^24. Once per mask, not per point: a frame labels the
   /// three or so scans around it, so the last few masks are kept.
   const cv::Mat& nearBorder(const PanopticMask& mask) {
+    // Keyed by the id image's buffer, which the entry holds on to: no other mask can have
+    // it while the entry lives.
     for (const Band& b : bands_)
-      if (b.mask == &mask && b.stamp == mask.stamp && b.camera == mask.camera_index) return b.near;
+      if (b.ids.data == mask.segment_ids.data) return b.near;
     cv::Mat ids, lo, hi;
     mask.segment_ids.convertTo(ids, CV_32F);
     cv::erode(ids, lo, disc_);
     cv::dilate(ids, hi, disc_);
     if (bands_.size() == kBands) bands_.pop_front();
-    bands_.push_back({&mask, mask.stamp, mask.camera_index, lo != hi});
+    bands_.push_back({mask.segment_ids, lo != hi});
     return bands_.back().near;
   }
 
@@ -70,9 +72,7 @@ class BoundaryDistance : public ProjectionFilter {
   }
 
   struct Band {
-    const PanopticMask* mask;
-    Timestamp stamp;
-    int camera;
+    cv::Mat ids;   ///< the mask's id image (shared, not copied)
     cv::Mat near;  ///< CV_8U, non-zero within min_distance of a border
   };
   static constexpr std::size_t kBands = 8;  ///< masks remembered (a few frames of each camera)

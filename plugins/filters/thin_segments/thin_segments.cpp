@@ -123,16 +123,15 @@ class ThinSegments : public ProjectionFilter {
   /// on the mask alone and a frame labels the three or so scans around it: the last few
   /// masks' are kept.
   struct EdgeDistance {
-    const PanopticMask* mask;
-    Timestamp stamp;
-    int camera;
+    cv::Mat ids;      ///< the mask's id image (shared, not copied): the key
     cv::Mat on_thin;  ///< CV_8U, 255 on thin segments
     cv::Mat to_edge;  ///< CV_32F [px]
   };
   const EdgeDistance& edgeDistance(const PanopticMask& mask, const std::vector<std::uint32_t>& thin_ids) {
+    // The entry holds on to the id image's buffer, so no other mask can have it meanwhile.
     for (const EdgeDistance& e : edges_)
-      if (e.mask == &mask && e.stamp == mask.stamp && e.camera == mask.camera_index) return e;
-    EdgeDistance e{&mask, mask.stamp, mask.camera_index, cv::Mat::zeros(mask.segment_ids.size(), CV_8U), {}};
+      if (e.ids.data == mask.segment_ids.data) return e;
+    EdgeDistance e{mask.segment_ids, cv::Mat::zeros(mask.segment_ids.size(), CV_8U), {}};
     for (std::uint32_t id : thin_ids) e.on_thin.setTo(255, mask.segment_ids == static_cast<std::int32_t>(id));
     cv::distanceTransform(e.on_thin, e.to_edge, cv::DIST_L2, 3);
     if (edges_.size() == kEdges) edges_.pop_front();

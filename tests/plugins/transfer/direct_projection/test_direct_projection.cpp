@@ -227,6 +227,24 @@ TEST(ProjectionFilters, BoundaryDistanceRejectsPointsNearABorder) {
   for (int u : {kW / 2 - 4, kW / 2 - 1, kW / 2, kW / 2 + 3}) EXPECT_EQ(out[static_cast<std::size_t>(20 * kW + u)].label, kNoLabel) << u;
   for (int u : {kW / 2 - 5, kW / 2 + 4, 3}) EXPECT_NE(out[static_cast<std::size_t>(20 * kW + u)].label, kNoLabel) << u;
   EXPECT_EQ(tr.report.counter("transfer.rejected_boundary_distance"), 8 * kH);
+  // The filter keeps each mask's border band: another mask (the border at column 40) gets
+  // its own, and the first one's is still right when it comes again.
+  auto moved = halfMask(0, 42);
+  moved->segment_ids(cv::Rect(kW / 2, 0, 8, kH)).setTo(1);
+  const auto first = halfMask(0, 42);
+  for (const auto& m : {first, moved, first, moved}) {
+    ProjectedPoints p;
+    for (int u : {kW / 2, kW / 2 + 8}) {
+      p.pixels.emplace_back(static_cast<float>(u), 20.0f);
+      p.depths.push_back(5.0f);
+      p.indices.push_back(static_cast<std::uint32_t>(p.indices.size()));
+    }
+    p.keep.assign(2, 1);
+    tr.filters[0]->filter(*m, p);
+    const bool border_at_40 = m == moved;
+    EXPECT_EQ(p.keep[0], border_at_40 ? 1 : 0);  // column 32
+    EXPECT_EQ(p.keep[1], border_at_40 ? 0 : 1);  // column 40
+  }
 }
 
 TEST(ProjectionFilters, DepthDiscontinuityRejectsPointsBehindAForegroundEdge) {
