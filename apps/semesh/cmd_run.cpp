@@ -44,16 +44,25 @@ void addViewer(PipelineConfig& cfg) {
 }
 
 std::atomic<bool> g_interrupt{false};
+std::atomic<int> g_signal{0};  ///< the first stopping signal received
 
-extern "C" void onSigint(int) {
+/// Ctrl-C, and what a scheduler, `timeout` or a closed terminal sends: all of them finish
+/// the current scan and export. A second one ends the process at once.
+constexpr int kStopSignals[] = {SIGINT, SIGTERM, SIGHUP};
+
+extern "C" void onStopSignal(int sig) {
   if (g_interrupt.exchange(true)) {
-    // Second Ctrl-C: the user really wants out now.
-    std::signal(SIGINT, SIG_DFL);
-    std::raise(SIGINT);
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
     return;
   }
-  const char msg[] = "\nsemesh: interrupt received: finishing the current scan, then exporting (Ctrl-C again to abort)\n";
+  g_signal.store(sig);
+  const char msg[] = "\nsemesh: stop signal received: finishing the current scan, then exporting (again to abort)\n";
   [[maybe_unused]] auto n = write(STDERR_FILENO, msg, sizeof(msg) - 1);
+}
+
+void catchStopSignals(bool on) {
+  for (int sig : kStopSignals) std::signal(sig, on ? onStopSignal : SIG_DFL);
 }
 
 int validatePipeline(const RunArgs& ra) {
@@ -79,7 +88,8 @@ int runPipelineCommand(const RunArgs& ra) {
   Pipeline p = buildPipeline(cfg, registry, ra.out_dir);
 
   g_interrupt = false;
-  std::signal(SIGINT, onSigint);
+  g_signal = 0;
+  catchStopSignals(true);
   RunOptions opt;
   opt.out_dir = ra.out_dir;
   opt.progress_on_terminal = ra.progress && !ra.quiet;
@@ -92,14 +102,15 @@ int runPipelineCommand(const RunArgs& ra) {
   try {
     runPipeline(p, opt, result);
   } catch (...) {
-    std::signal(SIGINT, SIG_DFL);
+    catchStopSignals(false);
     if (!ra.quiet) std::cerr << formatSummary(result);
     throw;
   }
-  std::signal(SIGINT, SIG_DFL);
+  catchStopSignals(false);
   if (!ra.quiet) std::cout << formatSummary(result);
   std::cout << "wrote " << ra.out_dir << "/report.json\n";
-  return result.interrupted ? kInterrupted : kOk;
+  // 128 + the signal, as a shell reports a process the signal ended (130 for Ctrl-C).
+  return result.interrupted ? 128 + (g_signal.load() ? g_signal.load() : SIGINT) : kOk;
 }
 
 }  // namespace

@@ -183,6 +183,18 @@ TEST(ConfigVariants, MistakesInAVariantNameTheVariantFile) {
   EXPECT_NE(error("bad_set.yaml").find("did you mean 'source'"), std::string::npos) << error("bad_set.yaml");
   EXPECT_NE(error("no_base.yaml").find("no such file"), std::string::npos) << error("no_base.yaml");
   EXPECT_NE(buildError("name: x\nset: [source.scans=2]\n").find("add base:"), std::string::npos);
+  // A cycle of bases is named with its chain (it used to recurse until the stack ran out),
+  // and so is a chain too deep to be meant.
+  writeFile(dir.file("a.yaml"), "base: b.yaml\n");
+  writeFile(dir.file("b.yaml"), "base: a.yaml\n");
+  const std::string cycle = error("a.yaml");
+  EXPECT_NE(cycle.find("b.yaml:1:7: error: 'base' makes a cycle: "), std::string::npos) << cycle;
+  EXPECT_NE(cycle.find("a.yaml -> "), std::string::npos) << cycle;
+  for (int i = 0; i < 20; ++i) writeFile(dir.file("deep" + std::to_string(i) + ".yaml"), "base: deep" + std::to_string(i + 1) + ".yaml\n");
+  writeFile(dir.file("deep20.yaml"), kValid);
+  EXPECT_NE(error("deep0.yaml").find("'base' chains more than 16 files"), std::string::npos) << error("deep0.yaml");
+  writeFile(dir.file("deep5.yaml"), kValid);  // five levels are fine
+  EXPECT_EQ(error("deep0.yaml"), "");
 }
 
 TEST(ConfigErrors, TheMapOwnsTheVoxelSize) {

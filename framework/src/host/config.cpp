@@ -1,5 +1,6 @@
 #include "semesh/host/config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -82,8 +83,11 @@ void applyOverride(const std::string& text, PipelineConfig& cfg, const SourceLoc
 
 class ConfigReader {
  public:
-  ConfigReader(std::string file) : file_(std::move(file)) {
+  /// `chain`: the files whose `base:` led here, outermost first (cycles and depth are
+  /// checked against it).
+  explicit ConfigReader(std::string file, std::vector<std::string> chain = {}) : file_(std::move(file)), chain_(std::move(chain)) {
     base_dir_ = fs::absolute(fs::path(file_)).parent_path().string();
+    chain_.push_back(fs::weakly_canonical(fs::absolute(fs::path(file_))).string());
   }
 
   PipelineConfig read() {
@@ -134,7 +138,17 @@ class ConfigReader {
     const std::string base_file = resolvePath(scalar(base, "base"), base_dir_);
     if (!fs::exists(base_file)) throw ConfigError(locationOf(base, file_), "'base': no such file " + base_file);
     if (base_file == fs::absolute(file_).string()) throw ConfigError(locationOf(base, file_), "'base' names this file itself");
-    PipelineConfig cfg = ConfigReader(base_file).read();
+    const std::string canonical = fs::weakly_canonical(fs::path(base_file)).string();
+    auto chainText = [&] {
+      std::string text;
+      for (const auto& f : chain_) text += f + " -> ";
+      return text + canonical;
+    };
+    if (std::find(chain_.begin(), chain_.end(), canonical) != chain_.end())
+      throw ConfigError(locationOf(base, file_), "'base' makes a cycle: " + chainText());
+    if (chain_.size() >= kMaxBaseDepth)
+      throw ConfigError(locationOf(base, file_), "'base' chains more than " + std::to_string(kMaxBaseDepth) + " files: " + chainText());
+    PipelineConfig cfg = ConfigReader(base_file, chain_).read();
     cfg.file = file_;
     cfg.name = fs::path(file_).stem().string();
     for (const auto& kv : root) {
@@ -287,6 +301,8 @@ class ConfigReader {
 
   std::string file_;
   std::string base_dir_;
+  std::vector<std::string> chain_;  ///< canonical paths, this file last
+  static constexpr std::size_t kMaxBaseDepth = 16;
 };
 
 std::vector<std::string> splitDots(const std::string& s) {

@@ -28,9 +28,9 @@ const char* kPipeline =
     "exporters: [{plugin: test_exporter}]\n";
 
 /// Starts `semesh run PIPELINE --out OUT --quiet` with a slow 200-scan test source and
-/// `extra` arguments, sends SIGINT after 1.5 s and returns the exit code (-1 if it did
+/// `extra` arguments, sends `sig` after 1.5 s and returns the exit code (-1 if it did
 /// not exit normally).
-int runAndInterrupt(const std::string& pipeline, const std::string& out, const std::vector<std::string>& extra = {}) {
+int runAndInterrupt(const std::string& pipeline, const std::string& out, const std::vector<std::string>& extra = {}, int sig = SIGINT) {
   std::vector<std::string> args{SEMESH_CLI, "run", pipeline, "--out", out, "--quiet", "--set", "source.scans=200", "--set", "source.sleep_ms=50"};
   args.insert(args.end(), extra.begin(), extra.end());
   const pid_t pid = fork();
@@ -44,7 +44,7 @@ int runAndInterrupt(const std::string& pipeline, const std::string& out, const s
     _exit(127);
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  kill(pid, SIGINT);
+  kill(pid, sig);
   int status = 0;
   waitpid(pid, &status, 0);
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -181,6 +181,21 @@ TEST(Cli, CtrlCFinishesTheScanExportsAndExitsNonZero) {
   EXPECT_EQ(exported.rfind("poses ", 0), 0u) << exported;
   EXPECT_NE(exported, "poses 200\n");
   EXPECT_NE(semesh::test::readFile(out + "/report.json").find("\"interrupted\": true"), std::string::npos);
+}
+
+TEST(Cli, TermAndHangupStopTheRunLikeCtrlC) {
+  // What a scheduler, `timeout` or a closed terminal sends: the scan is finished, what was
+  // built is exported, and the exit code is 128 + the signal, as a shell reports it.
+  for (int sig : {SIGTERM, SIGHUP}) {
+    TempDir d;
+    writeFile(d.file("p.yaml"), kPipeline);
+    const std::string out = d.file("out");
+    EXPECT_EQ(runAndInterrupt(d.file("p.yaml"), out, {}, sig), 128 + sig) << sig;
+    const std::string exported = semesh::test::readFile(out + "/test_export.txt");
+    EXPECT_EQ(exported.rfind("poses ", 0), 0u) << sig << ": " << exported;
+    EXPECT_NE(exported, "poses 200\n");
+    EXPECT_NE(semesh::test::readFile(out + "/report.json").find("\"interrupted\": true"), std::string::npos) << sig;
+  }
 }
 
 TEST(Cli, CtrlCAlsoSavesTheMap) {
