@@ -10,9 +10,11 @@ using namespace semesh;
 class ConstantVelocityOdometry : public Odometry {
  public:
   explicit ConstantVelocityOdometry(const StageInit& init)
-      : speed_(init.params.getDouble("speed")), log_(init.params.getPath("log")) {}
+      : speed_(init.params.getDouble("speed")), log_(init.params.getPath("log")),
+        nan_pose_at_(static_cast<int>(init.params.getInt("nan_pose_at_scan"))) {}
   void addImu(const ImuSample& imu) override {
     if (imu.stamp < last_imu_) ++imu_out_of_order_;
+    if (!imu.gyro.allFinite() || !imu.accel.allFinite()) ++imu_nonfinite_;
     last_imu_ = imu.stamp;
     ++imu_count_;
   }
@@ -21,11 +23,12 @@ class ConstantVelocityOdometry : public Odometry {
     for (const auto& p : scan.cloud->points) last = std::max(last, p.t_ns);
     out.stamp = scan.stamp + last;
     out.T_W_I = *poseAt(out.stamp);
+    if (++scans_ == nan_pose_at_) out.T_W_I.translation().x() = NAN;
     out.deskewed = scan.cloud;
     if (!log_.empty()) {
       std::ofstream f(log_, std::ios::app);
       f << "scan " << scan.stamp << " points " << scan.cloud->size() << " imu " << imu_count_ << " imu_ooo "
-        << imu_out_of_order_ << "\n";
+        << imu_out_of_order_ << " imu_nonfinite " << imu_nonfinite_ << "\n";
     }
     return true;
   }
@@ -39,12 +42,14 @@ class ConstantVelocityOdometry : public Odometry {
   double speed_;
   std::string log_;
   Timestamp last_imu_ = 0;
-  int imu_count_ = 0, imu_out_of_order_ = 0;
+  int imu_count_ = 0, imu_out_of_order_ = 0, imu_nonfinite_ = 0;
+  int nan_pose_at_, scans_ = 0;
 };
 
 std::vector<ParamSpec> schema() {
   return {ParamSpec::real("speed", 1.0, "platform speed along x, m/s").range(-100, 100),
-          ParamSpec::path("log", "", "append one line per scan to this file (empty: no log)")};
+          ParamSpec::path("log", "", "append one line per scan to this file (empty: no log)"),
+          ParamSpec::integer("nan_pose_at_scan", 0, "give this scan (1-based) a NaN pose (0: none)").range(0, 1000000)};
 }
 
 }  // namespace

@@ -17,7 +17,7 @@ class TestSource : public DataSource {
         fail_at_(static_cast<int>(init.params.getInt("fail_at_scan"))),
         sleep_ms_(static_cast<int>(init.params.getInt("sleep_ms"))),
         swap_pairs_(init.params.getBool("swap_pairs")),
-        nan_points_(static_cast<int>(init.params.getInt("nan_points"))) {
+        nan_points_(static_cast<int>(init.params.getInt("nan_points"))), nan_imu_every_(static_cast<int>(init.params.getInt("nan_imu_every"))) {
     build();
   }
   bool next(SensorEvent& e) override {
@@ -36,10 +36,12 @@ class TestSource : public DataSource {
   void build() {
     // Stamps: scans at 1.0 s + k * 0.1 s; IMU every 10 ms; camera at 0.05 s past each scan.
     const Timestamp t0 = kNsPerSecond;
+    int imu_n = 0;
     for (Timestamp t = t0 - 50000000; t <= t0 + scans_ * 100000000LL; t += 10000000) {
       ImuSample imu;
       imu.stamp = t;
       imu.accel = Eigen::Vector3d(0, 0, 9.81);
+      if (nan_imu_every_ > 0 && ++imu_n % nan_imu_every_ == 0) imu.gyro.y() = (imu_n / nan_imu_every_) % 2 ? NAN : INFINITY;
       events_.emplace_back(imu);
     }
     for (int k = 0; k < scans_; ++k) {
@@ -77,6 +79,7 @@ class TestSource : public DataSource {
   int scans_, points_, fail_at_, sleep_ms_;
   bool swap_pairs_;
   int nan_points_;
+  int nan_imu_every_;
   std::vector<SensorEvent> events_;
   std::size_t pos_ = 0;
 };
@@ -88,6 +91,7 @@ std::vector<ParamSpec> schema() {
           ParamSpec::integer("sleep_ms", 0, "pause before each scan, ms").range(0, 10000),
           ParamSpec::boolean("swap_pairs", false, "swap neighbouring events (out-of-order input)"),
           ParamSpec::integer("nan_points", 0, "NaN points appended to each scan").range(0, 1000),
+          ParamSpec::integer("nan_imu_every", 0, "every n-th IMU sample has a NaN or infinite rate (0: none)").range(0, 1000000),
           ParamSpec::text("mode", "plane", "scene kind").oneOf({"plane", "box"})};
 }
 

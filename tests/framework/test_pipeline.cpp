@@ -119,6 +119,22 @@ TEST(Pipeline, DropsAndCountsNonFinitePoints) {
   EXPECT_NE(r.lines("odo.log").front().find("points 50 "), std::string::npos);
 }
 
+TEST(Pipeline, NonFiniteImuSamplesAreSkippedAndCountedNeverPassedOn) {
+  PipelineRun r;
+  r.go("", {"source.nan_imu_every=7"});
+  EXPECT_GT(r.report["counters"].value("pipeline.imu_nonfinite_skipped", 0), 5);
+  for (const auto& line : r.lines("odo.log")) EXPECT_NE(line.find("imu_nonfinite 0"), std::string::npos) << line;
+  EXPECT_EQ(r.result.scans_processed, 6u);
+  EXPECT_NE(r.report["warnings"].dump().find("NaN or infinite rates"), std::string::npos) << r.report["warnings"].dump();
+  // And a non-finite pose, whatever the odometry's reason, reaches neither map nor trajectory.
+  PipelineRun p;
+  p.go("", {"odometry.nan_pose_at_scan=3"});
+  EXPECT_EQ(p.report["counters"].value("odometry.scans_with_nonfinite_pose_skipped", 0), 1);
+  EXPECT_EQ(p.result.scans_processed, 5u);
+  const std::string trajectory = readFile(p.out + "/trajectory.tum");
+  EXPECT_EQ(trajectory.find("nan"), std::string::npos) << trajectory;
+}
+
 TEST(Pipeline, InterruptFinishesTheScanAndExportsWhatExists) {
   std::atomic<bool> stop{false};
   std::thread trigger([&] {

@@ -106,7 +106,11 @@ class Scheduler {
     if (late) report_.count("pipeline.events_out_of_order");
     last_stamp_ = std::max(last_stamp_, t);
     if (auto* imu = std::get_if<ImuSample>(&e.event)) {
-      if (have_imu_ && imu->stamp <= last_imu_) {
+      if (!imu->gyro.allFinite() || !imu->accel.allFinite()) {
+        // One NaN sample fed to a filter poisons every pose after it.
+        report_.count("pipeline.imu_nonfinite_skipped");
+        report_.warnOnce("imu_nonfinite", "IMU samples with NaN or infinite rates were skipped (see report counters)");
+      } else if (have_imu_ && imu->stamp <= last_imu_) {
         report_.count(imu->stamp == last_imu_ ? "pipeline.imu_duplicate_stamps_skipped" : "pipeline.imu_out_of_order_skipped");
         report_.warnOnce("imu_order", "IMU samples with repeated or decreasing stamps were skipped (see report counters)");
       } else {

@@ -77,6 +77,12 @@ void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFra
     report_.count("odometry.scans_without_pose");
     return;
   }
+  if (!odo.T_W_I.matrix().allFinite()) {
+    // Whatever the odometry's reason, a non-finite pose must not reach the map or the trajectory.
+    report_.count("odometry.scans_with_nonfinite_pose_skipped");
+    report_.warnOnce("nonfinite_pose", "the odometry gave non-finite poses; those scans were skipped (see report counters)");
+    return;
+  }
   trajectory_.push_back(StampedPose{odo.stamp, odo.T_W_I});
 
   auto located = std::make_unique<LocatedScan>();
