@@ -3,8 +3,13 @@
 #include <cstdio>
 #include <cstring>
 #include <iostream>
+#include <fstream>
 #include <memory>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
+
+#include <boost/filesystem.hpp>
 
 #include "commands.hpp"
 #include "semesh/log.hpp"
@@ -42,6 +47,42 @@ void addViewer(PipelineConfig& cfg) {
   viewer.plugin_where = viewer.where;
   cfg.stages.push_back(viewer);
 }
+
+/// One run per output folder: an advisory lock on OUT/.semesh.lock, which names the process
+/// holding it. Two runs into one folder would mix their files; the second one is refused.
+/// The kernel releases the lock when the process ends, however it ends.
+class OutputFolderLock {
+ public:
+  explicit OutputFolderLock(const std::string& out_dir) : path_((boost::filesystem::path(out_dir) / ".semesh.lock").string()) {
+    boost::filesystem::create_directories(out_dir);
+    fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
+    if (fd_ < 0) {
+      error_ = "cannot open " + path_ + ": " + std::strerror(errno);
+      return;
+    }
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      char holder[64] = {};
+      [[maybe_unused]] const auto n = ::pread(fd_, holder, sizeof holder - 1, 0);
+      error_ = "another semesh run (" + std::string(holder[0] ? holder : "pid unknown") + ") is writing to " + out_dir +
+               "; give this one another --out";
+      return;
+    }
+    const std::string me = "pid " + std::to_string(::getpid());
+    const bool named = ::ftruncate(fd_, 0) == 0 && ::pwrite(fd_, me.data(), me.size(), 0) == static_cast<ssize_t>(me.size());
+    (void)named;  // the name is only for a second run's message; the lock holds without it
+  }
+  ~OutputFolderLock() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  OutputFolderLock(const OutputFolderLock&) = delete;
+  OutputFolderLock& operator=(const OutputFolderLock&) = delete;
+  /// Empty when the folder is this process's.
+  const std::string& error() const { return error_; }
+
+ private:
+  std::string path_, error_;
+  int fd_ = -1;
+};
 
 std::atomic<bool> g_interrupt{false};
 std::atomic<int> g_signal{0};  ///< the first stopping signal received
@@ -84,6 +125,12 @@ int runPipelineCommand(const RunArgs& ra) {
   if (ra.quiet) setLogLevel(LogLevel::Warn);
   PipelineConfig cfg = loadPipelineConfig(ra.pipeline, ra.overrides);
   if (ra.view) addViewer(cfg);
+  // Before the stages are built: some create their folders under --out.
+  const OutputFolderLock lock(ra.out_dir);
+  if (!lock.error().empty()) {
+    std::fprintf(stderr, "semesh run: %s\n", lock.error().c_str());
+    return kUsage;
+  }
   PluginRegistry registry;
   Pipeline p = buildPipeline(cfg, registry, ra.out_dir);
 

@@ -28,9 +28,8 @@ const char* kPipeline =
     "exporters: [{plugin: test_exporter}]\n";
 
 /// Starts `semesh run PIPELINE --out OUT --quiet` with a slow 200-scan test source and
-/// `extra` arguments, sends `sig` after 1.5 s and returns the exit code (-1 if it did
-/// not exit normally).
-int runAndInterrupt(const std::string& pipeline, const std::string& out, const std::vector<std::string>& extra = {}, int sig = SIGINT) {
+/// `extra` arguments in the background; returns its pid (-1 on failure).
+pid_t startSlowRun(const std::string& pipeline, const std::string& out, const std::vector<std::string>& extra = {}) {
   std::vector<std::string> args{SEMESH_CLI, "run", pipeline, "--out", out, "--quiet", "--set", "source.scans=200", "--set", "source.sleep_ms=50"};
   args.insert(args.end(), extra.begin(), extra.end());
   const pid_t pid = fork();
@@ -43,11 +42,23 @@ int runAndInterrupt(const std::string& pipeline, const std::string& out, const s
     execv(SEMESH_CLI, argv.data());
     _exit(127);
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  return pid;
+}
+
+/// Sends `sig` to a run and returns its exit code (-1 if it did not exit normally).
+int stopRun(pid_t pid, int sig) {
   kill(pid, sig);
   int status = 0;
   waitpid(pid, &status, 0);
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+/// startSlowRun, then `sig` after 1.5 s; the exit code.
+int runAndInterrupt(const std::string& pipeline, const std::string& out, const std::vector<std::string>& extra = {}, int sig = SIGINT) {
+  const pid_t pid = startSlowRun(pipeline, out, extra);
+  if (pid < 0) return -1;
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  return stopRun(pid, sig);
 }
 
 }  // namespace
@@ -196,6 +207,23 @@ TEST(Cli, TermAndHangupStopTheRunLikeCtrlC) {
     EXPECT_NE(exported, "poses 200\n");
     EXPECT_NE(semesh::test::readFile(out + "/report.json").find("\"interrupted\": true"), std::string::npos) << sig;
   }
+}
+
+TEST(Cli, ASecondRunIntoTheSameFolderIsRefused) {
+  TempDir d;
+  writeFile(d.file("p.yaml"), kPipeline);
+  const std::string out = d.file("out");
+  const pid_t first = startSlowRun(d.file("p.yaml"), out);
+  ASSERT_GT(first, 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  const auto second = runCommand(cli("run " + d.file("p.yaml") + " --out " + out + " --quiet"));
+  EXPECT_EQ(second.exit_code, 2) << second.output;
+  EXPECT_NE(second.output.find("another semesh run (pid " + std::to_string(first) + ") is writing to " + out), std::string::npos)
+      << second.output;
+  EXPECT_EQ(stopRun(first, SIGINT), 130);
+  // Its lock went with it: the folder takes a new run.
+  const auto third = runCommand(cli("run " + d.file("p.yaml") + " --out " + out + " --quiet"));
+  EXPECT_EQ(third.exit_code, 0) << third.output;
 }
 
 TEST(Cli, CtrlCAlsoSavesTheMap) {
