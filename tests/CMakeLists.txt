@@ -42,6 +42,7 @@ semesh_add_test(test_framework
   framework/test_params.cpp
   framework/test_config_errors.cpp
   framework/test_class_table.cpp
+  framework/test_atomic_file.cpp
   framework/test_voxel_block_map.cpp
   framework/test_spatial_key.cpp
   framework/test_plugins.cpp

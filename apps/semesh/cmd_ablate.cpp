@@ -17,6 +17,7 @@
 
 #include "ablation_plots.hpp"
 #include "commands.hpp"
+#include "semesh/util/atomic_file.hpp"
 #include "semesh/viewer/display.hpp"
 #include "eval_pictures.hpp"
 #include "semesh/eval/mesh_metrics.hpp"
@@ -279,7 +280,8 @@ double metric(const nlohmann::json& r, double tau, const char* key) {
 }
 
 void writeOutputs(const Grid& g, const std::string& out, const std::vector<nlohmann::json>& results) {
-  std::ofstream csv(out + "/results.csv");
+  AtomicFile csv_file(out + "/results.csv", false);
+  std::ostream& csv = csv_file.stream();
   csv << "recording,variant,acc_rmse_cm,acc_percent,comp_percent,f1_percent";
   for (double t : g.eval.thresholds) csv << ",f1_at_" << t << ",acc_at_" << t << ",comp_at_" << t;
   csv << ",integrator_ms,uncertainty_ms,mesher_ms,wall_s,ate_rmse_m,pq,pq_thing,pq_stuff,objects_whole,instances_per_object";
@@ -394,7 +396,8 @@ void writeOutputs(const Grid& g, const std::string& out, const std::vector<nlohm
       }
     }
   }
-  std::ofstream(out + "/results.md") << md.str();
+  csv_file.commit();
+  writeFileAtomically(out + "/results.md", md.str());
 }
 
 /// The LiDAR-IMU extrinsic the recording's runs use: the base pipeline with the
@@ -473,7 +476,7 @@ int ablate(const std::string& grid_file, std::string out, int jobs) {
         r = {{"recording", t.rec->name}, {"variant", t.var->name}, {"error", e.what()}};
       }
       r["fingerprint"] = fp;
-      std::ofstream(done) << r.dump(2) << "\n";
+      writeFileAtomically(done, r.dump(2) + "\n");
       results[k] = r;
       ++ran;
       if (r.contains("error")) ++failed;

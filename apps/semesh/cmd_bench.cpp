@@ -11,6 +11,7 @@
 #include "semesh/host/uncertainty_feed.hpp"
 #include "semesh/bench/bench_support.hpp"
 #include "commands.hpp"
+#include "semesh/util/atomic_file.hpp"
 #include "semesh/mesh.hpp"
 #include "semesh/report.hpp"
 #include "semesh/voxel_block_map.hpp"
@@ -121,7 +122,7 @@ int benchIntegrate(const IntegrateArgs& a) {
                    {"median_ms", r.t.median_ms}, {"p95_ms", r.t.p95_ms}, {"max_ms", r.t.max_ms}, {"points_per_scan", r.points_per_scan},
                    {"voxel_updates_per_point", r.updates_per_point}, {"blocks", r.blocks}, {"map_mib", r.map_mib},
                    {"bytes_per_voxel", sizeof(SemanticVoxel)}, {"peak_rss_mib", r.peak_rss_mib}});
-    std::ofstream(json_path) << j.dump(2) << "\n";
+    writeFileAtomically(json_path, j.dump(2) + "\n");
   }
   return kOk;
 }
@@ -236,7 +237,7 @@ int benchMesh(const SingleRunOptions* opts) {
                               {"update_p95_ms", tu.p95_ms}, {"update_over_integration_median", tr.median_ms / 1e3},
                               {"update_mean_ms", tu.mean_ms}, {"update_over_integration_total", sum_u / sum_i},
                               {"weld_ms", 1e3 * weld_s}, {"full_ms", 1e3 * full_s}, {"triangles", faces}};
-    std::ofstream(json_path) << j.dump(2) << "\n";
+    writeFileAtomically(json_path, j.dump(2) + "\n");
   }
   return kOk;
 }
@@ -330,7 +331,7 @@ int benchUncertainty(const SingleRunOptions* opts) {
                               {"integrate_alone_mean_ms", 1e3 * sum_alone / scans},
                               {"added_over_integration_alone", (sum_i + sum_u - sum_alone) / sum_alone},
                               {"finish_ms", 1e3 * finish_s}, {"grouped_by_integrator", feed.grouped()}};
-    std::ofstream(json_path) << j.dump(2) << "\n";
+    writeFileAtomically(json_path, j.dump(2) + "\n");
   }
   return kOk;
 }

@@ -6,6 +6,7 @@
 #include "commands.hpp"
 #include "semesh/errors.hpp"
 #include "semesh/calibration.hpp"
+#include "semesh/util/atomic_file.hpp"
 #include "semesh/util/ply.hpp"
 #include "semesh/util/trajectory.hpp"
 #include "semesh/eval/label_metrics.hpp"
@@ -40,9 +41,7 @@ int evalTraj(TrajArgs t) {
   const auto m = eval::evaluateTrajectory(readTumTrajectory(est), readTumTrajectory(gt), o);
   std::cout << m.toText();
   if (!json.empty()) {
-    std::ofstream out(json);
-    out << m.toJson().dump(2) << "\n";
-    if (!out) throw DataError(json, "cannot write");
+    writeFileAtomically(json, m.toJson().dump(2) + "\n");
   }
   return kOk;
 }
@@ -57,9 +56,7 @@ int evalLabels(const LabelArgs& l) {
   const auto m = eval::evaluateLabels(labelled, gt, columns, rate, map_labels.get());
   std::cout << m.toText(table);
   if (!json.empty()) {
-    std::ofstream out(json);
-    out << m.toJson(table).dump(2) << "\n";
-    if (!out) throw DataError(json, "cannot write");
+    writeFileAtomically(json, m.toJson(table).dump(2) + "\n");
   }
   return kOk;
 }

@@ -10,6 +10,7 @@
 
 #include "semesh/bench/bench_support.hpp"
 #include "commands.hpp"
+#include "semesh/util/atomic_file.hpp"
 #include "eval_pictures.hpp"
 #include "semesh/eval/mesh_metrics.hpp"
 #include "semesh/eval/uncertainty_metrics.hpp"
@@ -108,19 +109,18 @@ int evalMesh(const MeshArgs& m) {
   std::printf("%zu reconstruction samples, %zu ground-truth points, D_max %.2f m, distances to the nearest %s\n\n%s", r.reconstruction_points,
               r.gt_points, o.d_max, o.distance == eval::DistanceMode::Surface ? "triangle" : "sample", table_md.c_str());
   if (!json.empty()) {
-    std::ofstream out(json);
-    out << r.toJson(names).dump(2) << "\n";
-    if (!out) throw DataError(json, "cannot write");
+    writeFileAtomically(json, r.toJson(names).dump(2) + "\n");
   }
   std::vector<std::string> picture_files;
   if (!pictures.empty()) picture_files = writeEvalPictures(mesh, r, o.tau, table, pictures, pictures_camera);
   if (!md.empty()) {
-    std::ofstream out(md);
+    AtomicFile file(md, false);
+    std::ostream& out = file.stream();
     out << "# Mesh evaluation\n\n`" << mesh_path << "` against `" << gt_path << "`\n\n" << table_md;
     const fs::path md_dir = fs::absolute(md).parent_path();
     for (const std::string& f : picture_files)
       out << "\n![" << fs::path(f).stem().string() << "](" << fs::absolute(f).lexically_relative(md_dir).string() << ")\n";
-    if (!out) throw DataError(md, "cannot write");
+    file.commit();
   }
   if (!error_prefix.empty()) {
     eval::writeErrorPly(error_prefix + "_accuracy.ply", r.rec, r.d_rec, o.tau);
@@ -150,21 +150,21 @@ int evalPanoptic(const PanopticArgs& a) {
     std::fprintf(stderr, "semesh eval panoptic: warning: most of the mesh is farther than %.2f m from the ground truth: a mesh in the "
                  "odometry's frame needs --align (eval traj's JSON)\n", a.max_distance);
   if (!a.json.empty()) {
-    std::ofstream out(a.json);
-    out << r.toJson(table).dump(2) << "\n";
-    if (!out) throw DataError(a.json, "cannot write");
+    writeFileAtomically(a.json, r.toJson(table).dump(2) + "\n");
   }
   if (!a.md.empty()) {
-    std::ofstream out(a.md);
+    AtomicFile file(a.md, false);
+    std::ostream& out = file.stream();
     out << "# Panoptic quality\n\n`" << a.mesh_path << "` against `" << a.gt_path << "`\n\n" << md;
-    if (!out) throw DataError(a.md, "cannot write");
+    file.commit();
   }
   if (!a.samples_out.empty()) {
-    std::ofstream out(a.samples_out);
+    AtomicFile file(a.samples_out, false);
+    std::ostream& out = file.stream();
     out << "gt_class,gt_instance,pred_class,pred_instance,reconstructed\n";
     for (const eval::PanopticSample& s : samples)
       out << s.gt_class << ',' << s.gt_instance << ',' << s.pred_class << ',' << s.pred_instance << ',' << (s.reconstructed ? 1 : 0) << '\n';
-    if (!out) throw DataError(a.samples_out, "cannot write");
+    file.commit();
   }
   return kOk;
 }
@@ -177,14 +177,13 @@ int evalUncertainty(const UncertaintyArgs& u) {
   std::printf("ground truth: %zu crease, %zu open and %zu class edges; near = within %.2f m\n\n%s", edges.creases, edges.open_edges,
               edges.class_edges, o.radius, table.c_str());
   if (!json.empty()) {
-    std::ofstream out(json);
-    out << eval::toJson(rows, edges, o).dump(2) << "\n";
-    if (!out) throw DataError(json, "cannot write");
+    writeFileAtomically(json, eval::toJson(rows, edges, o).dump(2) + "\n");
   }
   if (!md.empty()) {
-    std::ofstream out(md);
+    AtomicFile file(md, false);
+    std::ostream& out = file.stream();
     out << table;
-    if (!out) throw DataError(md, "cannot write");
+    file.commit();
   }
   return kOk;
 }

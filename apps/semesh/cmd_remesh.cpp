@@ -4,12 +4,14 @@
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
+#include <sstream>
 #include <iostream>
 #include <memory>
 
 #include <boost/filesystem.hpp>
 
 #include "commands.hpp"
+#include "semesh/util/atomic_file.hpp"
 #include "semesh/errors.hpp"
 #include "semesh/host/map_io.hpp"
 #include "semesh/host/pipeline.hpp"
@@ -68,7 +70,11 @@ int remesh(const RemeshArgs& r) {
   report.set("mesh", {{"vertices", mesh.vertices.size()}, {"faces", mesh.faces.size()}});
   report.set("mesh_seconds", mesh_s);
   report.set("wall_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  std::ofstream((fs::path(out_dir) / "report.json").string()) << std::setw(2) << report.toJson() << "\n";
+  {
+    std::ostringstream text;
+    text << std::setw(2) << report.toJson() << "\n";
+    writeFileAtomically((fs::path(out_dir) / "report.json").string(), text.str());
+  }
   std::printf("%s: %llu blocks (%.3f m voxels, %llu scans) -> %zu triangles in %.2f s; wrote %s\n", map_file.c_str(),
               static_cast<unsigned long long>(info.blocks), info.voxel_size, static_cast<unsigned long long>(info.scans), mesh.faces.size(),
               mesh_s, out_dir.c_str());

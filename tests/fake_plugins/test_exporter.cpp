@@ -13,7 +13,8 @@ class TestExporter : public Exporter {
  public:
   explicit TestExporter(const StageInit& init) : file_(init.params.getString("file")) {}
   void prepare(const std::string& out_dir) override {
-    std::ofstream probe((boost::filesystem::path(out_dir) / file_).string());
+    // Appending: the probe must not destroy what a previous run wrote (as the real exporters).
+    std::ofstream probe((boost::filesystem::path(out_dir) / file_).string(), std::ios::app);
     if (!probe) throw DataError(out_dir, "cannot write '" + file_ + "' there");
   }
   void write(const ExportInput& in) override {

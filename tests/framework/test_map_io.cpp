@@ -78,7 +78,8 @@ TEST(MapFile, RoundTripsExactlyAndWritesTheSameBytesForTheSameMap) {
   EXPECT_EQ(different, 0u);
   saveMap(back, info, d.file("b.smap"));
   EXPECT_EQ(readFile(d.file("a.smap")), readFile(d.file("b.smap"))) << "a map read and written again changes no byte";
-  EXPECT_FALSE(boost::filesystem::exists(d.file("a.smap.partial")));
+  for (boost::filesystem::directory_iterator it(d.file("")), end; it != end; ++it)  // no temporary left behind
+    EXPECT_EQ(it->path().filename().string().find(".partial"), std::string::npos) << it->path();
   saveMap(SemanticMap(0.1), info, d.file("empty.smap"));
   EXPECT_EQ(loadMap(d.file("empty.smap")).blockCount(), 0u);
 }

@@ -16,7 +16,7 @@
 namespace semesh {
 
 /// Bumped whenever a stage interface or the descriptor changes layout.
-constexpr int kPluginAbiVersion = 7;  // 7: Integrator::flush
+constexpr int kPluginAbiVersion = 8;  // 7: Integrator::flush; 8: ClassInfo::thin, PlyWriter writes through AtomicFile
 
 struct PluginDescriptor {
   int abi_version;

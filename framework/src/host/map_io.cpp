@@ -10,6 +10,7 @@
 #include <boost/filesystem.hpp>
 
 #include "semesh/errors.hpp"
+#include "semesh/util/atomic_file.hpp"
 
 namespace semesh {
 
@@ -132,9 +133,8 @@ void saveMap(const SemanticMap& map, const MapFileInfo& info, const std::string&
   const fs::path target(path);
   boost::system::error_code ec;
   if (target.has_parent_path()) fs::create_directories(target.parent_path(), ec);
-  const std::string tmp = path + ".partial";
-  std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-  if (!out) throw DataError(path, "cannot be written (folder missing or read-only?)");
+  AtomicFile file(path);  // the last good map survives a failed or interrupted save
+  std::ostream& out = file.stream();
   out.write(header.bytes().data(), static_cast<std::streamsize>(header.bytes().size()));
   boost::crc_32_type all;
   for (const BlockIndex& k : keys) {
@@ -153,13 +153,7 @@ void saveMap(const SemanticMap& map, const MapFileInfo& info, const std::string&
   trailer.put(static_cast<std::uint64_t>(keys.size()));
   trailer.put(static_cast<std::uint32_t>(all.checksum()));
   out.write(trailer.bytes().data(), static_cast<std::streamsize>(trailer.bytes().size()));
-  out.close();
-  if (!out) {
-    fs::remove(tmp, ec);
-    throw DataError(path, "writing failed (disk full?)");
-  }
-  fs::rename(tmp, target, ec);
-  if (ec) throw DataError(path, "cannot replace the file: " + ec.message());
+  file.commit();
 }
 
 SemanticMap parseMap(const std::string& bytes, const std::string& name, MapFileInfo* info_out) {

@@ -20,6 +20,7 @@
 #include "semesh/util/mesh_export.hpp"
 #include "semesh/host/pipeline.hpp"
 #include "semesh/util/trajectory.hpp"
+#include "semesh/util/atomic_file.hpp"
 
 namespace semesh {
 
@@ -160,6 +161,20 @@ class Scheduler {
   Timestamp first_stamp_ = 0, last_stamp_ = 0, last_imu_ = 0;
 };
 
+/// The exporters' files and trajectory.tum (each written whole, then put in place).
+void exportOutputs(Pipeline& p, const detail::ScanProcessor& proc, const std::string& out_dir, RunReport& report) {
+  ExportInput in;
+  in.mesh = p.mesher ? &p.mesher->mesh() : nullptr;
+  in.map = proc.map();
+  in.trajectory = &proc.trajectory();
+  in.out_dir = out_dir;
+  {
+    StageTimer t(report, "exporters");
+    for (auto& e : p.exporters) e->write(in);
+  }
+  writeTumTrajectory((fs::path(out_dir) / "trajectory.tum").string(), proc.trajectory());
+}
+
 void finishStages(Pipeline& p) {
   auto fin = [](auto& stage) {
     if (stage) stage->finish();
@@ -247,27 +262,24 @@ void runPipeline(Pipeline& p, const RunOptions& options, RunResult& result) {
     reader.stop();
   }
   progress.done();
-  if (result.interrupted) logWarn("interrupted: writing what has been built so far");
+  // Nothing integrated (no scan, or none before a failure or an interrupt): the outputs a
+  // previous run left in the folder are worth more than an empty mesh over them.
+  const bool integrated = proc.scansProcessed() > 0;
+  if (!integrated && !result.interrupted && !failure)
+    failure = std::make_exception_ptr(DataError(p.config.file, "no scan reached the map (report.json's counters say why)"));
+  if (!integrated) logWarn("nothing was integrated: the meshes, trajectory and map in " + options.out_dir + " were left as they were");
+  else if (result.interrupted) logWarn("interrupted: writing what has been built so far");
 
   // Whatever happened, finish the stages and export what exists.
   try {
-    proc.flush();
+    if (integrated) proc.flush();
     finishStages(p);
-    ExportInput in;
-    in.mesh = p.mesher ? &p.mesher->mesh() : nullptr;
-    in.map = proc.map();
-    in.trajectory = &proc.trajectory();
-    in.out_dir = options.out_dir;
-    {
-      StageTimer t(report, "exporters");
-      for (auto& e : p.exporters) e->write(in);
-    }
-    writeTumTrajectory((fs::path(options.out_dir) / "trajectory.tum").string(), proc.trajectory());
+    if (integrated) exportOutputs(p, proc, options.out_dir, report);
   } catch (...) {
     if (!failure) failure = std::current_exception();
   }
   // The map last, on its own: a failed export or a full budget must not cost the map.
-  if (!options.save_map.empty() && proc.map()) {
+  if (!options.save_map.empty() && proc.map() && integrated) {
     try {
       MapFileInfo info = map_info;
       info.scans += proc.scansProcessed();
@@ -300,9 +312,11 @@ void runPipeline(Pipeline& p, const RunOptions& options, RunResult& result) {
   if (p.mesher)
     report.set("mesh", {{"vertices", p.mesher->mesh().vertices.size()}, {"faces", p.mesher->mesh().faces.size()}});
   try {
-    std::ofstream out((fs::path(options.out_dir) / "report.json").string());
-    out << std::setw(2) << report.toJson() << '\n';
-  } catch (...) {
+    std::ostringstream text;
+    text << std::setw(2) << report.toJson() << '\n';
+    writeFileAtomically((fs::path(options.out_dir) / "report.json").string(), text.str());
+  } catch (const std::exception& e) {
+    logWarn(std::string("report.json: ") + e.what());
   }
   for (auto& o : p.observers) {
     try {

@@ -168,10 +168,7 @@ PlyData readPly(const std::string& path) {
   return data;
 }
 
-PlyWriter::PlyWriter(const std::string& path) : path_(path), out_(path, std::ios::binary) {
-  if (!out_) throw DataError(path, "cannot create the file (is the folder there and writable?)");
-  header_ = "ply\nformat binary_little_endian 1.0\n";
-}
+PlyWriter::PlyWriter(const std::string& path) : file_(path), out_(file_.stream()) { header_ = "ply\nformat binary_little_endian 1.0\n"; }
 void PlyWriter::comment(const std::string& text) { header_ += "comment " + text + "\n"; }
 void PlyWriter::element(const std::string& name, std::size_t count) {
   header_ += "element " + name + " " + std::to_string(count) + "\n";
@@ -186,11 +183,7 @@ void PlyWriter::beginData() {
   header_ += "end_header\n";
   out_ << header_;
 }
-void PlyWriter::close() {
-  out_.flush();
-  if (!out_) throw DataError(path_, "writing failed (disk full?)");
-  out_.close();
-}
+void PlyWriter::close() { file_.commit(); }
 
 void writeSemanticMeshPly(const std::string& path, const SemanticMesh& mesh) {
   using T = PlyWriter::Type;

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "semesh/errors.hpp"
+#include "semesh/util/atomic_file.hpp"
 
 namespace semesh {
 
@@ -87,8 +88,8 @@ std::vector<StampedPose> readKittiTrajectory(const std::string& path, const std:
 }
 
 void writeTumTrajectory(const std::string& path, const std::vector<StampedPose>& poses) {
-  std::ofstream out(path);
-  if (!out) throw DataError(path, "cannot write the trajectory file");
+  AtomicFile file(path, false);
+  std::ostream& out = file.stream();
   out << "# timestamp_s tx ty tz qx qy qz qw\n" << std::fixed;
   for (const auto& p : poses) {
     const Eigen::Quaterniond q(p.T_W_I.linear());
@@ -96,6 +97,7 @@ void writeTumTrajectory(const std::string& path, const std::vector<StampedPose>&
     out << std::setprecision(9) << toSeconds(p.stamp) << ' ' << t.x() << ' ' << t.y() << ' ' << t.z() << ' ' << q.x() << ' '
         << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
   }
+  file.commit();
 }
 
 Eigen::Isometry3d interpolatePose(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, double s) {

@@ -9,6 +9,7 @@
 #include "semesh/errors.hpp"
 #include "semesh/util/mesh_export.hpp"
 #include "semesh/plugin.hpp"
+#include "semesh/util/atomic_file.hpp"
 
 namespace {
 
@@ -36,7 +37,8 @@ class ObjExporter : public Exporter {
     std::vector<std::string> names;
     for (const MeshPart& p : parts) names.push_back(partName(p));
     const auto ids = uniqueIdentifiers(names);
-    std::ofstream mtl(mtl_path_);
+    AtomicFile mtl_file(mtl_path_, false), obj_file(path_, false);
+    std::ostream& mtl = mtl_file.stream();
     mtl << "# semesh materials: one per " << (by_instance_ ? "instance" : "class") << "\n";
     for (std::size_t i = 0; i < parts.size(); ++i) {
       const auto c = colourOf(parts[i]);
@@ -45,8 +47,7 @@ class ObjExporter : public Exporter {
       std::snprintf(kd, sizeof kd, "Kd %.4f %.4f %.4f\n", c[0] / 255.0, c[1] / 255.0, c[2] / 255.0);
       mtl << kd << "Ka 0 0 0\nKs 0 0 0\nd 1\nillum 1\n\n";
     }
-    if (!mtl) throw DataError(mtl_path_, "write failed");
-    std::ofstream obj(path_);
+    std::ostream& obj = obj_file.stream();
     obj << "# semesh mesh: " << m.vertices.size() << " vertices, " << m.faces.size() << " faces\n";
     obj << "mtllib " << boost::filesystem::path(mtl_path_).filename().string() << "\n";
     char line[160];
@@ -67,7 +68,9 @@ class ObjExporter : public Exporter {
         obj << "f " << a << "//" << a << " " << b << "//" << b << " " << c << "//" << c << "\n";
       }
     }
-    if (!obj) throw DataError(path_, "write failed");
+    // Both written before either replaces its predecessor: the OBJ names its MTL.
+    mtl_file.commit();
+    obj_file.commit();
     if (report_) report_->set("exported.obj", path_);
   }
 

@@ -12,6 +12,7 @@
 #include "semesh/class_table.hpp"
 #include "semesh/errors.hpp"
 #include "semesh/util/mesh_export.hpp"
+#include "semesh/util/atomic_file.hpp"
 #include "semesh/plugin.hpp"
 #include "usdz_package.hpp"
 
@@ -56,9 +57,9 @@ class UsdExporter : public Exporter {
     if (in.mesh->empty() && report_)
       report_->warnOnce("usd.empty", "the mesh is empty (no surface was observed): " + path_ + " has no meshes");
     const std::string text = layer(*in.mesh);
-    std::ofstream f(path_, std::ios::binary);
-    f << text;
-    if (!f) throw DataError(path_, "write failed");
+    AtomicFile f(path_);
+    f.stream() << text;
+    f.commit();
     if (usdz_) usd::writeUsdz(usdz_path_, {{boost::filesystem::path(path_).filename().string(), text}});
     if (report_) report_->set("exported.usd", path_);
   }

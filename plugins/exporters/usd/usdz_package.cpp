@@ -6,6 +6,7 @@
 #include <boost/crc.hpp>
 
 #include "semesh/errors.hpp"
+#include "semesh/util/atomic_file.hpp"
 
 namespace semesh::usd {
 
@@ -81,9 +82,9 @@ void writeUsdz(const std::string& path, const std::vector<std::pair<std::string,
   put32(out, static_cast<std::uint32_t>(central.size()));
   put32(out, cd_offset);
   put16(out, 0);
-  std::ofstream f(path, std::ios::binary);
-  f.write(out.data(), static_cast<std::streamsize>(out.size()));
-  if (!f) throw DataError(path, "cannot be written");
+  AtomicFile f(path);
+  f.stream().write(out.data(), static_cast<std::streamsize>(out.size()));
+  f.commit();
 }
 
 }  // namespace semesh::usd

@@ -10,6 +10,7 @@
 
 #include "semesh/camera_model.hpp"
 #include "semesh/plugin.hpp"
+#include "semesh/util/atomic_file.hpp"
 
 namespace {
 
@@ -55,8 +56,10 @@ class DirectProjection : public LabelTransfer {
       // Named by the scan's own stamp (its first point), as the recording and ground truth name it.
       std::int32_t last = 0;
       for (const auto& p : scan.points) last = std::max(last, p.t_ns);
-      pcl::PCDWriter w;
-      w.writeBinary((fs::path(labelled_dir_) / (std::to_string(in.scan.stamp - last) + ".pcd")).string(), out);
+      const std::string path = (fs::path(labelled_dir_) / (std::to_string(in.scan.stamp - last) + ".pcd")).string();
+      const std::string tmp = AtomicFile::temporaryFor(path);
+      if (pcl::PCDWriter().writeBinary(tmp, out) != 0) throw DataError(path, "cannot be written (disk full?)");
+      AtomicFile::commitWritten(tmp, path);
     }
   }
 

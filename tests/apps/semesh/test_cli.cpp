@@ -209,6 +209,24 @@ TEST(Cli, TermAndHangupStopTheRunLikeCtrlC) {
   }
 }
 
+TEST(Cli, ARunThatIntegratesNothingLeavesThePreviousOutputs) {
+  TempDir d;
+  writeFile(d.file("p.yaml"), kPipeline);
+  const std::string out = d.file("out");
+  ASSERT_EQ(runCommand(cli("run " + d.file("p.yaml") + " --out " + out + " --quiet")).exit_code, 0);
+  const std::string good = semesh::test::readFile(out + "/test_export.txt"), trajectory = semesh::test::readFile(out + "/trajectory.tum");
+  ASSERT_EQ(good, "poses 4\n");
+  // Unreadable from the first scan on, then a recording without scans: exit 1, outputs kept.
+  for (const char* set : {"source.fail_at_scan=0", "source.scans=0"}) {
+    const auto r = runCommand(cli("run " + d.file("p.yaml") + " --out " + out + " --quiet --set " + set));
+    EXPECT_EQ(r.exit_code, 1) << set << ": " << r.output;
+    EXPECT_NE(r.output.find("were left as they were"), std::string::npos) << r.output;
+    EXPECT_EQ(semesh::test::readFile(out + "/test_export.txt"), good) << set;
+    EXPECT_EQ(semesh::test::readFile(out + "/trajectory.tum"), trajectory) << set;
+    EXPECT_NE(semesh::test::readFile(out + "/report.json").find("\"failed\": true"), std::string::npos) << set;
+  }
+}
+
 TEST(Cli, ASecondRunIntoTheSameFolderIsRefused) {
   TempDir d;
   writeFile(d.file("p.yaml"), kPipeline);
@@ -236,7 +254,8 @@ TEST(Cli, CtrlCAlsoSavesTheMap) {
   EXPECT_NE(report.find("\"map.periodic_saves\""), std::string::npos) << report;
   const auto check = runCommand(cli("remesh " + map + " --out " + d.file("re")));
   EXPECT_EQ(check.exit_code, 0) << check.output;  // the file is whole: it loads
-  EXPECT_FALSE(boost::filesystem::exists(map + ".partial"));
+  for (boost::filesystem::directory_iterator it(d.file("saved")), end; it != end; ++it)  // no temporary left behind
+    EXPECT_EQ(it->path().filename().string().find(".partial"), std::string::npos) << it->path();
   const auto bad = runCommand(cli("run " + d.file("p.yaml") + " --out " + out + " --save-map-every 3"));
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.output.find("--save-map-every needs --save-map"), std::string::npos) << bad.output;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "semesh/export.hpp"
+#include "semesh/util/atomic_file.hpp"
 #include "semesh/mesh.hpp"
 
 namespace semesh {
@@ -50,12 +51,13 @@ class SEMESH_API PlyWriter {
   void put(T v) {
     out_.write(reinterpret_cast<const char*>(&v), sizeof(T));
   }
-  /// Flushes and checks the stream; throws DataError on a failed write.
+  /// Flushes, checks and puts the file in place (AtomicFile); throws DataError on a failed
+  /// write, and the previous file stays. Without close() nothing replaces it.
   void close();
 
  private:
-  std::string path_;
-  std::ofstream out_;
+  AtomicFile file_;
+  std::ostream& out_;
   std::string header_;
 };
 
