@@ -16,6 +16,25 @@ using semesh::test::runCommand;
 using semesh::test::TempDir;
 using semesh::test::writeFile;
 
+namespace {
+
+/// A grid of the demo pipeline (masks, transfer, instances) with ground-truth poses on the
+/// small recording: `recording_keys` go under the recording, `variants_and_keys` after
+/// "variants:".
+std::string demoGrid(const test::SimRecording& rec, const std::string& recording_keys, const std::string& variants_and_keys) {
+  return std::string("base: ") + SEMESH_SOURCE_DIR + "/configs/demo.yaml\n"
+         "recordings:\n"
+         "  - name: small\n"
+         "    set: [source.path=" + rec.file("recording.bag") + ", \"source.topics={lidar: /os_cloud_node/points, imu: /imu/data, cameras: [/cam0/image_raw]}\", "
+         "masks.path=" + rec.file("masks") + ", calibration.camchain=" + rec.file("camchain.yaml") + ", calibration.lidar_imu=" +
+         rec.file("lidar_imu.yaml") + ", odometry.plugin=trajectory_file, odometry.path=" + rec.file("gt_trajectory.tum") + "]\n"
+         "    gt: " + rec.file("gt_mesh.ply") + "\n" + recording_keys +
+         "variants:\n" + variants_and_keys +
+         "eval: {samples: 20000, thresholds: [0.1, 0.3]}\n";
+}
+
+}  // namespace
+
 TEST(Ablate, RunsAGridWritesTablesAndPlotsAndReusesFinishedRuns) {
   const auto& rec = test::smallRecording();
   TempDir d;
@@ -60,19 +79,7 @@ TEST(Ablate, RunsAGridWritesTablesAndPlotsAndReusesFinishedRuns) {
 TEST(Ablate, PanopticPutsEvalPanopticsFiguresInTheTables) {
   const auto& rec = test::smallRecording();
   TempDir d;
-  // The demo pipeline (masks, transfer, instances) with ground-truth poses on the small recording.
-  writeFile(d.file("grid.yaml"),
-            std::string("base: ") + SEMESH_SOURCE_DIR + "/configs/demo.yaml\n"
-            "recordings:\n"
-            "  - name: small\n"
-            "    set: [source.path=" + rec.file("recording.bag") + ", \"source.topics={lidar: /os_cloud_node/points, imu: /imu/data, cameras: [/cam0/image_raw]}\", "
-            "masks.path=" + rec.file("masks") + ", calibration.camchain=" + rec.file("camchain.yaml") + ", calibration.lidar_imu=" +
-            rec.file("lidar_imu.yaml") + ", odometry.plugin=trajectory_file, odometry.path=" + rec.file("gt_trajectory.tum") + "]\n"
-            "    gt: " + rec.file("gt_mesh.ply") + "\n"
-            "variants:\n"
-            "  - {name: full, set: []}\n"
-            "panoptic: true\n"
-            "eval: {samples: 20000, thresholds: [0.1, 0.3]}\n");
+  writeFile(d.file("grid.yaml"), demoGrid(rec, "", "  - {name: full, set: []}\npanoptic: true\n"));
   const auto r = runCommand(std::string("'") + SEMESH_CLI + "' ablate " + d.file("grid.yaml") + " --out " + d.file("out"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string md = readFile(d.file("out/results.md"));
@@ -94,19 +101,9 @@ TEST(Ablate, PanopticPutsEvalPanopticsFiguresInTheTables) {
 TEST(Ablate, LabelsPutEvalLabelsFiguresInTheTables) {
   const auto& rec = test::smallRecording();
   TempDir d;
-  writeFile(d.file("grid.yaml"),
-            std::string("base: ") + SEMESH_SOURCE_DIR + "/configs/demo.yaml\n"
-            "recordings:\n"
-            "  - name: small\n"
-            "    set: [source.path=" + rec.file("recording.bag") + ", \"source.topics={lidar: /os_cloud_node/points, imu: /imu/data, cameras: [/cam0/image_raw]}\", "
-            "masks.path=" + rec.file("masks") + ", calibration.camchain=" + rec.file("camchain.yaml") + ", calibration.lidar_imu=" +
-            rec.file("lidar_imu.yaml") + ", odometry.plugin=trajectory_file, odometry.path=" + rec.file("gt_trajectory.tum") + "]\n"
-            "    gt: " + rec.file("gt_mesh.ply") + "\n"
-            "    gt_labels: " + rec.file("gt_labels") + "\n"
-            "variants:\n"
-            "  - {name: full, set: [transfer.write_labelled=false]}\n"  // ablate asks for the labelled scans itself
-            "labels: [wall, railing]\n"
-            "eval: {samples: 20000, thresholds: [0.1, 0.3]}\n");
+  // ablate asks for the labelled scans itself, whatever the variant says
+  writeFile(d.file("grid.yaml"), demoGrid(rec, "    gt_labels: " + rec.file("gt_labels") + "\n",
+                                          "  - {name: full, set: [transfer.write_labelled=false]}\nlabels: [wall, railing]\n"));
   const auto r = runCommand(std::string("'") + SEMESH_CLI + "' ablate " + d.file("grid.yaml") + " --out " + d.file("out"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string md = readFile(d.file("out/results.md"));

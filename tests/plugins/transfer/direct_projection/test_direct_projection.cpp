@@ -128,6 +128,26 @@ double precision(const LabelledCloud& out, const std::vector<int>& truth, std::u
   return labelled ? static_cast<double>(right_ones) / labelled : 0.0;
 }
 
+/// The wall's points, then those of a post 2 m from the camera covering the image columns
+/// 20..23 (kH rows x 4 columns, `post_first` their first index).
+LidarCloud::Ptr wallWithPost(std::size_t& post_first) {
+  std::vector<int> truth;
+  auto pts = wallPoints(0, 0, truth);
+  post_first = pts->size();
+  for (int v = 0; v < kH; ++v)
+    for (int u = 20; u < 24; ++u) {
+      LidarPoint q;
+      const double z = 2.0;
+      q.x = static_cast<float>((u - kCx) / kF * z);
+      q.y = static_cast<float>((v - kCy) / kF * z);
+      q.z = static_cast<float>(z);
+      pts->push_back(q);
+    }
+  return pts;
+}
+std::size_t wallAt(int v, int u) { return static_cast<std::size_t>(v * kW + u); }
+std::size_t postAt(std::size_t post_first, int v, int u) { return post_first + static_cast<std::size_t>(v * 4 + (u - 20)); }
+
 }  // namespace
 
 TEST(DirectProjection, ExactMasksAndPosesGiveEveryPointItsLabel) {
@@ -251,27 +271,17 @@ TEST(ProjectionFilters, DepthDiscontinuityRejectsPointsBehindAForegroundEdge) {
   // A post 2 m away in front of the wall, covering the image columns 20..23: the mask says
   // "post" there. Wall points just beside the post at 5 m are kept, wall points behind it
   // (which the camera cannot see) are rejected.
-  std::vector<int> truth;
-  auto pts = wallPoints(0, 0, truth);
-  for (int v = 0; v < kH; ++v)
-    for (int u = 20; u < 24; ++u) {
-      LidarPoint q;
-      const double z = 2.0;
-      q.x = static_cast<float>((u - kCx) / kF * z);
-      q.y = static_cast<float>((v - kCy) / kF * z);
-      q.z = static_cast<float>(z);
-      pts->push_back(q);
-    }
+  std::size_t post_first = 0;
+  const auto pts = wallWithPost(post_first);
   auto m = halfMask(0, 42);
   m->segment_ids(cv::Rect(20, 0, 4, kH)).setTo(3);
   m->segments.push_back({3, 38, true, 0.9f});
   Transfer tr(1, "");
   tr.addFilter("depth_discontinuity", "");
   const LabelledCloud out = tr.run(pts, 0, {frame(0, 0, m)});
-  const std::size_t wall_behind = static_cast<std::size_t>(20 * kW + 21), post = static_cast<std::size_t>(kW * kH + 20 * 4 + 1);
-  EXPECT_EQ(out[wall_behind].label, kNoLabel);
-  EXPECT_EQ(out[post].label, 38);
-  EXPECT_EQ(out[static_cast<std::size_t>(20 * kW + 5)].label, 0);  // open wall, far from the post
+  EXPECT_EQ(out[wallAt(20, 21)].label, kNoLabel);  // behind the post
+  EXPECT_EQ(out[postAt(post_first, 20, 21)].label, 38);
+  EXPECT_EQ(out[wallAt(20, 5)].label, 0);  // open wall, far from the post
   EXPECT_GT(tr.report.counter("transfer.rejected_depth_discontinuity"), 0);
 }
 
@@ -280,25 +290,6 @@ TEST(ProjectionFilters, DepthDiscontinuityRejectsPointsBehindAForegroundEdge) {
 namespace {
 
 constexpr std::uint32_t kRailing = 38;
-
-/// The wall's points, then the post's (kH rows x 4 columns, `post_first` their first index).
-LidarCloud::Ptr wallWithPost(std::size_t& post_first) {
-  std::vector<int> truth;
-  auto pts = wallPoints(0, 0, truth);
-  post_first = pts->size();
-  for (int v = 0; v < kH; ++v)
-    for (int u = 20; u < 24; ++u) {
-      LidarPoint q;
-      const double z = 2.0;
-      q.x = static_cast<float>((u - kCx) / kF * z);
-      q.y = static_cast<float>((v - kCy) / kF * z);
-      q.z = static_cast<float>(z);
-      pts->push_back(q);
-    }
-  return pts;
-}
-std::size_t wallAt(int v, int u) { return static_cast<std::size_t>(v * kW + u); }
-std::size_t postAt(std::size_t post_first, int v, int u) { return post_first + static_cast<std::size_t>(v * 4 + (u - 20)); }
 
 /// Wall (segment 1, class 0) everywhere, a railing segment 3 over columns [u0, u1).
 std::shared_ptr<PanopticMask> railingMask(int u0, int u1, float score = 0.9f) {
