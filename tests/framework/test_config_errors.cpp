@@ -1,5 +1,7 @@
 // One test per kind of configuration error: each message must name the file, the line
 // and the key, as a user needs to fix it.
+#include <sys/stat.h>
+
 #include <gtest/gtest.h>
 
 #include "semesh/host/pipeline.hpp"
@@ -162,6 +164,28 @@ TEST(ConfigVariants, ABaseWithSetOverridesIsAPipeline) {
   ASSERT_EQ(sources.size(), 1u);
   EXPECT_EQ(sources[0]->params.at("scans").value.as<int>(), 2);
   EXPECT_NO_THROW(buildPipeline(cfg, registry(), ""));
+}
+
+TEST(ConfigErrors, OnlyRegularFilesOfSaneSizeAreReadAsYaml) {
+  // A FIFO hung the reader, /dev/zero grew to gigabytes; a folder said only "bad file".
+  TempDir dir;
+  const std::string fifo = dir.file("pipe.yaml");
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  for (const std::string& f : {fifo, std::string("/dev/zero"), dir.file("")}) {
+    try {
+      loadPipelineConfig(f, {});
+      ADD_FAILURE() << f << ": no error";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("is not a regular file"), std::string::npos) << e.what();
+    }
+  }
+  writeFile(dir.file("huge.yaml"), "# " + std::string(17u << 20, 'x') + "\n");
+  try {
+    loadPipelineConfig(dir.file("huge.yaml"), {});
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("larger than 16 MiB"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ConfigVariants, MistakesInAVariantNameTheVariantFile) {
