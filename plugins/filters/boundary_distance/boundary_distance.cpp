@@ -2,6 +2,7 @@
 // pixels of a segment border (a pixel of another segment or of void). With keep_thin, points
 // on segments of thin classes (the class table's thin: true) are not tested: every pixel of
 // a mask a few pixels wide is near its border.
+#include <algorithm>
 #include <cmath>
 #include <deque>
 
@@ -26,15 +27,11 @@ class BoundaryDistance : public ProjectionFilter {
   }
 
   void filter(const PanopticMask& mask, ProjectedPoints& pts) override {
-    const cv::Mat& ids = mask.segment_ids;
     const cv::Mat& near = nearBorder(mask);
     std::int64_t rejected = 0;
     for (std::size_t k = 0; k < pts.indices.size(); ++k) {
       if (!pts.keep[k]) continue;
       const int u = static_cast<int>(std::lround(pts.pixels[k].x)), v = static_cast<int>(std::lround(pts.pixels[k].y));
-      const std::int32_t id = ids.at<std::int32_t>(v, u);
-      if (id == 0) continue;  // void: no label anyway
-      if (!thin_.empty() && onThinSegment(mask, id)) continue;
       if (near.at<std::uint8_t>(v, u)) {
         pts.keep[k] = 0;
         ++rejected;
@@ -58,17 +55,16 @@ class BoundaryDistance : public ProjectionFilter {
     mask.segment_ids.convertTo(ids, CV_32F);
     cv::erode(ids, lo, disc_);
     cv::dilate(ids, hi, disc_);
+    cv::Mat near = lo != hi;
+    // Pixels a point is never rejected on, cleared here once instead of tested per point:
+    // void (no label anyway) and, with keep_thin, thin-class segments.
+    near.setTo(0, mask.segment_ids == 0);
+    for (const PanopticSegment& seg : mask.segments)
+      if (std::find(thin_.begin(), thin_.end(), seg.category_id) != thin_.end())
+        near.setTo(0, mask.segment_ids == static_cast<std::int32_t>(seg.id));
     if (bands_.size() == kBands) bands_.pop_front();
-    bands_.push_back({mask.segment_ids, lo != hi});
+    bands_.push_back({mask.segment_ids, near});
     return bands_.back().near;
-  }
-
-  bool onThinSegment(const PanopticMask& mask, std::int32_t id) const {
-    const PanopticSegment* seg = mask.find(static_cast<std::uint32_t>(id));
-    if (!seg) return false;
-    for (std::uint16_t t : thin_)
-      if (t == seg->category_id) return true;
-    return false;
   }
 
   struct Band {
