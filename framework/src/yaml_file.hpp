@@ -9,7 +9,11 @@
 
 namespace semesh::detail {
 
-/// YAML::LoadFile, with a missing file or a syntax error turned into a ConfigError.
+/// Mappings and sequences nested deeper than this are refused (semesh's own files nest 4).
+constexpr int kMaxNesting = 64;
+
+/// YAML::LoadFile, with a missing file, a syntax error, a file that is not a regular one
+/// or larger than 1 MiB, and nesting deeper than kMaxNesting turned into a ConfigError.
 YAML::Node loadYamlFile(const std::string& path);
 
 }  // namespace semesh::detail

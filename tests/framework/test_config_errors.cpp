@@ -179,12 +179,51 @@ TEST(ConfigErrors, OnlyRegularFilesOfSaneSizeAreReadAsYaml) {
       EXPECT_NE(std::string(e.what()).find("is not a regular file"), std::string::npos) << e.what();
     }
   }
-  writeFile(dir.file("huge.yaml"), "# " + std::string(17u << 20, 'x') + "\n");
+  // A 16 MiB flow list took 4 GB and 11 s to parse: the limit is 1 MiB.
+  writeFile(dir.file("huge.yaml"), "# " + std::string(1u << 20, 'x') + "\n");
   try {
     loadPipelineConfig(dir.file("huge.yaml"), {});
     ADD_FAILURE() << "no error";
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("larger than 16 MiB"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("larger than 1 MiB"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ConfigErrors, DeeplyNestedYamlIsRefusedSayingSo) {
+  // 500 levels made yaml-cpp say only "bad file"; 100 levels parsed and would be walked.
+  TempDir dir;
+  for (const int levels : {65, 100, 600, 5000}) {
+    const std::string f = dir.file("deep" + std::to_string(levels) + ".yaml");
+    writeFile(f, "name: x\nrun: " + std::string(levels, '[') + std::string(levels, ']') + "\n");
+    try {
+      loadPipelineConfig(f, {});
+      ADD_FAILURE() << levels << ": no error";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("nested more than 64 levels deep"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(f), std::string::npos) << e.what();
+    }
+  }
+  // Block style, as a person would write it: 70 levels of mappings.
+  std::string block = "name: x\nrun:\n";
+  for (int i = 0; i < 70; ++i) block += std::string(2 * (i + 1), ' ') + "k" + std::to_string(i) + ":\n";
+  expectHas(buildError(block + std::string(142, ' ') + "v\n"), "nested more than 64 levels deep");
+  // 60 levels are not refused for their depth (the error is then about the key).
+  const std::string shallow = buildError("name: x\nrun: {queue_depth: " + std::string(60, '[') + std::string(60, ']') + "}\n");
+  EXPECT_EQ(shallow.find("nested"), std::string::npos) << shallow;
+  EXPECT_NE(shallow.find("run.queue_depth"), std::string::npos) << shallow;
+}
+
+TEST(ConfigErrors, NanAndInfinityFailEveryRangeCheck) {
+  // A comparison with NaN is false, so a check written as "x < lo || x > hi" lets NaN in.
+  for (const std::string v : {".nan", ".inf", "-.inf"}) {
+    for (const std::string key : {"run.camera_window", "run.reorder_window", "run.log_interval", "run.queue_depth",
+                                   "map.voxel_size"}) {
+      const std::string e = buildError(kValid, {key + "=" + v});
+      EXPECT_NE(e, "") << key << "=" << v << " was accepted";
+      expectHas(e, key);
+    }
+    // A plugin's own parameter (ranged and unranged numbers alike).
+    expectHas(buildError(kValid, {"odometry.speed=" + v}), "odometry.speed");
   }
 }
 
