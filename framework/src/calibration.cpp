@@ -27,6 +27,10 @@ int Calibration::findCamera(const std::string& name) const {
 
 namespace {
 
+/// Plausibility bounds for what a calibration file may say (see docs/reliability.md).
+constexpr double kMaxSensorOffsetM = 10.0;  ///< |translation| of any extrinsic
+constexpr double kMaxTimeShiftS = 1.0;      ///< |timeshift_cam_imu|
+
 struct Reader {
   std::string file;
 
@@ -86,6 +90,11 @@ struct Reader {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.linear() = svd.matrixU() * svd.matrixV().transpose();
     T.translation() = m.topRightCorner<3, 1>();
+    // Sensors of one rig sit within a few metres of each other; a larger offset is a
+    // unit mistake (mm for m) or a broken file, and would put the geometry far away.
+    if (!(T.translation().norm() <= kMaxSensorOffsetM))
+      fail(n, key, "translation of " + std::to_string(T.translation().norm()) + " m is implausible for sensors on one rig (at most " +
+                       std::to_string(static_cast<int>(kMaxSensorOffsetM)) + " m; millimetres given as metres?)");
     return T;
   }
 };
@@ -120,6 +129,12 @@ CameraCalibration readCamera(const Reader& rd, const std::string& name, const YA
     rd.fail(cam["resolution"], name + ".resolution", "expected [width, height] in whole pixels (1 .. 100000)");
   c.intrinsics.width = static_cast<int>(res[0]);
   c.intrinsics.height = static_cast<int>(res[1]);
+  // A principal point outside the image projects nothing where the image is: every point
+  // would be unlabelled without a word (swapped pu/pv, or intrinsics of another resolution).
+  if (!(c.intrinsics.cx >= 0 && c.intrinsics.cx <= res[0] && c.intrinsics.cy >= 0 && c.intrinsics.cy <= res[1]))
+    rd.fail(cam["intrinsics"], name + ".intrinsics",
+            "principal point (" + std::to_string(c.intrinsics.cx) + ", " + std::to_string(c.intrinsics.cy) + ") lies outside the " +
+                std::to_string(c.intrinsics.width) + " x " + std::to_string(c.intrinsics.height) + " image");
   const YAML::Node dm = cam["distortion_model"];
   c.intrinsics.model = dm ? parseModel(rd, dm, name + ".distortion_model") : DistortionModel::None;
   if (cam["distortion_coeffs"]) c.intrinsics.coeffs = rd.numbers(cam["distortion_coeffs"], name + ".distortion_coeffs");
@@ -132,7 +147,12 @@ CameraCalibration readCamera(const Reader& rd, const std::string& name, const YA
             std::to_string(n) + " coefficients do not fit the " + toString(c.intrinsics.model) +
                 " model (radtan: k1 k2 p1 p2 [k3]; equidistant: k1 k2 k3 k4)");
   c.T_C_I = rd.transform(rd.need(cam, name, "T_cam_imu"), name + ".T_cam_imu");
-  if (cam["timeshift_cam_imu"]) c.time_shift_s = rd.number(cam["timeshift_cam_imu"], name + ".timeshift_cam_imu");
+  if (cam["timeshift_cam_imu"]) {
+    c.time_shift_s = rd.number(cam["timeshift_cam_imu"], name + ".timeshift_cam_imu");
+    if (!(std::abs(c.time_shift_s) <= kMaxTimeShiftS))
+      rd.fail(cam["timeshift_cam_imu"], name + ".timeshift_cam_imu",
+              std::to_string(c.time_shift_s) + " s is implausible (at most 1 s; Kalibr gives seconds, not ms or ns)");
+  }
   if (cam["rostopic"]) c.topic = cam["rostopic"].as<std::string>("");
   return c;
 }

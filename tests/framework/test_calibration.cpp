@@ -175,3 +175,32 @@ TEST(Calibration, MissingAndMalformedFilesAreNamed) {
     EXPECT_NE(std::string(e.what()).find("li.yaml:1:14: error: 'T_imu_lidar': expected a 4x4 matrix"), std::string::npos) << e.what();
   }
 }
+
+TEST(Calibration, ImplausibleIntrinsicsAndExtrinsicsAreRefusedAtLoadTime) {
+  // Each of these ran to the end before, with nothing labelled or the geometry far away.
+  const std::string outside = errorOf(replaced(kGoodCam, "[400, 400, 320, 240]", "[400, 400, 900, 240]"));
+  EXPECT_NE(outside.find("'cam0.intrinsics': principal point (900.000000, 240.000000) lies outside the 640 x 480 image"),
+            std::string::npos)
+      << outside;
+  EXPECT_NE(errorOf(replaced(kGoodCam, "[400, 400, 320, 240]", "[400, 400, 320, -1]")).find("lies outside"), std::string::npos);
+  // On the edge is still inside.
+  EXPECT_EQ(errorOf(replaced(kGoodCam, "[400, 400, 320, 240]", "[400, 400, 640, 0]")), "");
+  const std::string far = errorOf(replaced(kGoodCam, "- [1, 0, 0, 0.1]", "- [1, 0, 0, 125]"));
+  EXPECT_NE(far.find("'cam0.T_cam_imu': translation of 125.000000 m is implausible"), std::string::npos) << far;
+  const std::string shift = errorOf(replaced(kGoodCam, "timeshift_cam_imu: 0.002", "timeshift_cam_imu: 2000"));
+  EXPECT_NE(shift.find("'cam0.timeshift_cam_imu': 2000.000000 s is implausible"), std::string::npos) << shift;
+
+  TempDir d;
+  for (const std::string t : {"1e300", "15"}) {
+    writeFile(d.file("li.yaml"), "T_imu_lidar: [1, 0, 0, " + t + ", 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]\n");
+    try {
+      loadLidarImuExtrinsic(d.file("li.yaml"));
+      ADD_FAILURE() << t << ": no error";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("li.yaml:1:14: error: 'T_imu_lidar': translation of"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("at most 10 m"), std::string::npos) << e.what();
+    }
+  }
+  writeFile(d.file("li.yaml"), "T_imu_lidar: [1, 0, 0, 9.5, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]\n");
+  EXPECT_NEAR(loadLidarImuExtrinsic(d.file("li.yaml")).translation().x(), 9.5, 1e-12);
+}
