@@ -42,6 +42,7 @@ class LioOdometry : public Odometry {
     gravity_ = p.getDouble("gravity");
     gyro_max_ = p.getDouble("gyro_saturation");
     accel_max_ = p.getDouble("accel_saturation");
+    max_extrapolation_ = fromSeconds(p.getDouble("max_extrapolation"));
     if (!init.calibration.has_lidar_imu && report_) report_->warnOnce("lio.no_extrinsic", "lio: no calibration.lidar_imu given; using identity");
   }
 
@@ -57,12 +58,16 @@ class LioOdometry : public Odometry {
       report_->warnOnce("lio.gap", "lio: gaps of more than 50 ms between IMU samples (see counters)");
     }
     imu_.push_back(imu);
+    if (!have_imu_) first_imu_ = imu.stamp;
+    have_imu_ = true;
+    last_imu_ = imu.stamp;
   }
 
   bool processScan(const LidarScan& scan, OdometryOutput& out) override {
     std::int32_t last = 0;
     for (const auto& q : scan.cloud->points) last = std::max(last, q.t_ns);
     const Timestamp t_end = scan.stamp + last;
+    if (outsideImuSpan(scan.stamp, t_end)) return false;
     if (!initialized_ && !initialize(t_end)) return false;
     if (t_end <= t_state_) return false;  // an old scan: nothing to do
 
@@ -114,6 +119,24 @@ class LioOdometry : public Odometry {
     T.linear() = s.R;
     T.translation() = s.p;
     return T;
+  }
+
+  /// A scan far from every IMU sample would be placed by extrapolating the filter (a stamp
+  /// 1000 s off put the geometry 93 km away): such scans are skipped and named.
+  bool outsideImuSpan(Timestamp begin, Timestamp end) {
+    if (!have_imu_) return false;  // initialisation decides (and names a missing IMU)
+    const bool after = begin > last_imu_ + max_extrapolation_;
+    const bool before = end < first_imu_ - max_extrapolation_;
+    if (!after && !before) return false;
+    if (report_) {
+      report_->count("odometry.scans_outside_imu_span");
+      report_->warnOnce("lio.outside_imu", "lio: the scan stamped " + std::to_string(toSeconds(begin)) + " s lies " +
+                                               std::to_string(toSeconds(after ? begin - last_imu_ : first_imu_ - end)) +
+                                               " s outside the IMU samples received so far (" + std::to_string(toSeconds(first_imu_)) +
+                                               " .. " + std::to_string(toSeconds(last_imu_)) +
+                                               " s); scans more than max_extrapolation away are skipped (see counters)");
+    }
+    return true;
   }
 
   /// Gravity and gyro bias from the first `init_time` of IMU data. A still platform gives
@@ -346,7 +369,8 @@ class LioOdometry : public Odometry {
   std::deque<ImuSample> imu_;
   std::deque<TimedPose> history_;
   Eigen::Vector3d last_gyro_ = Eigen::Vector3d::Zero(), last_accel_ = Eigen::Vector3d::Zero();
-  bool have_last_ = false, initialized_ = false;
+  bool have_last_ = false, initialized_ = false, have_imu_ = false;
+  Timestamp first_imu_ = 0, last_imu_ = 0, max_extrapolation_ = 0;
   Timestamp t_state_ = 0, init_time_ = 0, first_scan_ = 0;
   double scan_voxel_, sigma_, plane_threshold_, map_radius_, gravity_, gyro_max_, accel_max_;
   int max_iterations_, min_correspondences_;
@@ -370,7 +394,8 @@ std::vector<ParamSpec> schema() {
       ParamSpec::real("accel_bias_noise", 1e-3, "accelerometer bias random walk [m/s^3/sqrt(Hz)]").range(0, 10),
       ParamSpec::real("gravity", 9.81, "gravity magnitude [m/s^2]").range(9.7, 9.9),
       ParamSpec::real("gyro_saturation", 34.9, "rates at or beyond this are counted as saturated [rad/s]").range(0.1, 1000),
-      ParamSpec::real("accel_saturation", 156.0, "specific force at or beyond this is counted as saturated [m/s^2]").range(1, 10000)};
+      ParamSpec::real("accel_saturation", 156.0, "specific force at or beyond this is counted as saturated [m/s^2]").range(1, 10000),
+      ParamSpec::real("max_extrapolation", 0.5, "scans farther than this from every IMU sample are skipped [s]").range(0.01, 10)};
 }
 
 }  // namespace

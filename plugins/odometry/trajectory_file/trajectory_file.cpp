@@ -38,7 +38,11 @@ class TrajectoryFileOdometry : public Odometry {
     out.stamp = scan.stamp + last;
     const auto end_pose = track_.at(out.stamp);
     if (!end_pose) {
-      if (report_) report_->warnOnce("trajectory_file.outside", "scans outside the trajectory file's time span were skipped");
+      if (report_) {
+        report_->count("odometry.scans_outside_trajectory");
+        report_->warnOnce("trajectory_file.outside", "trajectory_file: the scan ending " + std::to_string(toSeconds(out.stamp)) +
+                                                         " s lies outside the trajectory file's time span; such scans are skipped (see counters)");
+      }
       return false;
     }
     out.T_W_I = *end_pose;

@@ -235,3 +235,51 @@ TEST(Lio, BadImuInputIsCountedOrNamed) {
     EXPECT_NE(std::string(e.what()).find("no IMU samples arrived"), std::string::npos) << e.what();
   }
 }
+
+TEST(Lio, ScansFarOutsideTheImuSpanAreSkippedAndNamed) {
+  // A scan stamped 1000 s off used to be placed by extrapolating the filter for 997 s.
+  auto lio = makeStage<Odometry>(StageKind::Odometry, "lio", "{init_time: 0.2}");
+  RunReport report;
+  lio->start(report);
+  for (int k = 0; k <= 400; ++k) {  // 2 s of a still IMU at 200 Hz, from t = 1 s
+    ImuSample s;
+    s.stamp = kNsPerSecond + k * 5000000LL;
+    s.accel = Eigen::Vector3d(0, 0, 9.81);
+    lio->addImu(s);
+  }
+  LidarScan scan;
+  LidarPoint p;
+  p.x = 1;
+  scan.cloud->push_back(p);
+  OdometryOutput out;
+  auto at = [&](double seconds) {
+    scan.stamp = fromSeconds(seconds);
+    return lio->processScan(scan, out);
+  };
+  EXPECT_TRUE(at(1.5));
+  EXPECT_FALSE(at(1000.0));  // far after the last sample (3 s)
+  EXPECT_EQ(report.counter("odometry.scans_outside_imu_span"), 1);
+  const std::string warnings = report.toJson()["warnings"].dump();
+  EXPECT_NE(warnings.find("the scan stamped 1000.000000 s lies 997.000000 s outside the IMU samples"), std::string::npos) << warnings;
+  EXPECT_TRUE(at(2.0));        // the run goes on
+  EXPECT_TRUE(at(3.3));        // 0.3 s past the last sample: within max_extrapolation
+  EXPECT_FALSE(at(3.9));
+  EXPECT_EQ(report.counter("odometry.scans_outside_imu_span"), 2);
+}
+
+TEST(TrajectoryFile, ScansOutsideTheFileAreSkippedCountedAndNamed) {
+  const SimRecording& rec = walkRecording();
+  auto odo = makeStage<Odometry>(StageKind::Odometry, "trajectory_file", "{path: " + rec.file("gt_trajectory.tum") + "}");
+  RunReport report;
+  odo->start(report);
+  LidarScan scan;
+  LidarPoint p;
+  p.x = 1;
+  scan.cloud->push_back(p);
+  scan.stamp = fromSeconds(5000.0);
+  OdometryOutput out;
+  EXPECT_FALSE(odo->processScan(scan, out));
+  EXPECT_EQ(report.counter("odometry.scans_outside_trajectory"), 1);
+  const std::string warnings = report.toJson()["warnings"].dump();
+  EXPECT_NE(warnings.find("the scan ending 5000.000000 s lies outside the trajectory file's time span"), std::string::npos) << warnings;
+}
