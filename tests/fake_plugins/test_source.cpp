@@ -17,7 +17,8 @@ class TestSource : public DataSource {
         fail_at_(static_cast<int>(init.params.getInt("fail_at_scan"))),
         sleep_ms_(static_cast<int>(init.params.getInt("sleep_ms"))),
         swap_pairs_(init.params.getBool("swap_pairs")),
-        nan_points_(static_cast<int>(init.params.getInt("nan_points"))), nan_imu_every_(static_cast<int>(init.params.getInt("nan_imu_every"))) {
+        nan_points_(static_cast<int>(init.params.getInt("nan_points"))), nan_imu_every_(static_cast<int>(init.params.getInt("nan_imu_every"))),
+        late_scans_(static_cast<Timestamp>(init.params.getInt("late_scans_ms")) * 1000000) {
     build();
   }
   bool next(SensorEvent& e) override {
@@ -70,8 +71,13 @@ class TestSource : public DataSource {
       f.image = cv::Mat(4, 4, CV_8UC3, cv::Scalar(k, k, k));
       events_.emplace_back(f);
     }
-    std::stable_sort(events_.begin(), events_.end(),
-                     [](const SensorEvent& a, const SensorEvent& b) { return stampOf(a) < stampOf(b); });
+    // Every second scan (k odd) may be stored late, as a recorder does under load.
+    auto arrival = [&](const SensorEvent& e) {
+      const auto* scan = std::get_if<LidarScan>(&e);
+      const bool odd = scan && ((scan->stamp - t0) / 100000000LL) % 2 == 1;
+      return stampOf(e) + (odd ? late_scans_ : 0);
+    };
+    std::stable_sort(events_.begin(), events_.end(), [&](const SensorEvent& a, const SensorEvent& b) { return arrival(a) < arrival(b); });
     if (swap_pairs_)
       for (std::size_t i = 0; i + 1 < events_.size(); i += 2) std::swap(events_[i], events_[i + 1]);
   }
@@ -80,6 +86,7 @@ class TestSource : public DataSource {
   bool swap_pairs_;
   int nan_points_;
   int nan_imu_every_;
+  Timestamp late_scans_;
   std::vector<SensorEvent> events_;
   std::size_t pos_ = 0;
 };
@@ -92,6 +99,7 @@ std::vector<ParamSpec> schema() {
           ParamSpec::boolean("swap_pairs", false, "swap neighbouring events (out-of-order input)"),
           ParamSpec::integer("nan_points", 0, "NaN points appended to each scan").range(0, 1000),
           ParamSpec::integer("nan_imu_every", 0, "every n-th IMU sample has a NaN or infinite rate (0: none)").range(0, 1000000),
+          ParamSpec::integer("late_scans_ms", 0, "every second scan is stored this late (ms)").range(0, 10000),
           ParamSpec::text("mode", "plane", "scene kind").oneOf({"plane", "box"})};
 }
 

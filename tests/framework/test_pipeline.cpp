@@ -64,6 +64,8 @@ TEST(Pipeline, RunsEveryScanAndWritesReportAndTrajectory) {
   EXPECT_EQ(r.result.scans_processed, 6u);
   EXPECT_FALSE(r.result.interrupted);
   EXPECT_EQ(r.report["scans"], 6);
+  EXPECT_FALSE(r.report["partial"].get<bool>());
+  EXPECT_EQ(r.report["scans_dropped"]["total"], 0);
   EXPECT_EQ(r.report["points"], 300);
   EXPECT_GT(r.report["peak_rss_bytes"].get<double>(), 0);
   EXPECT_NEAR(r.report["recording_seconds"].get<double>(), 0.65, 0.011);  // IMU from 0.95 s to 1.6 s
@@ -112,6 +114,41 @@ TEST(Pipeline, RestoresTimestampOrderWithinTheReorderWindow) {
   EXPECT_NE(unsorted.lines("odo.log").back().find("imu_ooo 0"), std::string::npos);  // never passed on
 }
 
+TEST(Pipeline, LateScansAreDroppedAndTheRunSaysHowToKeepThem) {
+  // Scans 1 and 3 are stored 0.3 s late: past the 0.05 s window, after a later scan.
+  PipelineRun narrow;
+  narrow.go("", {"source.late_scans_ms=300"});
+  EXPECT_EQ(narrow.error, "");
+  EXPECT_EQ(narrow.result.scans_processed, 4u);
+  const auto& dropped = narrow.report["scans_dropped"];
+  EXPECT_EQ(dropped.value("late", 0), 2) << dropped.dump();
+  EXPECT_EQ(dropped.value("total", 0), 2) << dropped.dump();
+  EXPECT_NEAR(dropped.value("late_by_up_to_s", 0.0), 0.3, 0.011) << dropped.dump();
+  EXPECT_DOUBLE_EQ(dropped.value("reorder_window_s", 0.0), 0.05);
+  const std::string warnings = narrow.report["warnings"].dump();
+  EXPECT_NE(warnings.find("2 of 6 scans did not reach the map: 2 arrived after a later scan (stored up to 0.30 s late, past "
+                          "run.reorder_window 0.05 s; --set run.reorder_window=0.3"),
+            std::string::npos)
+      << warnings;
+  // The odometry never saw a scan older than the one before it.
+  Timestamp previous = 0;
+  for (const auto& line : narrow.lines("odo.log")) {
+    std::istringstream in(line);
+    std::string word;
+    Timestamp stamp = 0;
+    in >> word >> stamp;
+    EXPECT_GT(stamp, previous) << line;
+    previous = stamp;
+  }
+
+  // Widened as the warning says, every scan is kept.
+  PipelineRun wide;
+  wide.go("run: {reorder_window: 0.35}\n", {"source.late_scans_ms=300"});
+  EXPECT_EQ(wide.result.scans_processed, 6u);
+  EXPECT_EQ(wide.report["scans_dropped"].value("total", -1), 0) << wide.report["scans_dropped"].dump();
+  EXPECT_EQ(wide.report["scans_dropped"].count("late"), 0u);
+}
+
 TEST(Pipeline, DropsAndCountsNonFinitePoints) {
   PipelineRun r;
   r.go("", {"source.nan_points=3"});
@@ -150,6 +187,7 @@ TEST(Pipeline, InterruptFinishesTheScanAndExportsWhatExists) {
   // Every scan that was processed reached the exporters; nothing half-done was lost.
   EXPECT_EQ(readFile(r.out + "/test_export.txt"), "poses " + std::to_string(r.result.scans_processed) + "\n");
   EXPECT_TRUE(r.report["interrupted"].get<bool>());
+  EXPECT_TRUE(r.report["partial"].get<bool>());
 }
 
 TEST(Pipeline, ReaderFailureStillExportsAndIsReported) {
@@ -158,4 +196,5 @@ TEST(Pipeline, ReaderFailureStillExportsAndIsReported) {
   EXPECT_NE(r.error.find("simulated unreadable message at scan 3"), std::string::npos) << r.error;
   EXPECT_EQ(readFile(r.out + "/test_export.txt"), "poses 3\n");
   EXPECT_TRUE(r.report["failed"].get<bool>());
+  EXPECT_TRUE(r.report["partial"].get<bool>());  // the outputs hold scans 0-2 only
 }

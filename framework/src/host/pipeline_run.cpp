@@ -84,6 +84,8 @@ class Scheduler {
     while (!pending_.empty()) processFront();
   }
   Timestamp firstStamp() const { return first_stamp_; }
+  /// How far behind the newest stamp the latest scan dropped as late arrived (0: none).
+  Timestamp maxLatenessOfDroppedScans() const { return max_dropped_lateness_; }
   Timestamp lastStamp() const { return last_stamp_; }
   bool started() const { return started_; }
 
@@ -130,7 +132,17 @@ class Scheduler {
         report_.warnOnce("empty_scan", "scans without any valid point were skipped (see report counters)");
       } else {
         const auto span = scanSpan(*scan);
-        pending_.push_back(PendingScan{std::move(*scan), span.first, span.second});
+        if (have_scan_ && span.second <= last_scan_end_) {
+          // A later scan has already gone to the odometry, which cannot go back in time:
+          // the scan is dropped, and the run's summary says by how much a wider
+          // run.reorder_window would have kept it.
+          report_.count("pipeline.scans_dropped_late");
+          max_dropped_lateness_ = std::max(max_dropped_lateness_, newest_ - scan->stamp);
+        } else {
+          have_scan_ = true;
+          last_scan_end_ = span.second;
+          pending_.push_back(PendingScan{std::move(*scan), span.first, span.second});
+        }
       }
     }
     while (!pending_.empty() && last_stamp_ >= pending_.front().end + window_) processFront();
@@ -157,9 +169,57 @@ class Scheduler {
   std::priority_queue<QueuedEvent, std::vector<QueuedEvent>, LaterFirst> heap_;
   std::deque<PendingScan> pending_;
   std::deque<LabelledFrame> frames_;
-  bool started_ = false, have_imu_ = false;
-  Timestamp first_stamp_ = 0, last_stamp_ = 0, last_imu_ = 0;
+  bool started_ = false, have_imu_ = false, have_scan_ = false;
+  Timestamp first_stamp_ = 0, last_stamp_ = 0, last_imu_ = 0, last_scan_end_ = 0, max_dropped_lateness_ = 0;
 };
+
+/// Why scans did not reach the map, from the counters the stages keep: one object in
+/// report.json ("scans_dropped") and one warning line, so that a drop is never only a counter.
+void reportDroppedScans(RunReport& report, const RunSettings& run, Timestamp max_lateness, std::size_t integrated) {
+  struct Reason {
+    const char* counter;
+    const char* key;
+    const char* text;
+  };
+  static const Reason kReasons[] = {
+      {"pipeline.scans_dropped_late", "late", "arrived after a later scan"},
+      {"pipeline.scans_empty_skipped", "empty", "had no valid point"},
+      {"odometry.scans_without_pose", "without_pose", "got no pose from the odometry"},
+      {"odometry.scans_with_nonfinite_pose_skipped", "nonfinite_pose", "got a non-finite pose"},
+  };
+  // The odometry's own reasons for giving no pose (a part of "without_pose").
+  static const Reason kNoPoseReasons[] = {
+      {"odometry.scans_outside_imu_span", "outside_imu_span", "lay outside the IMU samples' time span"},
+      {"odometry.scans_outside_trajectory", "outside_trajectory", "lay outside the trajectory file"},
+  };
+  nlohmann::json dropped = nlohmann::json::object();
+  std::int64_t total = 0;
+  std::string text;
+  auto add = [&](const Reason& r, bool counts_to_total) {
+    const std::int64_t n = report.counter(r.counter);
+    if (n == 0) return;
+    dropped[r.key] = n;
+    if (counts_to_total) total += n;
+    text += (text.empty() ? "" : "; ") + std::to_string(n) + " " + r.text;
+    if (std::string(r.key) == "late") {
+      const double late_s = toSeconds(max_lateness);
+      dropped["late_by_up_to_s"] = late_s;
+      dropped["reorder_window_s"] = run.reorder_window_s;
+      std::ostringstream hint;
+      hint << std::fixed << std::setprecision(2) << " (stored up to " << late_s << " s late, past run.reorder_window "
+           << run.reorder_window_s << " s; --set run.reorder_window=" << std::min(10.0, std::ceil((late_s + 0.01) * 100) / 100)
+           << " keeps them)";
+      text += hint.str();
+    }
+  };
+  for (const auto& r : kReasons) add(r, true);
+  for (const auto& r : kNoPoseReasons) add(r, false);
+  dropped["total"] = total;
+  report.set("scans_dropped", dropped);
+  if (total > 0)
+    report.warnOnce("scans_dropped", std::to_string(total) + " of " + std::to_string(total + static_cast<std::int64_t>(integrated)) +
+            " scans did not reach the map: " + text);
+}
 
 /// The exporters' files and trajectory.tum (each written whole, then put in place).
 void exportOutputs(Pipeline& p, const detail::ScanProcessor& proc, const std::string& out_dir, RunReport& report) {
@@ -292,6 +352,7 @@ void runPipeline(Pipeline& p, const RunOptions& options, RunResult& result) {
   }
 
   result.scans_processed = proc.scansProcessed();
+  reportDroppedScans(report, p.config.run, scheduler.maxLatenessOfDroppedScans(), result.scans_processed);
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   result.recording_seconds = scheduler.started() ? toSeconds(scheduler.lastStamp() - scheduler.firstStamp()) : 0.0;
   report.set("pipeline", p.config.name);
@@ -306,6 +367,8 @@ void runPipeline(Pipeline& p, const RunOptions& options, RunResult& result) {
   report.set("memory_over_time", proc.memoryOverTime());  // the last entry (recording_s -1) is the end of the run
   report.set("interrupted", result.interrupted);
   report.set("failed", static_cast<bool>(failure));
+  // The outputs hold only part of the recording: interrupted, or failed after scans were in.
+  report.set("partial", integrated && (result.interrupted || static_cast<bool>(failure)));
   if (const SemanticMap* m = proc.map())
     report.set("map", {{"blocks", m->blockCount()}, {"voxels", m->voxelCount()}, {"voxel_size", m->voxelSize()},
                        {"bytes", m->blockCount() * m->bytesPerBlock()}});
