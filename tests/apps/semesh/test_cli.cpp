@@ -227,6 +227,32 @@ TEST(Cli, ARunThatIntegratesNothingLeavesThePreviousOutputs) {
   }
 }
 
+TEST(Cli, ALoadMapRunThatAddsNothingLeavesTheMapAndTheOutputs) {
+  // It used to export an empty mesh over the loaded map's surface ("no surface").
+  TempDir d;
+  writeFile(d.file("p.yaml"),
+            "name: load-map-test\n"
+            "source: {plugin: test_source, scans: 4, mode: box}\n"
+            "odometry: {plugin: test_odometry}\n"
+            "integrator: {plugin: semantic_tsdf, semantics: false}\n"
+            "mesher: {plugin: marching_cubes}\n"
+            "exporters: [{plugin: ply}]\n");
+  const std::string out = d.file("out"), map = d.file("map.smap");
+  const auto first = runCommand(cli("run " + d.file("p.yaml") + " --out " + out + " --quiet --save-map " + map));
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  const std::string mesh = semesh::test::readFile(out + "/mesh.ply"), saved = semesh::test::readFile(map);
+  ASSERT_GT(mesh.size(), 1000u);
+  const auto empty = runCommand(cli("run " + d.file("p.yaml") + " --out " + out + " --quiet --load-map " + map + " --save-map " + map +
+                                    " --set source.scans=0"));
+  EXPECT_EQ(empty.exit_code, 1) << empty.output;
+  EXPECT_NE(empty.output.find("were left as they were"), std::string::npos) << empty.output;
+  EXPECT_EQ(semesh::test::readFile(out + "/mesh.ply"), mesh);
+  EXPECT_EQ(semesh::test::readFile(map), saved);
+  const std::string report = semesh::test::readFile(out + "/report.json");
+  EXPECT_NE(report.find("\"map_loaded\""), std::string::npos) << report;
+  EXPECT_EQ(report.find("\"map_saved\""), std::string::npos) << report;
+}
+
 TEST(Cli, ASecondRunIntoTheSameFolderIsRefused) {
   TempDir d;
   writeFile(d.file("p.yaml"), kPipeline);
