@@ -43,6 +43,7 @@ semesh_add_test(test_framework
   framework/test_config_errors.cpp
   framework/test_class_table.cpp
   framework/test_atomic_file.cpp
+  framework/test_memory.cpp
   framework/test_voxel_block_map.cpp
   framework/test_spatial_key.cpp
   framework/test_plugins.cpp

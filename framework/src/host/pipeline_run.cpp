@@ -191,6 +191,7 @@ void reportDroppedScans(RunReport& report, const RunSettings& run, Timestamp max
   static const Reason kNoPoseReasons[] = {
       {"odometry.scans_outside_imu_span", "outside_imu_span", "lay outside the IMU samples' time span"},
       {"odometry.scans_outside_trajectory", "outside_trajectory", "lay outside the trajectory file"},
+      {"odometry.scans_during_initialization", "during_initialization", "came while the odometry initialised"},
   };
   nlohmann::json dropped = nlohmann::json::object();
   std::int64_t total = 0;
@@ -216,7 +217,9 @@ void reportDroppedScans(RunReport& report, const RunSettings& run, Timestamp max
   for (const auto& r : kNoPoseReasons) add(r, false);
   dropped["total"] = total;
   report.set("scans_dropped", dropped);
-  if (total > 0)
+  // The scans an odometry needs to initialise are part of every healthy run: recorded, but
+  // only worth a warning beside another reason.
+  if (total > report.counter("odometry.scans_during_initialization"))
     report.warnOnce("scans_dropped", std::to_string(total) + " of " + std::to_string(total + static_cast<std::int64_t>(integrated)) +
             " scans did not reach the map: " + text);
 }

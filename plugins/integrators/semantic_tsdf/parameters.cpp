@@ -58,8 +58,10 @@ std::vector<ParamSpec> parameterSchema() {
           ParamSpec::integer("fragment_folding_every", 20, "scans between foldings while the map is built (and once after the last)").range(1, 1000000),
           ParamSpec::real("instance_band_voxels", 1.0, "a hit overlaps a voxel's instance when |phi| is within this many voxels").range(0, 7),
           ParamSpec::integer("threads", 0, "worker threads (0: all cores); results do not depend on it").range(0, 1024),
-          ParamSpec::real("memory_budget_mb", 8192, "the map may not grow beyond this; the run stops with an error and exports what exists [MiB]")
-              .range(1, 1e7)};
+          ParamSpec::real("memory_budget_mb", 0,
+                          "the map may not grow beyond this; the run stops with an error and exports what exists. 0: what the "
+                          "machine can give at start, less the rest of the run; a budget it cannot give is refused at start [MiB]")
+              .range(0, 1e7)};
 }
 
 }  // namespace semesh::tsdf

@@ -27,6 +27,7 @@
 #include "fusion_rules.hpp"
 #include "label_histogram.hpp"
 #include "map_instances.hpp"
+#include "memory_budget.hpp"
 #include "parameters.hpp"
 #include "phase_clock.hpp"
 #include "reference_integration.hpp"
@@ -97,7 +98,11 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     fp.orphan_rounds = static_cast<int>(p.getInt("orphan_rounds"));
     fp.touch_voxels = static_cast<int>(p.getInt("touch_voxels"));
     const bool stuff_instances = p.getBool("stuff_instances");
-    budget_blocks_ = static_cast<std::size_t>(p.getDouble("memory_budget_mb") * 1024 * 1024 / sizeof(SemanticMap::Block));
+    budget_mb_ = p.getDouble("memory_budget_mb");
+    budget_where_ = p.where("memory_budget_mb");
+    budget_auto_ = budget_mb_ == 0;
+    if (budget_auto_) budget_mb_ = tsdf::automaticBudgetMib(sizeof(SemanticMap::Block));
+    budget_blocks_ = static_cast<std::size_t>(budget_mb_ * 1024 * 1024 / sizeof(SemanticMap::Block));
     const auto threads = p.getInt("threads");
     arena_ = std::make_unique<tbb::task_arena>(threads > 0 ? static_cast<int>(threads) : tbb::task_arena::automatic);
     // Truncation multipliers by label id, looked up per point without a map search.
@@ -122,6 +127,12 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
                              rules_, rules_without_drop_off_, edges_, mults_, confidence_, f_label_, drop_off_by_label_, label_rule_};
   }
 
+
+  /// Refuses, before the first scan, a budget the machine cannot give (see memory_budget.hpp).
+  void start(RunReport& report) override {
+    Integrator::start(report);
+    tsdf::checkMemoryBudget(budget_mb_, budget_auto_, sizeof(SemanticMap::Block), budget_where_, report_);
+  }
 
   void mapLoaded(const SemanticMap& map) override { instances_.mapLoaded(map); }
 
@@ -543,6 +554,9 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
   LabelRule label_rule_;                 ///< which label a voxel's histogram gives it (thin classes)
   std::vector<std::uint8_t> instanced_;  ///< per label: its segments become map instances (thing classes)
   std::size_t budget_blocks_ = 0;
+  double budget_mb_ = 0;
+  bool budget_auto_ = false;
+  SourceLocation budget_where_;
   std::unique_ptr<tbb::task_arena> arena_;
   MapInstances instances_;
   TsdfSettings settings_;  ///< the same settings, for strategy: reference

@@ -68,7 +68,12 @@ class LioOdometry : public Odometry {
     for (const auto& q : scan.cloud->points) last = std::max(last, q.t_ns);
     const Timestamp t_end = scan.stamp + last;
     if (outsideImuSpan(scan.stamp, t_end)) return false;
-    if (!initialized_ && !initialize(t_end)) return false;
+    if (!initialized_) {
+      // Gathering `init_time` of IMU data; the scan that completes it fixes the start state.
+      if (report_) report_->count("odometry.scans_during_initialization");
+      initialize(t_end);
+      return false;
+    }
     if (t_end <= t_state_) return false;  // an old scan: nothing to do
 
     // Propagate to the scan end, keeping the pose at every IMU sample for deskewing.

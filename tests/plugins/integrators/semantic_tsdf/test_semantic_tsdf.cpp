@@ -447,3 +447,36 @@ TEST(SemanticTsdf, RefusesAMapOfAnotherVoxelSize) {
   EXPECT_THROW(tsdf->integrate(patchAtX3(kNoLabel), Eigen::Isometry3d::Identity(), map, changed), Error);
   EXPECT_EQ(map.blockCount(), 0u);
 }
+
+TEST(SemanticTsdf, ABudgetTheMachineCannotGiveIsRefusedBeforeTheFirstScan) {
+  // A budget past the memory ran for minutes, then ended in a bare std::bad_alloc.
+  auto huge = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", "{voxel_size: 0.05, memory_budget_mb: 1.0e7}");
+  RunReport report;
+  try {
+    huge->start(report);
+    FAIL() << "a 10 TiB budget was accepted";
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("'integrator.memory_budget_mb': the map may grow to 10000000 MiB"), std::string::npos) << what;
+    EXPECT_NE(what.find("but this process can have only"), std::string::npos) << what;
+    EXPECT_NE(what.find("set integrator.memory_budget_mb to at most"), std::string::npos) << what;
+  }
+  // A budget that fits starts, and the estimate is in the report: the map, plus 2 kB per
+  // 16 kB block for its mesh and indexes, plus 512 MiB for the rest.
+  auto fits = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", "{voxel_size: 0.05, memory_budget_mb: 256}");
+  RunReport ok;
+  fits->start(ok);
+  const auto estimate = ok.toJson()["memory_estimate"];
+  EXPECT_DOUBLE_EQ(estimate["map_budget_mib"].get<double>(), 256.0);
+  EXPECT_NEAR(estimate["total_mib"].get<double>(), 256.0 + 256.0 * 2048.0 / sizeof(SemanticMap::Block) + 512.0, 1e-6);
+  EXPECT_GT(estimate["available_mib"].get<double>(), estimate["total_mib"].get<double>());
+  EXPECT_FALSE(estimate["automatic"].get<bool>());
+  // The default (0) takes what fits: its estimate is within what was available.
+  auto automatic = test::makeStage<Integrator>(StageKind::Integrator, "semantic_tsdf", "{voxel_size: 0.05}");
+  RunReport a;
+  automatic->start(a);
+  const auto chosen = a.toJson()["memory_estimate"];
+  EXPECT_TRUE(chosen["automatic"].get<bool>());
+  EXPECT_GE(chosen["map_budget_mib"].get<double>(), 64.0);
+  EXPECT_LE(chosen["total_mib"].get<double>(), chosen["available_mib"].get<double>() + 256.0);  // others may allocate meanwhile
+}

@@ -256,7 +256,9 @@ TEST(Lio, ScansFarOutsideTheImuSpanAreSkippedAndNamed) {
     scan.stamp = fromSeconds(seconds);
     return lio->processScan(scan, out);
   };
-  EXPECT_TRUE(at(1.5));
+  EXPECT_FALSE(at(1.5));  // initialises (the first 0.2 s of IMU data); fixes the start state
+  EXPECT_EQ(report.counter("odometry.scans_during_initialization"), 1);
+  EXPECT_TRUE(at(1.6));
   EXPECT_FALSE(at(1000.0));  // far after the last sample (3 s)
   EXPECT_EQ(report.counter("odometry.scans_outside_imu_span"), 1);
   const std::string warnings = report.toJson()["warnings"].dump();
