@@ -63,3 +63,20 @@ TEST(MemoryHeadroom, AnAddressSpaceLimitIsTheLimitThatCounts) {
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0) << "10: setrlimit failed, 11: no headroom, 12: another limit named, 13: a wrong amount";
 }
+
+TEST(MapGrowth, AMapThatWouldOutgrowTheMemoryIsWarnedOfEarly) {
+  const MemoryHeadroom headroom{std::int64_t{2} << 30, "MemAvailable"};  // 2 GiB more to have
+  // 10 scans made 1 GiB: 200 scans would make 20 GiB, far more than 1 + 2 GiB.
+  const auto warning = mapGrowthWarning(std::size_t{1} << 30, 10, 200, headroom, 0.005);
+  ASSERT_TRUE(warning.has_value());
+  EXPECT_NE(warning->find("at the rate of its first 10 scans the map would grow to about 20.0 GiB by the recording's end (200 scans), "
+                          "more than the 3.0 GiB this process can have (MemAvailable)"),
+            std::string::npos)
+      << *warning;
+  EXPECT_NE(warning->find("map.voxel_size (now 0.005 m)"), std::string::npos) << *warning;
+  // 30 scans would make 3 GiB: that fits.
+  EXPECT_FALSE(mapGrowthWarning(std::size_t{1} << 30, 10, 30, headroom, 0.1).has_value());
+  // The recording ends within the scans seen: nothing to project.
+  EXPECT_FALSE(mapGrowthWarning(std::size_t{1} << 30, 10, 10, headroom, 0.1).has_value());
+  EXPECT_FALSE(mapGrowthWarning(0, 0, 200, headroom, 0.1).has_value());
+}

@@ -242,7 +242,7 @@ class ConfigReader {
     };
     if (key == "queue_depth") run.queue_depth = static_cast<std::size_t>(number(1, 100000));
     else if (key == "camera_window") run.camera_window_s = number(0, 10);
-    else if (key == "reorder_window") run.reorder_window_s = number(0, 10);
+    else if (key == "reorder_window") run.reorder_window_s = number(0, kMaxReorderWindowS);
     else if (key == "log_interval") run.log_interval_s = number(0.1, 3600);
     else if (key == "overlap_stages") {
       try {

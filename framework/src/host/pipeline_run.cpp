@@ -208,8 +208,12 @@ void reportDroppedScans(RunReport& report, const RunSettings& run, Timestamp max
       dropped["reorder_window_s"] = run.reorder_window_s;
       std::ostringstream hint;
       hint << std::fixed << std::setprecision(2) << " (stored up to " << late_s << " s late, past run.reorder_window "
-           << run.reorder_window_s << " s; --set run.reorder_window=" << std::min(10.0, std::ceil((late_s + 0.01) * 100) / 100)
-           << " keeps them)";
+           << run.reorder_window_s << " s; ";
+      const double widen = std::ceil((late_s + 0.01) * 100) / 100;
+      if (widen <= kMaxReorderWindowS)
+        hint << "--set run.reorder_window=" << widen << " keeps them)";
+      else
+        hint << "more than the window can hold (" << kMaxReorderWindowS << " s): a stamp that far off is more likely wrong)";
       text += hint.str();
     }
   };

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "semesh/errors.hpp"
+#include "semesh/util/memory.hpp"
 
 namespace semesh::detail {
 
@@ -142,6 +143,7 @@ void ScanProcessor::fuse(const LocatedScan& s) {
     u.stop_requested = stop_;
     for (auto& o : p_.observers) o->onScan(u);
   }
+  if (scan_number == kGrowthProbeScans) warnOfMapGrowth(scan_number);
   if (scan_number == 1) first_stamp_ = odo.stamp;
   const double recording_s = toSeconds(odo.stamp - first_stamp_);
   if (recording_s >= next_memory_sample_s_) {
@@ -156,6 +158,17 @@ void ScanProcessor::fuse(const LocatedScan& s) {
     saveMap(*map_, info, save_path_);
     report_.count("map.periodic_saves");
   }
+}
+
+void ScanProcessor::warnOfMapGrowth(std::size_t scans) {
+  // A voxel size far too small for the recording fills the memory in minutes; the first
+  // scans' growth, carried to the recording's end, says so in seconds. An overestimate
+  // (later scans revisit blocks), so it is a warning, not a refusal.
+  const auto expected = p_.source->expectedScans();
+  const auto headroom = memoryHeadroom();
+  if (!map_ || !expected || !headroom) return;
+  if (auto text = mapGrowthWarning(map_->blockCount() * map_->bytesPerBlock(), scans, *expected, *headroom, map_->voxelSize()))
+    report_.warnOnce("map_growth", *text);
 }
 
 void ScanProcessor::flush() {

@@ -72,6 +72,10 @@ class ScanProcessor {
   void joinMapThread();
   void rethrowMapFailure();
 
+  /// Warns when the map's growth over the first scans, carried to the end, would not fit.
+  void warnOfMapGrowth(std::size_t scans);
+  static constexpr std::size_t kGrowthProbeScans = 10;
+
   Pipeline& p_;
   RunReport& report_;
   std::unique_ptr<SemanticMap> map_;

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 
 namespace semesh {
@@ -72,6 +73,21 @@ std::optional<MemoryHeadroom> memoryHeadroom() {
   consider(rlimitHeadroom(RLIMIT_AS, 0), "RLIMIT_AS");
   consider(rlimitHeadroom(RLIMIT_DATA, 5), "RLIMIT_DATA");
   return least;
+}
+
+std::optional<std::string> mapGrowthWarning(std::size_t map_bytes, std::size_t scans, std::size_t expected_scans,
+                                            const MemoryHeadroom& headroom, double voxel_size) {
+  if (scans == 0 || expected_scans <= scans) return std::nullopt;
+  const double projected = static_cast<double>(map_bytes) / static_cast<double>(scans) * static_cast<double>(expected_scans);
+  const double can_have = static_cast<double>(map_bytes) + static_cast<double>(headroom.bytes);
+  if (projected <= can_have) return std::nullopt;
+  constexpr double kGib = 1024.0 * 1024.0 * 1024.0;
+  std::ostringstream msg;
+  msg << std::fixed << std::setprecision(1) << "at the rate of its first " << scans << " scans the map would grow to about "
+      << projected / kGib << " GiB by the recording's end (" << expected_scans << " scans), more than the " << can_have / kGib
+      << " GiB this process can have (" << headroom.limited_by << "): the run will stop at integrator.memory_budget_mb; a larger "
+      << "map.voxel_size (now " << std::setprecision(3) << voxel_size << " m) grows far less";
+  return msg.str();
 }
 
 }  // namespace semesh

@@ -14,7 +14,9 @@ constexpr double kMib = 1024.0 * 1024.0;
 double automaticBudgetMib(std::size_t block_bytes) {
   const auto headroom = memoryHeadroom();
   if (!headroom) return 8192;
-  return std::max(64.0, std::floor(MemoryEstimate::largestBudgetFor(static_cast<double>(headroom->bytes) / kMib, block_bytes)));
+  // Three quarters: other processes take memory during the run, and the estimate is one.
+  const double usable_mib = 0.75 * static_cast<double>(headroom->bytes) / kMib;
+  return std::max(64.0, std::floor(MemoryEstimate::largestBudgetFor(usable_mib, block_bytes)));
 }
 
 void checkMemoryBudget(double budget_mb, bool automatic, std::size_t block_bytes, const SourceLocation& where, RunReport* report) {

@@ -31,8 +31,8 @@ struct MemoryEstimate {
   }
 };
 
-/// The budget of `memory_budget_mb: 0`: the largest whose estimate fits in what this
-/// process may allocate now (8192 MiB when no limit can be read), at least 64 MiB.
+/// The budget of `memory_budget_mb: 0`: the largest whose estimate fits in three quarters
+/// of what this process may allocate now (8192 MiB when no limit can be read; at least 64).
 double automaticBudgetMib(std::size_t block_bytes);
 
 /// Throws a ConfigError at `where` when the estimate for a budget the user gave exceeds

@@ -38,10 +38,13 @@ struct StageConfig {
   std::map<std::string, ParamSource> params;
 };
 
+/// The widest run.reorder_window: events held longer would be a recording's worth of memory.
+constexpr double kMaxReorderWindowS = 10.0;
+
 struct RunSettings {
   std::size_t queue_depth = 64;      ///< events read ahead of processing
   double camera_window_s = 0.1;      ///< frames this close to a scan's time span label it
-  double reorder_window_s = 0.05;    ///< events are held this long (recording time) to restore order
+  double reorder_window_s = 0.05;    ///< events are held this long (recording time) to restore order (at most kMaxReorderWindowS)
   double log_interval_s = 5.0;       ///< seconds between log lines when not on a terminal
   /// Scan k+1's odometry and label transfer run while scan k is fused into the map (on a
   /// thread of its own); the map and mesh are the same either way.

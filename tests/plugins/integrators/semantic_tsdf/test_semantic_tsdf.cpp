@@ -478,5 +478,5 @@ TEST(SemanticTsdf, ABudgetTheMachineCannotGiveIsRefusedBeforeTheFirstScan) {
   const auto chosen = a.toJson()["memory_estimate"];
   EXPECT_TRUE(chosen["automatic"].get<bool>());
   EXPECT_GE(chosen["map_budget_mib"].get<double>(), 64.0);
-  EXPECT_LE(chosen["total_mib"].get<double>(), chosen["available_mib"].get<double>() + 256.0);  // others may allocate meanwhile
+  EXPECT_LE(chosen["total_mib"].get<double>(), 0.75 * chosen["available_mib"].get<double>() + 256.0);  // others may allocate meanwhile
 }
