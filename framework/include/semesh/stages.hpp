@@ -171,7 +171,9 @@ class SEMESH_API Uncertainty : public Stage {
 class SEMESH_API Mesher : public Stage {
  public:
   ~Mesher() override;
-  /// Re-meshes the changed blocks (incremental).
+  /// Re-meshes the changed blocks (incremental). The mesh after finish() must depend only
+  /// on the final map, not on when update() was called: with no observer following the
+  /// mesh, the pipeline calls it once, after the last scan, with every block changed.
   virtual void update(const SemanticMap& map, const BlockIndexSet& changed) = 0;
   /// The current whole mesh, welded across blocks (costly on a large map: the exporters
   /// ask for it once at the end; a live view should follow blocks instead).

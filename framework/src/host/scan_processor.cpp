@@ -12,6 +12,9 @@ ScanProcessor::ScanProcessor(Pipeline& pipeline, RunReport& report)
       overlap_(pipeline.config.run.overlap_stages), located_(2) {
   for (auto& f : p_.filters) filter_ptrs_.push_back(f.get());
   if (p_.integrator) map_ = std::make_unique<SemanticMap>(p_.config.map.voxel_size);
+  // Nobody looks at the mesh before the export when no observer runs: the mesh of the final
+  // map is the same whenever it is made (the mesher's contract), so it is made once.
+  mesh_on_demand_ = p_.observers.empty();
 }
 
 void ScanProcessor::adoptMap(SemanticMap&& map, const std::string& file) {
@@ -123,7 +126,9 @@ void ScanProcessor::fuse(const LocatedScan& s) {
     if (feed_uncertainty_.grouped()) report_.count("uncertainty.scans_grouped_by_integrator");
     p_.uncertainty->update(*map_, changed);  // adds the blocks it rescored, for the mesher
   }
-  if (p_.mesher) {
+  if (p_.mesher && mesh_on_demand_) {
+    unmeshed_.insert(changed.begin(), changed.end());  // meshed once, at the end
+  } else if (p_.mesher) {
     StageTimer t(report_, "mesher", true);
     p_.mesher->update(*map_, changed);
   }
@@ -182,6 +187,10 @@ void ScanProcessor::flush() {
   if (p_.uncertainty) {
     StageTimer t(report_, "uncertainty");
     p_.uncertainty->flush(*map_, changed);
+  }
+  if (p_.mesher && mesh_on_demand_) {
+    changed.insert(unmeshed_.begin(), unmeshed_.end());
+    unmeshed_.clear();
   }
   if (p_.mesher && !changed.empty()) {
     StageTimer t(report_, "mesher");

@@ -90,6 +90,8 @@ class ScanProcessor {
   std::atomic<bool> map_failed_{false};
   std::exception_ptr map_failure_;  ///< set by the map thread before map_failed_
   BlockIndexSet carried_;  ///< loaded blocks the first scan reports as changed
+  bool mesh_on_demand_ = false;  ///< no observer: blocks are meshed once, in flush()
+  BlockIndexSet unmeshed_;       ///< blocks changed since the mesher last saw them
   Timestamp first_stamp_ = 0;
   double next_memory_sample_s_ = 0;  ///< recording time of the next memory sample
   nlohmann::json memory_over_time_ = nlohmann::json::array();

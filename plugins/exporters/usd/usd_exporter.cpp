@@ -1,6 +1,7 @@
 // Exporter `usd`: the mesh as a USD layer (.usda text, optionally packaged as .usdz), one
 // UsdGeom.Mesh per object under /World/Semantics/<class>/ (a stuff class is one mesh), for
 // USD viewers and engines (usdview, Omniverse, Blender, three.js).
+#include <charconv>
 #include <cstdio>
 #include <fstream>
 #include <limits>
@@ -17,6 +18,30 @@
 #include "usdz_package.hpp"
 
 namespace {
+
+/// printf's %.{precision}g of `v` appended to `out` (to_chars is specified to match it).
+void appendG(std::string& out, double v, int precision) {
+  char buf[40];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, precision);
+  out.append(buf, r.ptr);
+}
+
+void appendInt(std::string& out, std::uint32_t v) {
+  char buf[16];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, r.ptr);
+}
+
+/// "(a, b, c)", preceded by ", " unless it is the array's first (k == 0).
+void appendTuple(std::string& out, std::size_t k, double a, double b, double c, int precision) {
+  out += k ? ", (" : "(";
+  appendG(out, a, precision);
+  out += ", ";
+  appendG(out, b, precision);
+  out += ", ";
+  appendG(out, c, precision);
+  out += ')';
+}
 
 using namespace semesh;
 
@@ -137,39 +162,53 @@ class UsdExporter : public Exporter {
     std::snprintf(buf, sizeof buf, "float3[] extent = [(%.6g, %.6g, %.6g), (%.6g, %.6g, %.6g)]\n", lo.x(), lo.y(), lo.z(), hi.x(), hi.y(),
                   hi.z());
     o << in << "    " << buf;
-    o << in << "    int[] faceVertexCounts = [";
-    for (std::size_t f = 0; f < p.faces.size(); ++f) o << (f ? ", 3" : "3");
-    o << "]\n" << in << "    int[] faceVertexIndices = [";
-    for (std::size_t f = 0; f < p.faces.size(); ++f)
-      o << (f ? ", " : "") << p.faces[f][0] << ", " << p.faces[f][1] << ", " << p.faces[f][2];
-    o << "]\n" << in << "    normal3f[] normals = [";
+    // The arrays are most of the file: written with to_chars (the same text as printf's
+    // %.Ng, without its format parsing and locale) into one string.
+    std::string t;
+    t.reserve(p.faces.size() * 40 + p.vertices.size() * 120);
+    t += in + "    int[] faceVertexCounts = [";
+    for (std::size_t f = 0; f < p.faces.size(); ++f) t += f ? ", 3" : "3";
+    t += "]\n" + in + "    int[] faceVertexIndices = [";
+    for (std::size_t f = 0; f < p.faces.size(); ++f) {
+      if (f) t += ", ";
+      appendInt(t, p.faces[f][0]);
+      t += ", ";
+      appendInt(t, p.faces[f][1]);
+      t += ", ";
+      appendInt(t, p.faces[f][2]);
+    }
+    t += "]\n" + in + "    normal3f[] normals = [";
     for (std::size_t k = 0; k < p.vertices.size(); ++k) {
       const MeshVertex& v = m.vertices[p.vertices[k]];
-      std::snprintf(buf, sizeof buf, "%s(%.5g, %.5g, %.5g)", k ? ", " : "", v.normal_x, v.normal_y, v.normal_z);
-      o << buf;
+      appendTuple(t, k, v.normal_x, v.normal_y, v.normal_z, 5);
     }
-    o << "] (\n" << in << "        interpolation = \"vertex\"\n" << in << "    )\n";
-    o << in << "    point3f[] points = [";
+    t += "] (\n" + in + "        interpolation = \"vertex\"\n" + in + "    )\n";
+    t += in + "    point3f[] points = [";
     for (std::size_t k = 0; k < p.vertices.size(); ++k) {
       const MeshVertex& v = m.vertices[p.vertices[k]];
-      std::snprintf(buf, sizeof buf, "%s(%.7g, %.7g, %.7g)", k ? ", " : "", v.x, v.y, v.z);
-      o << buf;
+      appendTuple(t, k, v.x, v.y, v.z, 7);
     }
-    o << "]\n" << in << "    color3f[] primvars:displayColor = [";
+    t += "]\n" + in + "    color3f[] primvars:displayColor = [";
     const auto instance_rgb = p.instance ? distinctColour(p.instance) : std::array<std::uint8_t, 3>{{180, 180, 180}};
     for (std::size_t k = 0; k < p.vertices.size(); ++k) {
       const MeshVertex& v = m.vertices[p.vertices[k]];
       const std::array<std::uint8_t, 3> c = colour_ == "instance" ? instance_rgb : std::array<std::uint8_t, 3>{{v.r, v.g, v.b}};
-      std::snprintf(buf, sizeof buf, "%s(%.4g, %.4g, %.4g)", k ? ", " : "", c[0] / 255.0, c[1] / 255.0, c[2] / 255.0);
-      o << buf;
+      appendTuple(t, k, c[0] / 255.0, c[1] / 255.0, c[2] / 255.0, 4);
     }
-    o << "] (\n" << in << "        interpolation = \"vertex\"\n" << in << "    )\n";
-    o << in << "    float[] primvars:s_sem = [";
-    for (std::size_t k = 0; k < p.vertices.size(); ++k) o << (k ? ", " : "") << m.vertices[p.vertices[k]].s_sem;
-    o << "] (\n" << in << "        interpolation = \"vertex\"\n" << in << "    )\n";
-    o << in << "    float[] primvars:s_geom = [";
-    for (std::size_t k = 0; k < p.vertices.size(); ++k) o << (k ? ", " : "") << m.vertices[p.vertices[k]].s_geom;
-    o << "] (\n" << in << "        interpolation = \"vertex\"\n" << in << "    )\n";
+    t += "] (\n" + in + "        interpolation = \"vertex\"\n" + in + "    )\n";
+    t += in + "    float[] primvars:s_sem = [";
+    for (std::size_t k = 0; k < p.vertices.size(); ++k) {
+      if (k) t += ", ";
+      appendG(t, m.vertices[p.vertices[k]].s_sem, 6);  // what ostream << float writes
+    }
+    t += "] (\n" + in + "        interpolation = \"vertex\"\n" + in + "    )\n";
+    t += in + "    float[] primvars:s_geom = [";
+    for (std::size_t k = 0; k < p.vertices.size(); ++k) {
+      if (k) t += ", ";
+      appendG(t, m.vertices[p.vertices[k]].s_geom, 6);
+    }
+    t += "] (\n" + in + "        interpolation = \"vertex\"\n" + in + "    )\n";
+    o << t;
     o << in << "    int primvars:semantics:classId = " << class_id << " (\n" << in << "        interpolation = \"constant\"\n" << in << "    )\n";
     o << in << "    string semantics:class = " << quoted(cls) << "\n";
     o << in << "    int semantics:instanceId = " << p.instance << "\n";
