@@ -9,6 +9,7 @@ add_executable(semesh_cli
   cmd_plugins.cpp
   cmd_run.cpp
   cmd_bench.cpp
+  cmd_bench_pipeline.cpp
   cmd_eval_mesh.cpp
   cmd_ablate.cpp
   cmd_view.cpp

@@ -155,12 +155,6 @@ Grid readGrid(const std::string& file) {
   return g;
 }
 
-std::string quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
 std::string readAll(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::stringstream ss;
@@ -218,11 +212,11 @@ nlohmann::json labelFigures(const eval::LabelMetrics& m, const ClassTable& class
 nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const std::string& out_dir, const GroundTruth& gt,
                       const std::map<std::uint16_t, std::string>& class_names, const ClassTable& classes) {
   const std::string self = fs::read_symlink("/proc/self/exe").string();
-  std::string cmd = "cd " + quote(g.dir) + " && " + quote(self) + " run " + quote(g.base) + " --quiet --out " + quote(out_dir);
-  for (const auto& s : rec.set) cmd += " --set " + quote(s);
-  for (const auto& s : var.set) cmd += " --set " + quote(s);
+  std::string cmd = "cd " + shellQuote(g.dir) + " && " + shellQuote(self) + " run " + shellQuote(g.base) + " --quiet --out " + shellQuote(out_dir);
+  for (const auto& s : rec.set) cmd += " --set " + shellQuote(s);
+  for (const auto& s : var.set) cmd += " --set " + shellQuote(s);
   if (!g.label_classes.empty()) cmd += " --set transfer.write_labelled=true";
-  cmd += " > " + quote(out_dir + "/run.log") + " 2>&1";
+  cmd += " > " + shellQuote(out_dir + "/run.log") + " 2>&1";
   fs::create_directories(out_dir);
   const auto t0 = std::chrono::steady_clock::now();
   const int rc = std::system(cmd.c_str());

@@ -376,6 +376,8 @@ void addBenchCommands(CLI::App& app, Action& action) {
       "integrated without it (interleaved scan by scan)");
   addSingleRunOptions(*uncertainty, *u, "uncertainty");
   uncertainty->callback([&action, u] { action = [u] { return benchUncertainty(u.get()); }; });
+
+  addBenchPipelineCommands(*bench, action);
 }
 
 }  // namespace semesh::cli

@@ -48,6 +48,12 @@ CLI::Validator finiteListIn(double lo, double hi) {
       "LIST of numbers in " + rangeText(lo, hi));
 }
 
+std::string shellQuote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
 CLI::Option* addSetOption(CLI::App& cmd, std::vector<std::string>& into, const std::string& help) {
   return cmd.add_option("--set", into, help)->allow_extra_args(false)->type_name("KEY=VALUE");
 }

@@ -30,6 +30,9 @@ CLI::Validator wholeIn(double lo, double hi);
 /// Like finiteIn, for a comma-separated list of numbers ("0.05,0.1").
 CLI::Validator finiteListIn(double lo, double hi);
 
+/// `s` in single quotes for a POSIX shell (a quote inside becomes '\'').
+std::string shellQuote(const std::string& s);
+
 /// `--set stage.key=value`, repeatable, into `into`.
 CLI::Option* addSetOption(CLI::App& cmd, std::vector<std::string>& into, const std::string& help);
 
@@ -40,7 +43,8 @@ void addEvalCommands(CLI::App& app, Action& action);  // eval traj|labels|mesh|u
 void addEvalMeshCommand(CLI::App& eval, Action& action);
 void addEvalUncertaintyCommand(CLI::App& eval, Action& action);
 void addEvalPanopticCommand(CLI::App& eval, Action& action);
-void addBenchCommands(CLI::App& app, Action& action);  // bench integrate|mesh|uncertainty
+void addBenchCommands(CLI::App& app, Action& action);  // bench integrate|mesh|uncertainty|pipeline|export
+void addBenchPipelineCommands(CLI::App& bench, Action& action);  // bench pipeline|export
 void addAblateCommand(CLI::App& app, Action& action);
 void addViewCommand(CLI::App& app, Action& action);
 void addRemeshCommand(CLI::App& app, Action& action);

@@ -1,5 +1,7 @@
 #include "event_reader.hpp"
 
+#include "thread_clock.hpp"
+
 namespace semesh::detail {
 
 EventReader::EventReader(Pipeline& pipeline, RunReport& report, std::size_t queue_depth)
@@ -61,6 +63,7 @@ void EventReader::loop() {
   } catch (...) {
     failure_ = std::current_exception();
   }
+  cpu_s_.store(threadCpuSeconds());
   queue_.close();
 }
 

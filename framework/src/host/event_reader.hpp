@@ -28,6 +28,8 @@ class EventReader {
   void stop();
   /// Rethrows an exception the reader thread hit, if any.
   void rethrowIfFailed();
+  /// CPU seconds the reader thread used (final once it has ended).
+  double cpuSeconds() const { return cpu_s_.load(); }
 
  private:
   void loop();
@@ -39,6 +41,7 @@ class EventReader {
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::exception_ptr failure_;
+  std::atomic<double> cpu_s_{0};
 };
 
 }  // namespace semesh::detail

@@ -15,6 +15,7 @@
 #include "event_reader.hpp"
 #include "progress.hpp"
 #include "scan_processor.hpp"
+#include "thread_clock.hpp"
 #include "semesh/log.hpp"
 #include "semesh/host/map_io.hpp"
 #include "semesh/util/mesh_export.hpp"
@@ -278,6 +279,7 @@ void startStages(Pipeline& p, RunReport& r) {
 void runPipeline(Pipeline& p, const RunOptions& options, RunResult& result) {
   RunReport& report = result.report;
   const auto wall_start = std::chrono::steady_clock::now();
+  const double main_cpu_start = detail::threadCpuSeconds(), process_cpu_start = detail::processCpuSeconds();
   fs::create_directories(options.out_dir);
   for (auto& e : p.exporters) e->prepare(options.out_dir);  // fail now, not after an hour
   if (!options.save_map.empty()) prepareOutputFile("", options.save_map);
@@ -371,6 +373,17 @@ void runPipeline(Pipeline& p, const RunOptions& options, RunResult& result) {
   report.set("recording_seconds", result.recording_seconds);
   report.set("real_time_factor", result.wall_seconds > 0 ? result.recording_seconds / result.wall_seconds : 0.0);
   report.set("peak_rss_bytes", peakRssBytes());
+  {
+    // Busy and idle time per thread: the busiest one bounds the wall time.
+    const double main_cpu = detail::threadCpuSeconds() - main_cpu_start, process_cpu = detail::processCpuSeconds() - process_cpu_start;
+    const double reader_cpu = reader.cpuSeconds(), map_cpu = proc.mapThreadCpuSeconds();
+    auto thread = [&](double cpu) { return nlohmann::json{{"cpu_s", cpu}, {"idle_s", std::max(0.0, result.wall_seconds - cpu)}}; };
+    report.set("threads", {{"main", thread(main_cpu)},
+                           {"reader", thread(reader_cpu)},
+                           {"map", thread(map_cpu)},
+                           {"workers_cpu_s", std::max(0.0, process_cpu - main_cpu - reader_cpu - map_cpu)},
+                           {"process_cpu_s", process_cpu}});
+  }
   report.set("memory_over_time", proc.memoryOverTime());  // the last entry (recording_s -1) is the end of the run
   report.set("interrupted", result.interrupted);
   report.set("failed", static_cast<bool>(failure));

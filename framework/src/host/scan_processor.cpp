@@ -4,6 +4,7 @@
 
 #include "semesh/errors.hpp"
 #include "semesh/util/memory.hpp"
+#include "thread_clock.hpp"
 
 namespace semesh::detail {
 
@@ -65,6 +66,7 @@ void ScanProcessor::mapThread() {
       map_failed_.store(true);
     }
   }
+  map_thread_cpu_s_.store(threadCpuSeconds());
 }
 
 void ScanProcessor::process(const LidarScan& scan, const std::vector<LabelledFrame>& frames) {

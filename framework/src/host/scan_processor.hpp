@@ -52,6 +52,8 @@ class ScanProcessor {
 
   /// Scans fused into the map so far (read from any thread).
   std::size_t scansProcessed() const { return scans_processed_.load(); }
+  /// CPU seconds of the map thread (0 without one; final once finishScans() returned).
+  double mapThreadCpuSeconds() const { return map_thread_cpu_s_.load(); }
   std::size_t pointsProcessed() const { return points_processed_.load(); }
   const std::vector<StampedPose>& trajectory() const { return trajectory_; }
   const SemanticMap* map() const { return map_.get(); }
@@ -83,6 +85,7 @@ class ScanProcessor {
   std::vector<ProjectionFilter*> filter_ptrs_;
   UncertaintyFeed feed_uncertainty_;  ///< the integrator's grouped points, when both sides can
   std::atomic<std::size_t> scans_processed_{0}, points_processed_{0};
+  std::atomic<double> map_thread_cpu_s_{0};
   const std::atomic<bool>* stop_ = nullptr;
   const bool overlap_;
   BoundedQueue<std::unique_ptr<LocatedScan>> located_;  ///< to the map thread
