@@ -81,6 +81,12 @@ class FlatKeyTable {
     }
   }
 
+  /// Asks the CPU to fetch `key`'s home slot: a search over many cells issues these first
+  /// and then looks the cells up, so that their cache misses overlap.
+  void prefetch(std::uint64_t key) const {
+    if (!slots_.empty()) __builtin_prefetch(&slots_[home(key)]);
+  }
+
   /// The value under `key`; when there is none, `make()` is stored there first and
   /// `*inserted` (if given) says so.
   template <typename Make>

@@ -16,30 +16,38 @@ bool LocalMap::insert(const Eigen::Vector3d& p) {
 
 int LocalMap::nearest(const Eigen::Vector3d& q, int k, Eigen::Vector3d* out, double* sq) const {
   const std::int64_t cx = cellOf(q.x()), cy = cellOf(q.y()), cz = cellOf(q.z());
-  int n = 0;
+  // The 27 lookups are cache misses into a large table: all are requested first, so that
+  // they overlap, then searched in the same order as always.
+  std::uint64_t keys[27];
+  int m = 0;
   for (std::int64_t dx = -1; dx <= 1; ++dx)
     for (std::int64_t dy = -1; dy <= 1; ++dy)
       for (std::int64_t dz = -1; dz <= 1; ++dz) {
-        const Eigen::Vector3f* cell = cells_.find(spatialKey(cx + dx, cy + dy, cz + dz));
-        if (!cell) continue;
-        const Eigen::Vector3d p = cell->cast<double>();
-        const double d = (p - q).squaredNorm();
-        // Insertion into the sorted top-k.
-        int i;
-        if (n < k) {
-          i = n++;
-        } else {
-          if (d >= sq[k - 1]) continue;
-          i = k - 1;
-        }
-        while (i > 0 && sq[i - 1] > d) {
-          sq[i] = sq[i - 1];
-          out[i] = out[i - 1];
-          --i;
-        }
-        sq[i] = d;
-        out[i] = p;
+        keys[m] = spatialKey(cx + dx, cy + dy, cz + dz);
+        cells_.prefetch(keys[m++]);
       }
+  int n = 0;
+  for (const std::uint64_t key : keys) {
+    const Eigen::Vector3f* cell = cells_.find(key);
+    if (!cell) continue;
+    const Eigen::Vector3d p = cell->cast<double>();
+    const double d = (p - q).squaredNorm();
+    // Insertion into the sorted top-k.
+    int i;
+    if (n < k) {
+      i = n++;
+    } else {
+      if (d >= sq[k - 1]) continue;
+      i = k - 1;
+    }
+    while (i > 0 && sq[i - 1] > d) {
+      sq[i] = sq[i - 1];
+      out[i] = out[i - 1];
+      --i;
+    }
+    sq[i] = d;
+    out[i] = p;
+  }
   return n;
 }
 

@@ -5,12 +5,13 @@
 // LiDAR and camera times is compensated. Points pass the ProjectionFilter chain; each
 // survivor takes the class, instance and score of the mask segment at its pixel; all
 // others go on unlabelled (geometry-only).
-#include <boost/filesystem.hpp>
-#include <pcl/io/pcd_io.h>
+#include <memory>
 
+#include <boost/filesystem.hpp>
+
+#include "labelled_scan_writer.hpp"
 #include "semesh/camera_model.hpp"
 #include "semesh/plugin.hpp"
-#include "semesh/util/atomic_file.hpp"
 
 namespace {
 
@@ -34,13 +35,14 @@ class DirectProjection : public LabelTransfer {
       if (init.out_dir.empty()) return;  // `semesh validate`: nothing is written
       labelled_dir_ = (fs::path(init.out_dir) / "labelled").string();
       fs::create_directories(labelled_dir_);
+      writer_ = std::make_unique<transfer::LabelledScanWriter>();
     }
   }
 
   void transfer(const TransferInput& in, LabelledCloud& out) override {
     const LidarCloud& scan = *in.scan.deskewed;
     toUnlabelled(scan, out);
-    candidates_.assign(scan.size(), {});
+    found_.clear();
     std::size_t frame_slot = 0;
     for (const LabelledFrame& f : in.frames) {
       ++frame_slot;
@@ -56,11 +58,13 @@ class DirectProjection : public LabelTransfer {
       // Named by the scan's own stamp (its first point), as the recording and ground truth name it.
       std::int32_t last = 0;
       for (const auto& p : scan.points) last = std::max(last, p.t_ns);
-      const std::string path = (fs::path(labelled_dir_) / (std::to_string(in.scan.stamp - last) + ".pcd")).string();
-      const std::string tmp = AtomicFile::temporaryFor(path);
-      if (pcl::PCDWriter().writeBinary(tmp, out) != 0) throw DataError(path, "cannot be written (disk full?)");
-      AtomicFile::commitWritten(tmp, path);
+      writer_->write((fs::path(labelled_dir_) / (std::to_string(in.scan.stamp - last) + ".pcd")).string(), out);
     }
+  }
+
+  /// Every labelled scan is on disk when the stage has finished.
+  void finish() override {
+    if (writer_) writer_->finish();
   }
 
  private:
@@ -110,8 +114,9 @@ class DirectProjection : public LabelTransfer {
       const PanopticSegment* seg = mask.find(static_cast<std::uint32_t>(id));
       if (!seg || seg->score < min_score_ || seg->category_id >= kNoLabel) continue;
       // Instance ids are frame-local segments; made unique within the scan by the frame.
-      candidates_[pts.indices[k]].push_back(
-          {static_cast<std::uint16_t>(seg->category_id), static_cast<std::uint32_t>(slot << 16) | (static_cast<std::uint32_t>(id) & 0xFFFF), seg->score});
+      found_.push_back({pts.indices[k],
+                        {static_cast<std::uint16_t>(seg->category_id),
+                         static_cast<std::uint32_t>(slot << 16) | (static_cast<std::uint32_t>(id) & 0xFFFF), seg->score}});
       ++kept;
     }
     if (report_) {
@@ -124,23 +129,34 @@ class DirectProjection : public LabelTransfer {
   /// A point seen by several frames takes the class with the largest summed score (the
   /// best-agreeing label), and the instance and score of that class's best candidate.
   void resolve(LabelledCloud& out) {
+    // The candidates, found frame by frame, grouped by point with a counting sort that
+    // keeps each point's in frame order (ties go to the earlier frame). One flat buffer
+    // reused scan after scan: a vector per point cost millions of allocations per run.
+    const std::size_t n = out.size();
+    first_.assign(n + 1, 0);
+    for (const auto& f : found_) ++first_[f.point + 1];
+    for (std::size_t i = 0; i < n; ++i) first_[i + 1] += first_[i];
+    grouped_.resize(found_.size());
+    next_.assign(first_.begin(), first_.end() - 1);
+    for (const auto& f : found_) grouped_[next_[f.point]++] = f.candidate;
     std::int64_t labelled = 0;
-    for (std::size_t i = 0; i < candidates_.size(); ++i) {
-      const auto& c = candidates_[i];
-      if (c.empty()) continue;
-      const Candidate* best = &c.front();
-      if (c.size() > 1) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const Candidate* begin = grouped_.data() + first_[i];
+      const Candidate* end = grouped_.data() + first_[i + 1];
+      if (begin == end) continue;
+      const Candidate* best = begin;
+      if (end - begin > 1) {
         float best_sum = -1;
-        for (const auto& a : c) {
+        for (const Candidate* a = begin; a != end; ++a) {
           float sum = 0;
-          for (const auto& b : c) sum += b.label == a.label ? b.score : 0.0f;
-          if (sum > best_sum || (sum == best_sum && a.score > best->score)) {
+          for (const Candidate* b = begin; b != end; ++b) sum += b->label == a->label ? b->score : 0.0f;
+          if (sum > best_sum || (sum == best_sum && a->score > best->score)) {
             best_sum = sum;
-            best = &a;
+            best = a;
           }
         }
-        for (const auto& a : c)
-          if (a.label == best->label && a.score > best->score) best = &a;
+        for (const Candidate* a = begin; a != end; ++a)
+          if (a->label == best->label && a->score > best->score) best = a;
       }
       out[i].label = best->label;
       out[i].instance = best->instance;
@@ -156,7 +172,14 @@ class DirectProjection : public LabelTransfer {
   float min_score_;
   double min_depth_;
   std::string labelled_dir_;
-  std::vector<std::vector<Candidate>> candidates_;
+  std::unique_ptr<transfer::LabelledScanWriter> writer_;
+  struct Found {
+    std::uint32_t point;
+    Candidate candidate;
+  };
+  std::vector<Found> found_;             ///< this scan's candidates, in frame order
+  std::vector<std::uint32_t> first_, next_;  ///< per point: where its candidates start / go next
+  std::vector<Candidate> grouped_;       ///< the candidates grouped by point
 };
 
 std::vector<ParamSpec> schema() {

@@ -2,6 +2,7 @@
 // exact masks and poses give 100 % precision; ignoring the motion between the LiDAR and
 // camera stamps does not; each filter does what it says on a constructed boundary; several
 // cameras agree.
+#include <boost/filesystem.hpp>
 #include <gtest/gtest.h>
 
 #include "stage_factory.hpp"
@@ -387,5 +388,54 @@ TEST(ThinStructures, ThinSegmentsRejectRailingLabelsOnAFlatWall) {
     const LabelledCloud out = tr.run(pts, 0, {frame(0, 0, railingMask(20, 24, 0.4f))});
     EXPECT_EQ(out[postAt(post, 20, 21)].label, kNoLabel);
     EXPECT_GT(tr.report.counter("transfer.rejected_thin_unsure"), 0);
+  }
+}
+
+TEST(DirectProjection, LabelledScansAreWrittenByTheEndAndAFailedWriteIsNamed) {
+  // The labelled scans are written on a thread of their own; finish() waits for them.
+  TempDir dir;
+  const std::string out_dir = dir.file("out");
+  boost::filesystem::create_directories(out_dir);
+  const Calibration calib = cameras(1);
+  std::vector<int> truth;
+  auto written = makeStage<LabelTransfer>(StageKind::LabelTransfer, "direct_projection", "{write_labelled: true}", calib,
+                                          ClassTable::ade20k(), out_dir);
+  RunReport report;
+  written->start(report);
+  SlidingOdometry odo;
+  auto runAt = [&](LabelTransfer& stage, Timestamp t_L) {
+    OdometryOutput o;
+    o.stamp = t_L;
+    o.T_W_I = SlidingOdometry::at(t_L);
+    o.deskewed = wallPoints(t_L, t_L + 30000000, truth);
+    std::vector<LabelledFrame> frames{frame(t_L + 30000000, 0, halfMask(0, 42))};
+    LabelledCloud out;
+    stage.transfer(TransferInput{o, frames, odo, calib, {}}, out);
+    return out.size();
+  };
+  std::size_t points = 0;
+  for (int k = 0; k < 6; ++k) points = runAt(*written, (10 + k) * kNsPerSecond);
+  written->finish();
+  std::size_t files = 0;
+  for (boost::filesystem::directory_iterator it(out_dir + "/labelled"), end; it != end; ++it) {
+    ++files;
+    EXPECT_EQ(it->path().extension(), ".pcd") << it->path();  // no temporary file left behind
+    EXPECT_GT(boost::filesystem::file_size(it->path()), points * 20) << it->path();
+  }
+  EXPECT_EQ(files, 6u);
+
+  // A folder that cannot take the files (a file where the folder was): the run learns of
+  // it, with the file named, at the next scan or at the end.
+  auto failing = makeStage<LabelTransfer>(StageKind::LabelTransfer, "direct_projection", "{write_labelled: true}", calib,
+                                          ClassTable::ade20k(), dir.file("out2"));
+  failing->start(report);
+  boost::filesystem::remove_all(dir.file("out2/labelled"));
+  writeFile(dir.file("out2/labelled"), "not a folder\n");
+  try {
+    for (int k = 0; k < 6; ++k) runAt(*failing, (10 + k) * kNsPerSecond);
+    failing->finish();
+    FAIL() << "a labelled scan that could not be written went unnoticed";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find(dir.file("out2/labelled/")), std::string::npos) << e.what();
   }
 }

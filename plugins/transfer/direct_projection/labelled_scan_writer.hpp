@@ -1,0 +1,89 @@
+#pragma once
+// Writes the labelled scans (OUT/labelled/<stamp>.pcd) on a thread of their own: 200 scans
+// of 32 x 1024 points are 217 MB, and writing them on the pipeline's main thread put the
+// copies and system calls on its critical path. Each file is still written whole or not
+// at all (temporary file, then rename); a failed write is rethrown by the next write() or
+// by finish(), naming the file.
+#include <exception>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include <pcl/io/pcd_io.h>
+
+#include "semesh/errors.hpp"
+#include "semesh/host/bounded_queue.hpp"
+#include "semesh/point_types.hpp"
+#include "semesh/util/atomic_file.hpp"
+
+namespace semesh::transfer {
+
+class LabelledScanWriter {
+ public:
+  LabelledScanWriter() : queue_(kQueued), thread_([this] { loop(); }) {}
+  ~LabelledScanWriter() {
+    queue_.close();
+    if (thread_.joinable()) thread_.join();
+  }
+  LabelledScanWriter(const LabelledScanWriter&) = delete;
+  LabelledScanWriter& operator=(const LabelledScanWriter&) = delete;
+
+  /// Queues a copy of `cloud` for `path` (waits while kQueued scans are still unwritten).
+  void write(const std::string& path, const LabelledCloud& cloud) {
+    rethrowIfFailed();
+    queue_.push(Job{path, cloud});
+  }
+
+  /// Writes what is queued, then rethrows the first failure, if any.
+  void finish() {
+    queue_.close();
+    if (thread_.joinable()) thread_.join();
+    rethrowIfFailed();
+  }
+
+ private:
+  static constexpr std::size_t kQueued = 4;
+  struct Job {
+    std::string path;
+    LabelledCloud cloud;
+  };
+
+  void loop() {
+    while (auto job = queue_.pop()) {
+      if (failed()) continue;  // the run stops at the next write(); drain without writing
+      std::exception_ptr failure;
+      try {
+        const std::string tmp = AtomicFile::temporaryFor(job->path);
+        if (pcl::PCDWriter().writeBinary(tmp, job->cloud) != 0) throw DataError(job->path, "cannot be written (disk full?)");
+        AtomicFile::commitWritten(tmp, job->path);
+      } catch (const Error&) {
+        failure = std::current_exception();
+      } catch (const std::exception& e) {  // PCL's IOException says "Error during open!" without the file
+        failure = std::make_exception_ptr(DataError(job->path, std::string("cannot be written: ") + e.what()));
+      }
+      if (failure) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        failure_ = failure;
+      }
+    }
+  }
+  bool failed() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return static_cast<bool>(failure_);
+  }
+  void rethrowIfFailed() {
+    std::exception_ptr f;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      f = failure_;
+    }
+    if (f) std::rethrow_exception(f);
+  }
+
+  BoundedQueue<Job> queue_;
+  std::mutex mutex_;
+  std::exception_ptr failure_;
+  std::thread thread_;  // last: it starts once the members it uses exist
+};
+
+}  // namespace semesh::transfer
