@@ -6,7 +6,7 @@
 #include <memory>
 #include <thread>
 
-#include "semesh/host/bounded_queue.hpp"
+#include "semesh/util/bounded_queue.hpp"
 #include "semesh/host/pipeline.hpp"
 
 namespace semesh::detail {

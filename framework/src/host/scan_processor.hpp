@@ -14,7 +14,7 @@
 #include <thread>
 #include <vector>
 
-#include "semesh/host/bounded_queue.hpp"
+#include "semesh/util/bounded_queue.hpp"
 
 #include "semesh/host/uncertainty_feed.hpp"
 #include "semesh/host/map_io.hpp"

@@ -12,7 +12,7 @@
 #include <pcl/io/pcd_io.h>
 
 #include "semesh/errors.hpp"
-#include "semesh/host/bounded_queue.hpp"
+#include "semesh/util/bounded_queue.hpp"
 #include "semesh/point_types.hpp"
 #include "semesh/util/atomic_file.hpp"
 
