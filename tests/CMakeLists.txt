@@ -54,7 +54,7 @@ add_dependencies(test_framework semesh_plugin_test_source semesh_plugin_test_odo
 
 semesh_add_test(test_calibration framework/test_calibration.cpp LIBS opencv_core)
 
-semesh_add_test(test_cli apps/semesh/test_cli.cpp)
+semesh_add_test(test_cli apps/semesh/test_cli.cpp apps/semesh/test_bench_commands.cpp)
 add_dependencies(test_cli semesh_cli semesh_plugin_semantic_tsdf semesh_plugin_marching_cubes semesh_plugin_ply semesh_plugin_usd)
 
 # The layering of docs/architecture.md on the source tree (which folder may include which,

@@ -153,6 +153,14 @@ int benchPipeline(const PipelineBenchArgs& a) {
         critical += buf;
       }
     std::printf("  critical path      the %s thread (%.2f s busy of %.2f s): %s\n", busiest.c_str(), busiest_cpu, wall, critical.c_str());
+    // With the cores nearly all busy, no thread waits on another for long: the run is
+    // bound by its total CPU time, and only cheaper stages make it faster.
+    const double busy_share = process_cpu / (wall * cores);
+    if (busy_share > 0.85)
+      std::printf("  bound by           CPU: %.0f %% of %u cores busy; cheaper stages, not more overlap, make it faster\n", 100 * busy_share,
+                  cores);
+    else
+      std::printf("  bound by           the %s thread: %.0f %% of %u cores busy\n", busiest.c_str(), 100 * busy_share, cores);
     std::printf("  stage seconds      (wall time inside each stage, on its thread)\n");
     for (const auto& [name, s] : stages) std::printf("    %-16s %6.2f  %s\n", name.c_str(), s, threadOf(name, map_thread).c_str());
     std::printf("  ms per scan        median / p95\n");
@@ -163,7 +171,8 @@ int benchPipeline(const PipelineBenchArgs& a) {
     results.push_back({{"beams", beams}, {"recording_s", recording}, {"scans", rep["scans"]}, {"real_time_factor", recording / wall},
                        {"wall_s", wall}, {"wall_s_runs", walls}, {"process_cpu_s", process_cpu}, {"cores", cores},
                        {"peak_rss_mib", rep["peak_rss_bytes"].get<double>() / (1024.0 * 1024.0)}, {"threads", th},
-                       {"critical_thread", busiest}, {"stage_seconds", rep["stage_seconds"]},
+                       {"critical_thread", busiest}, {"cores_busy_share", process_cpu / (wall * cores)},
+                       {"stage_seconds", rep["stage_seconds"]},
                        {"stage_ms_per_scan", rep["stage_ms_per_scan"]}});
   }
   if (!a.json_path.empty()) writeFileAtomically(a.json_path, results.dump(2) + "\n");

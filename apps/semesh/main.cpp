@@ -36,8 +36,9 @@ const char* kUsageText =
     "                        mesh and export a map saved by run --save-map again, without the recording\n"
     "  view FILE... [--color MODE] [--screenshot PNG] [--camera top|iso|fit]\n"
     "                        show meshes and clouds coloured by class, instance, uncertainty, error...\n"
-    "  bench integrate|mesh|uncertainty [...]\n"
-    "                        throughput and memory of the integrator / the mesher / the uncertainty stage\n"
+    "  bench integrate|mesh|uncertainty|pipeline|export [...]\n"
+    "                        throughput and memory of the integrator / the mesher / the uncertainty stage;\n"
+    "                        the whole pipeline (real-time factor, CPU per stage and thread); MB/s per exporter\n"
     "\n"
     "exit codes: 0 ok, 1 run failed (bad data, I/O), 2 bad command line or config, 130 interrupted\n";
 

@@ -79,13 +79,14 @@ TEST(Cli, TheTopLevelHelpNamesEveryCommandAndSubcommand) {
   const auto help = runCommand(cli("--help"));
   ASSERT_EQ(help.exit_code, 0);
   for (const char* c : {"run PIPELINE", "validate PIPELINE", "plugins [NAME]", "sim [", "eval traj", "eval labels", "eval mesh",
-                        "eval uncertainty", "eval panoptic", "ablate GRID", "remesh MAP", "view FILE", "bench integrate|mesh|uncertainty"})
+                        "eval uncertainty", "eval panoptic", "ablate GRID", "remesh MAP", "view FILE", "bench integrate|mesh|uncertainty|pipeline|export"})
     EXPECT_NE(help.output.find(c), std::string::npos) << c << "\n" << help.output;
 }
 
 TEST(Cli, EverySubcommandHasHelp) {
   for (const char* c : {"run", "validate", "plugins", "sim", "eval", "eval traj", "eval labels", "eval mesh", "eval uncertainty", "eval panoptic", "ablate",
-                        "remesh", "view", "bench", "bench integrate", "bench mesh", "bench uncertainty"}) {
+                        "remesh", "view", "bench", "bench integrate", "bench mesh", "bench uncertainty", "bench pipeline",
+                        "bench export"}) {
     const auto r = runCommand(cli(std::string(c) + " --help"));
     EXPECT_EQ(r.exit_code, 0) << c << ": " << r.output;
     EXPECT_NE(r.output.find("Usage:"), std::string::npos) << c << ": " << r.output;
@@ -103,6 +104,10 @@ TEST(Cli, ABadOptionValueExitsWithTwoAndNamesTheOption) {
       {"bench integrate --bogus", "--bogus"},
       {"bench integrate --voxel 0.1,nan", "--voxel"},
       {"bench mesh --beams 33", "--beams"},
+      {"bench pipeline --beams 32,33", "--beams"},
+      {"bench pipeline --runs 0", "--runs"},
+      {"bench pipeline --duration nan", "--duration"},
+      {"bench export --voxel nan", "--voxel"},
       {"eval mesh --mesh m.ply --gt g.ply --samples abc", "--samples"},
       {"eval mesh --mesh m.ply --gt g.ply --tau abc", "--tau"},
       {"eval mesh --mesh m.ply --gt g.ply --tau nan", "--tau"},
