@@ -223,6 +223,8 @@ TEST(Lio, BadImuInputIsCountedOrNamed) {
   LidarScan scan;
   LidarPoint p;
   p.x = 1;
+  p.y = p.z = 0;
+  p.t_ns = 0;
   scan.cloud->push_back(p);
   OdometryOutput out;
   try {
@@ -248,8 +250,10 @@ TEST(Lio, ScansFarOutsideTheImuSpanAreSkippedAndNamed) {
     lio->addImu(s);
   }
   LidarScan scan;
-  LidarPoint p;
+  LidarPoint p;  // a plain point type: every field the odometry reads is set
   p.x = 1;
+  p.y = p.z = 0;
+  p.t_ns = 0;
   scan.cloud->push_back(p);
   OdometryOutput out;
   auto at = [&](double seconds) {
@@ -275,8 +279,10 @@ TEST(TrajectoryFile, ScansOutsideTheFileAreSkippedCountedAndNamed) {
   RunReport report;
   odo->start(report);
   LidarScan scan;
-  LidarPoint p;
+  LidarPoint p;  // a plain point type: every field the odometry reads is set
   p.x = 1;
+  p.y = p.z = 0;
+  p.t_ns = 0;
   scan.cloud->push_back(p);
   scan.stamp = fromSeconds(5000.0);
   OdometryOutput out;
