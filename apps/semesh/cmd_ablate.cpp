@@ -155,21 +155,14 @@ Grid readGrid(const std::string& file) {
   return g;
 }
 
-std::string readAll(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 /// What a run depends on: the base file (and any file it is a variant of), the overrides,
 /// the evaluation options and the semesh build.
 std::string fingerprint(const Grid& g, const Named& rec, const Named& var) {
-  std::string text = readAll(g.base);
+  std::string text = readWholeFile(g.base);
   const YAML::Node b = YAML::LoadFile(g.base);
   if (b["base"]) {
     const fs::path inner(b["base"].as<std::string>());
-    text += readAll((inner.is_absolute() ? inner : fs::path(g.base).parent_path() / inner).string());
+    text += readWholeFile((inner.is_absolute() ? inner : fs::path(g.base).parent_path() / inner).string());
   }
   for (const auto& s : rec.set) text += "\nR " + s;
   for (const auto& s : var.set) text += "\nV " + s;
@@ -226,7 +219,7 @@ nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const s
     r["error"] = "semesh run failed (exit " + std::to_string(WIFEXITED(rc) ? WEXITSTATUS(rc) : rc) + "), see " + out_dir + "/run.log";
     return r;
   }
-  const nlohmann::json report = nlohmann::json::parse(readAll(out_dir + "/report.json"));
+  const nlohmann::json report = nlohmann::json::parse(readWholeFile(out_dir + "/report.json"));
   for (const char* stage : {"integrator", "uncertainty", "mesher"})
     if (report["stage_ms_per_scan"].contains(stage)) r[std::string(stage) + "_ms"] = report["stage_ms_per_scan"][stage]["median_ms"];
   const std::string mesh = out_dir + "/mesh.ply";
@@ -454,7 +447,7 @@ int ablate(const std::string& grid_file, std::string out, int jobs) {
       const std::string fp = fingerprint(g, *t.rec, *t.var);
       const std::string done = dir + "/ablate_result.json";
       if (fs::exists(done)) {
-        const auto old = nlohmann::json::parse(readAll(done), nullptr, false);
+        const auto old = nlohmann::json::parse(readWholeFile(done), nullptr, false);
         if (!old.is_discarded() && old.value("fingerprint", "") == fp && !old.contains("error")) {
           results[k] = old;
           ++reused;

@@ -42,13 +42,6 @@ struct PipelineBenchArgs {
   std::string json_path;
 };
 
-std::string readText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 /// The simulated hall for `beams`, made once and reused while its options stay the same.
 std::string simulatedRecording(const PipelineBenchArgs& a, int beams) {
   std::ostringstream name;
@@ -111,7 +104,7 @@ int benchPipeline(const PipelineBenchArgs& a) {
         return kFailed;
       }
       PipelineRunFigures f;
-      f.report = nlohmann::json::parse(readText(out + "/report.json"));
+      f.report = nlohmann::json::parse(readWholeFile(out + "/report.json"));
       f.wall_s = f.report["wall_seconds"].get<double>();
       runs.push_back(std::move(f));
     }

@@ -1,5 +1,6 @@
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <sstream>
 
 #include "commands.hpp"
@@ -46,6 +47,13 @@ CLI::Validator finiteListIn(double lo, double hi) {
         return std::string();
       },
       "LIST of numbers in " + rangeText(lo, hi));
+}
+
+std::string readWholeFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 std::string shellQuote(const std::string& s) {

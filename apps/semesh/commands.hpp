@@ -30,6 +30,9 @@ CLI::Validator wholeIn(double lo, double hi);
 /// Like finiteIn, for a comma-separated list of numbers ("0.05,0.1").
 CLI::Validator finiteListIn(double lo, double hi);
 
+/// The bytes of `path` ("" when it cannot be read: callers check the file first).
+std::string readWholeFile(const std::string& path);
+
 /// `s` in single quotes for a POSIX shell (a quote inside becomes '\'').
 std::string shellQuote(const std::string& s);
 

@@ -31,6 +31,18 @@ const SimRecording& walkRecording() {
   return rec;
 }
 
+/// A scan of one point 1 m ahead at the scan's stamp (a plain point type: every field the
+/// odometry reads is set).
+LidarScan onePointScan() {
+  LidarScan scan;
+  LidarPoint p;
+  p.x = 1;
+  p.y = p.z = 0;
+  p.t_ns = 0;
+  scan.cloud->push_back(p);
+  return scan;
+}
+
 struct LioRun {
   std::vector<StampedPose> scan_poses;
   std::vector<StampedPose> queried;  ///< poseAt() at times between scans (camera-like stamps)
@@ -220,12 +232,7 @@ TEST(Lio, BadImuInputIsCountedOrNamed) {
   EXPECT_EQ(report.counter("odometry.imu_saturated"), 1);
   auto none = makeStage<Odometry>(StageKind::Odometry, "lio", "{init_time: 0.2}");
   none->start(report);
-  LidarScan scan;
-  LidarPoint p;
-  p.x = 1;
-  p.y = p.z = 0;
-  p.t_ns = 0;
-  scan.cloud->push_back(p);
+  LidarScan scan = onePointScan();
   OdometryOutput out;
   try {
     for (int k = 0; k < 20; ++k) {
@@ -249,12 +256,7 @@ TEST(Lio, ScansFarOutsideTheImuSpanAreSkippedAndNamed) {
     s.accel = Eigen::Vector3d(0, 0, 9.81);
     lio->addImu(s);
   }
-  LidarScan scan;
-  LidarPoint p;  // a plain point type: every field the odometry reads is set
-  p.x = 1;
-  p.y = p.z = 0;
-  p.t_ns = 0;
-  scan.cloud->push_back(p);
+  LidarScan scan = onePointScan();
   OdometryOutput out;
   auto at = [&](double seconds) {
     scan.stamp = fromSeconds(seconds);
@@ -278,12 +280,7 @@ TEST(TrajectoryFile, ScansOutsideTheFileAreSkippedCountedAndNamed) {
   auto odo = makeStage<Odometry>(StageKind::Odometry, "trajectory_file", "{path: " + rec.file("gt_trajectory.tum") + "}");
   RunReport report;
   odo->start(report);
-  LidarScan scan;
-  LidarPoint p;  // a plain point type: every field the odometry reads is set
-  p.x = 1;
-  p.y = p.z = 0;
-  p.t_ns = 0;
-  scan.cloud->push_back(p);
+  LidarScan scan = onePointScan();
   scan.stamp = fromSeconds(5000.0);
   OdometryOutput out;
   EXPECT_FALSE(odo->processScan(scan, out));
