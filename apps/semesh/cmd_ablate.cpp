@@ -220,8 +220,11 @@ nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const s
     return r;
   }
   const nlohmann::json report = nlohmann::json::parse(readWholeFile(out_dir + "/report.json"));
-  for (const char* stage : {"integrator", "uncertainty", "mesher"})
+  for (const char* stage : {"integrator", "uncertainty"})
     if (report["stage_ms_per_scan"].contains(stage)) r[std::string(stage) + "_ms"] = report["stage_ms_per_scan"][stage]["median_ms"];
+  // The mesher's whole time: without an observer it meshes once after the last scan, so
+  // it has no per-scan figure.
+  if (report["stage_seconds"].contains("mesher")) r["mesher_s"] = report["stage_seconds"]["mesher"];
   const std::string mesh = out_dir + "/mesh.ply";
   if (!fs::exists(mesh)) {
     r["error"] = "the run wrote no mesh.ply (does the base pipeline have a mesher and a ply exporter?)";
@@ -271,7 +274,7 @@ void writeOutputs(const Grid& g, const std::string& out, const std::vector<nlohm
   std::ostream& csv = csv_file.stream();
   csv << "recording,variant,acc_rmse_cm,acc_percent,comp_percent,f1_percent";
   for (double t : g.eval.thresholds) csv << ",f1_at_" << t << ",acc_at_" << t << ",comp_at_" << t;
-  csv << ",integrator_ms,uncertainty_ms,mesher_ms,wall_s,ate_rmse_m,pq,pq_thing,pq_stuff,objects_whole,instances_per_object";
+  csv << ",integrator_ms,uncertainty_ms,mesher_s,wall_s,ate_rmse_m,pq,pq_thing,pq_stuff,objects_whole,instances_per_object";
   for (const char* side : {"labels", "map_labels"}) {
     csv << ',' << side << "_precision," << side << "_coverage";
     for (const auto& c : g.label_classes) csv << ',' << side << '_' << c << "_precision," << side << '_' << c << "_recall";
@@ -279,11 +282,11 @@ void writeOutputs(const Grid& g, const std::string& out, const std::vector<nlohm
   csv << ",error\n";
   std::ostringstream md;
   md << "# Ablation: " << fs::path(g.file).filename().string() << "\n\nBase `" << fs::path(g.base).filename().string() << "`; accuracy is the inlier RMSE at tau = "
-     << g.eval.tau << " m, completeness and F1 in % at tau (and F1 at each threshold); times are medians per scan.\n";
+     << g.eval.tau << " m, completeness and F1 in % at tau (and F1 at each threshold); integrator ms is the median per scan, mesher s the whole run's meshing.\n";
   for (const Named& rec : g.recordings) {
     md << "\n## " << rec.name << "\n\n| Method | Acc. (cm) | Comp. (%) | F1 (%) |";
     for (double t : g.eval.thresholds) md << " F1 @" << t << " |";
-    md << " integrator ms | mesher ms | wall s |\n|---|---|---|---|";
+    md << " integrator ms | mesher s | wall s |\n|---|---|---|---|";
     for (std::size_t k = 0; k < g.eval.thresholds.size(); ++k) md << "---|";
     md << "---|---|---|\n";
     std::vector<Series> f1_series;
@@ -302,7 +305,7 @@ void writeOutputs(const Grid& g, const std::string& out, const std::vector<nlohm
       for (double t : g.eval.thresholds)
         csv << ',' << (err.empty() ? metric(r, t, "f1_percent") : NAN) << ',' << (err.empty() ? metric(r, t, "acc_percent") : NAN) << ','
             << (err.empty() ? metric(r, t, "comp_percent") : NAN);
-      csv << ',' << r.value("integrator_ms", NAN) << ',' << r.value("uncertainty_ms", NAN) << ',' << r.value("mesher_ms", NAN) << ','
+      csv << ',' << r.value("integrator_ms", NAN) << ',' << r.value("uncertainty_ms", NAN) << ',' << r.value("mesher_s", NAN) << ','
           << r.value("wall_s", NAN) << ',' << r.value("ate_rmse_m", NAN);
       for (const char* k : {"pq", "pq_thing", "pq_stuff", "objects_whole", "instances_per_object"})
         csv << ',' << (r.contains("panoptic") ? r["panoptic"][k].get<double>() : NAN);
@@ -323,7 +326,7 @@ void writeOutputs(const Grid& g, const std::string& out, const std::vector<nlohm
         std::snprintf(line, sizeof line, " %.2f |", v);
         md << line;
       }
-      std::snprintf(line, sizeof line, " %.2f | %.2f | %.1f |%s\n", r.value("integrator_ms", NAN), r.value("mesher_ms", NAN), r.value("wall_s", NAN),
+      std::snprintf(line, sizeof line, " %.2f | %.2f | %.1f |%s\n", r.value("integrator_ms", NAN), r.value("mesher_s", NAN), r.value("wall_s", NAN),
                     err.empty() ? "" : (" failed: " + err).c_str());
       md << line;
       if (err.empty()) {

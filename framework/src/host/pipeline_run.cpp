@@ -232,7 +232,10 @@ void reportDroppedScans(RunReport& report, const RunSettings& run, Timestamp max
 /// The exporters' files and trajectory.tum (each written whole, then put in place).
 void exportOutputs(Pipeline& p, const detail::ScanProcessor& proc, const std::string& out_dir, RunReport& report) {
   ExportInput in;
-  in.mesh = p.mesher ? &p.mesher->mesh() : nullptr;
+  if (p.mesher) {
+    StageTimer t(report, "mesher");  // the blocks' pieces are welded when first asked for
+    in.mesh = &p.mesher->mesh();
+  }
   in.map = proc.map();
   in.trajectory = &proc.trajectory();
   in.out_dir = out_dir;
@@ -243,7 +246,7 @@ void exportOutputs(Pipeline& p, const detail::ScanProcessor& proc, const std::st
   writeTumTrajectory((fs::path(out_dir) / "trajectory.tum").string(), proc.trajectory());
 }
 
-void finishStages(Pipeline& p) {
+void finishStages(Pipeline& p, RunReport& report) {
   auto fin = [](auto& stage) {
     if (stage) stage->finish();
   };
@@ -254,7 +257,10 @@ void finishStages(Pipeline& p) {
   fin(p.transfer);
   fin(p.integrator);
   fin(p.uncertainty);
-  fin(p.mesher);
+  {
+    StageTimer t(report, "mesher");  // a mesher that meshes once at the end does it here
+    fin(p.mesher);
+  }
   for (auto& o : p.observers) fin(o);  // a viewer shows the last blocks; it may still hold its window later
 }
 
@@ -342,7 +348,7 @@ void runPipeline(Pipeline& p, const RunOptions& options, RunResult& result) {
   // Whatever happened, finish the stages and export what exists.
   try {
     if (integrated) proc.flush();
-    finishStages(p);
+    finishStages(p, report);
     if (integrated) exportOutputs(p, proc, options.out_dir, report);
   } catch (...) {
     if (!failure) failure = std::current_exception();

@@ -37,6 +37,18 @@ std::vector<ParamSpec> parameterSchema() {
           ParamSpec::real("thin_label_share", 0.0,
                           "a thin class (class table thin: true) labels a voxel holding this share of its label votes; 0: the majority always")
               .range(0.0, 1.0),
+          ParamSpec::boolean("segment_vetting", true,
+                             "a mask segment whose points mostly hit voxels the map has settled as another class gives no label votes"),
+          ParamSpec::real("vetting_evidence", 3.0, "a voxel's label is settled at this many full-score votes at the point's range").range(0.0, 1e6),
+          ParamSpec::real("vetting_disagreement", 0.6, "share of a segment's checked points on settled voxels of another class that vetoes it")
+              .range(0.0, 1.0),
+          ParamSpec::integer("vetting_min_points", 20, "segments with fewer points on settled voxels are not judged").range(1, 1000000),
+          ParamSpec::integer("label_island_voxels", 10,
+                             "before the final mesh, a class holding fewer connected surface voxels than this loses their votes (0: off)")
+              .range(0, 1000000),
+          ParamSpec::boolean("remainder_folding", true,
+                             "with fragment_folding, before the final mesh: thing surface without an instance joins the object it touches, "
+                             "or loses its class when it touches none and is under fragment_voxels"),
           ParamSpec::boolean("instances", true, "greedy assignment of mask segments of thing classes to map instances"),
           ParamSpec::boolean("stuff_instances", false, "also give stuff classes (wall, floor: the class table's thing: false) map instances"),
           ParamSpec::boolean("consolidation", true, "merge map instances that segments keep covering together"),
@@ -62,6 +74,38 @@ std::vector<ParamSpec> parameterSchema() {
                           "the map may not grow beyond this; the run stops with an error and exports what exists. 0: what the "
                           "machine can give at start, less the rest of the run; a budget it cannot give is refused at start [MiB]")
               .range(0, 1e7)};
+}
+
+InstanceParams instanceParams(const ParamSet& p, bool semantics) {
+  InstanceParams ip;
+  ip.assign = semantics && p.getBool("instances");
+  ip.consolidate = p.getBool("consolidation");
+  ip.min_overlap = p.getDouble("instance_min_overlap");
+  ip.min_segment_points = static_cast<int>(p.getInt("instance_min_points"));
+  ip.merge_after = static_cast<int>(p.getInt("instance_merge_after"));
+  ip.merge_containment = p.getDouble("instance_merge_containment");
+  return ip;
+}
+
+FragmentParams fragmentParams(const ParamSet& p, bool instances) {
+  FragmentParams fp;
+  fp.enabled = instances && p.getBool("fragment_folding");
+  fp.fragment_voxels = static_cast<int>(p.getInt("fragment_voxels"));
+  fp.fragment_share = p.getDouble("fragment_share");
+  fp.min_voxels = static_cast<int>(p.getInt("instance_min_voxels"));
+  fp.every_scans = static_cast<int>(p.getInt("fragment_folding_every"));
+  fp.orphan_rounds = static_cast<int>(p.getInt("orphan_rounds"));
+  fp.touch_voxels = static_cast<int>(p.getInt("touch_voxels"));
+  return fp;
+}
+
+VettingParams vettingParams(const ParamSet& p, bool semantics) {
+  VettingParams vp;
+  vp.enabled = semantics && p.getBool("segment_vetting");
+  vp.evidence = p.getDouble("vetting_evidence");
+  vp.disagreement = p.getDouble("vetting_disagreement");
+  vp.min_points = static_cast<int>(p.getInt("vetting_min_points"));
+  return vp;
 }
 
 }  // namespace semesh::tsdf

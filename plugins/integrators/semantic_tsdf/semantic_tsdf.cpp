@@ -26,12 +26,14 @@
 #include "band_caster.hpp"
 #include "fusion_rules.hpp"
 #include "label_histogram.hpp"
+#include "label_islands.hpp"
 #include "map_instances.hpp"
 #include "memory_budget.hpp"
 #include "parameters.hpp"
 #include "phase_clock.hpp"
 #include "reference_integration.hpp"
 #include "scan_partition.hpp"
+#include "segment_vetting.hpp"
 #include "space_carver.hpp"
 #include "semesh/util/grouped_points.hpp"
 #include "semesh/plugin.hpp"
@@ -81,22 +83,9 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
                                         : Strategy::Simple;
     fast_rays_ = static_cast<int>(p.getInt("fast_rays_per_voxel"));
     carving_ = p.getBool("space_carving");
-    InstanceParams ip;
-    ip.assign = semantics_ && p.getBool("instances");
-    ip.consolidate = p.getBool("consolidation");
-    ip.min_overlap = p.getDouble("instance_min_overlap");
-    ip.min_segment_points = static_cast<int>(p.getInt("instance_min_points"));
-    ip.merge_after = static_cast<int>(p.getInt("instance_merge_after"));
-    ip.merge_containment = p.getDouble("instance_merge_containment");
-    FragmentParams fp;
-    fp.enabled = ip.assign && p.getBool("fragment_folding");
-    fp.fragment_voxels = static_cast<int>(p.getInt("fragment_voxels"));
-    fp.fragment_share = p.getDouble("fragment_share");
-    fp.min_voxels = static_cast<int>(p.getInt("instance_min_voxels"));
-    fp.every_scans = static_cast<int>(p.getInt("fragment_folding_every"));
+    const InstanceParams ip = instanceParams(p, semantics_);
+    const FragmentParams fp = fragmentParams(p, ip.assign);
     instance_band_ = p.getDouble("instance_band_voxels") * voxel_;
-    fp.orphan_rounds = static_cast<int>(p.getInt("orphan_rounds"));
-    fp.touch_voxels = static_cast<int>(p.getInt("touch_voxels"));
     const bool stuff_instances = p.getBool("stuff_instances");
     budget_mb_ = p.getDouble("memory_budget_mb");
     budget_where_ = p.where("memory_budget_mb");
@@ -123,6 +112,10 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
       for (const ClassInfo& c : classes_.all()) label_rule_.thin[c.id] = c.thin;
     }
     instances_ = MapInstances(ip, fp, instance_band_, instanced_);
+    vetting_ = SegmentVetting(vettingParams(p, semantics_));
+    island_voxels_ = static_cast<int>(p.getInt("label_island_voxels"));
+    fold_remainders_ = fp.enabled && p.getBool("remainder_folding");
+    fragment_voxels_ = fp.fragment_voxels;
     settings_ = TsdfSettings{voxel_, mu0_, mu_min_, mu_max_, min_range_, max_range_, semantics_, dynamic_, use_scores_, weighting_,
                              rules_, rules_without_drop_off_, edges_, mults_, confidence_, f_label_, drop_off_by_label_, label_rule_};
   }
@@ -139,7 +132,22 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
   /// The fragments still standing are folded into their objects before the last mesh.
   void flush(SemanticMap& map, BlockIndexSet& changed) override {
     // In the stage's arena, so that the merges' rewrites keep to `threads` too.
-    if (semantics_ && strategy_ != Strategy::Reference) arena_->execute([&] { instances_.flush(map, changed, report_); });
+    if (!semantics_ || strategy_ == Strategy::Reference) return;
+    arena_->execute([&] {
+      PhaseClock clock(report_);
+      instances_.flush(map, changed, report_);
+      // Then the remainder and the specks (label_islands.hpp). The surface there is every
+      // voxel that can be a face's nearest cell corner (|sdf| up to a cell's diagonal).
+      const Consolidation c = LabelIslands(island_voxels_, std::sqrt(3.0) * voxel_, label_rule_, instanced_)
+                                  .consolidate(map, fold_remainders_ ? fragment_voxels_ : -1);
+      for (const BlockIndex& b : c.changed) changed.insert(b);
+      if (report_) {
+        if (c.islands) report_->count("integrator.label_islands", c.islands);
+        if (c.voxels) report_->count("integrator.label_island_voxels", c.voxels);
+        if (c.adopted) report_->count("integrator.remainder_voxels_adopted", c.adopted);
+      }
+      clock.lap("integrator.final_consolidation");
+    });
   }
 
   void integrate(const LabelledCloud& pts, const Eigen::Isometry3d& T_W_L, SemanticMap& map, BlockIndexSet& changed) override {
@@ -190,7 +198,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     // neighbourhoods), and both are mostly serial: run side by side, on two cores they
     // cost the longer of the two instead of both.
     std::vector<Pending> pending;
-    tbb::parallel_invoke([&] { if (semantics_) assignInstances(); }, [&] { pending = allocateBlocks(map); });
+    tbb::parallel_invoke([&] { if (semantics_) vetAndAssignSegments(); }, [&] { pending = allocateBlocks(map); });
     clock.lap("integrator.instances_and_allocate");
     for (const auto& colour : partition_.by_colour)
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, colour.size(), 1), [&](const auto& range) {
@@ -216,6 +224,8 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
   void prepare(const LabelledCloud& pts, const Eigen::Isometry3d& T_W_L, const SemanticMap& map) {
     prepared_.resize(pts.size());
     segment_key_.resize(pts.size());
+    mask_segment_.resize(pts.size());
+    opinion_.resize(pts.size());
     seen_instance_.resize(pts.size());
     segment_of_.resize(pts.size());
     hit_voxel_.resize(pts.size());
@@ -235,6 +245,8 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
         P.valid = r >= min_range_ && r <= max_range_;  // false for NaN too
         P.carve = P.cast = false;
         segment_key_[i] = 0;
+        mask_segment_[i] = 0;
+        opinion_[i] = MapOpinion::None;
         seen_instance_[i] = 0;
         segment_of_[i] = 0;
         if (!P.valid) {
@@ -256,7 +268,10 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
         if (!score_ok && P.label != kNoLabel) ++bad_scores_here;
         if (P.label != kNoLabel && !known_[P.label]) ++unknown_here;  // open class table: fused, counted
         // A segment is a thing class and a mask instance (none without either).
-        if (P.label != kNoLabel && q.instance != 0 && instanced_[P.label]) segment_key_[i] = (static_cast<std::uint64_t>(P.label) << 32) | q.instance;
+        if (P.label != kNoLabel && q.instance != 0) {
+          mask_segment_[i] = (static_cast<std::uint64_t>(P.label) << 32) | q.instance;
+          if (instanced_[P.label]) segment_key_[i] = mask_segment_[i];
+        }
         P.instance = 0;
         P.voxel = (P.p * inv).array().floor().cast<int>();
         P.local = localVoxelIndex(P.voxel.x(), P.voxel.y(), P.voxel.z());
@@ -319,6 +334,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
                         : static_cast<float>(mu0_);
         if (v && v->instance != 0 && P.label != kNoLabel && v->label == P.label && v->weight > 0 && std::abs(v->sdf) <= instance_band_)
           seen_instance_[idx[k]] = v->instance;
+        if (v && vetting_.enabled() && P.label != kNoLabel) opinion_[idx[k]] = mapOpinion(*v, P.label, confidence_(P.range), vetting_.params());
       } else {
         P.mu = static_cast<float>(mu0_);
         P.drop_off = true;
@@ -367,8 +383,27 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     first.weight = static_cast<float>(w);
   }
 
-  // Phase 4: this frame's segments (thing class + mask instance) matched to map instances
+  // Phase 4: mask segments the map contradicts lose their votes (segment_vetting.hpp), then
+  // this frame's segments (thing class + mask instance) are matched to map instances
   // (serial, over compact per-point arrays rather than the 100-byte prepared points).
+  void vetAndAssignSegments() {
+    if (vetting_.enabled()) {
+      const std::vector<std::uint8_t>& vetoed = vetting_.vet(mask_segment_, opinion_);
+      if (vetting_.vetoedSegments() > 0) {
+        for (std::size_t i = 0; i < vetoed.size(); ++i)
+          if (vetoed[i]) {
+            prepared_[i].label = kNoLabel;  // its geometry is fused, its class is not voted
+            segment_key_[i] = 0;
+          }
+        if (report_) {
+          report_->count("integrator.segments_vetoed", vetting_.vetoedSegments());
+          report_->count("integrator.points_vetoed", vetting_.vetoedPoints());
+        }
+      }
+    }
+    assignInstances();
+  }
+
   void assignInstances() {
     const std::vector<std::uint16_t>& assigned = instances_.assign(segment_key_, seen_instance_, segment_of_);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, prepared_.size(), 4096), [&](const auto& range) {
@@ -544,7 +579,8 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
   double voxel_, mu0_, mu_min_, mu_max_, min_range_, max_range_, instance_band_;
   ConfidenceTable confidence_;
   bool semantics_, dynamic_, class_drop_off_ = true, use_scores_, carving_, origin_inside_ = false;
-  int weighting_ = 0, fast_rays_ = 1;
+  int weighting_ = 0, fast_rays_ = 1, island_voxels_ = 0, fragment_voxels_ = 0;
+  bool fold_remainders_ = false;  ///< with fragment folding: the final pass folds the remainder too
   Strategy strategy_ = Strategy::Simple;
   FusionParams rules_, rules_without_drop_off_;
   std::vector<std::uint8_t> drop_off_by_label_;
@@ -559,6 +595,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
   SourceLocation budget_where_;
   std::unique_ptr<tbb::task_arena> arena_;
   MapInstances instances_;
+  SegmentVetting vetting_;
   TsdfSettings settings_;  ///< the same settings, for strategy: reference
 
   // Per-scan scratch, kept to reuse its memory.
@@ -568,6 +605,8 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
   // class << 32 | mask instance (0: no segment), the map instance seen at the hit voxel,
   // the point's segment + 1 (0: none).
   std::vector<std::uint64_t> segment_key_;
+  std::vector<std::uint64_t> mask_segment_;  ///< as segment_key_, for every class (vetting)
+  std::vector<MapOpinion> opinion_;          ///< what the hit voxel's settled label says of the point's
   std::vector<std::uint16_t> seen_instance_;
   std::vector<std::uint32_t> segment_of_;
   std::vector<VoxelIndex> hit_voxel_;  ///< for the partition (kNoVoxel: left out)
