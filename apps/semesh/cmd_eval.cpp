@@ -18,7 +18,7 @@ namespace semesh::cli {
 namespace {
 
 struct TrajArgs {
-  std::string est, gt, json, align = "se3";
+  std::string est, gt, json, align = "se3", format = "auto", est_times, gt_times;
   eval::TrajectoryEvalOptions options;
 };
 
@@ -38,7 +38,9 @@ int evalTraj(TrajArgs t) {
   const std::string& est = t.est;
   const std::string& gt = t.gt;
   const std::string& json = t.json;
-  const auto m = eval::evaluateTrajectory(readTumTrajectory(est), readTumTrajectory(gt), o);
+  const TrajectoryFormat format = t.format == "tum" ? TrajectoryFormat::Tum : t.format == "kitti" ? TrajectoryFormat::Kitti : TrajectoryFormat::Auto;
+  const auto m = eval::evaluateTrajectory(readTrajectory(est, format, t.est_times, "--est-times"),
+                                          readTrajectory(gt, format, t.gt_times, "--gt-times"), o);
   std::cout << m.toText();
   if (!json.empty()) {
     writeFileAtomically(json, m.toJson().dump(2) + "\n");
@@ -70,8 +72,12 @@ void addEvalCommands(CLI::App& app, Action& action) {
   auto t = std::make_shared<TrajArgs>();
   CLI::App* traj = eval->add_subcommand(
       "traj", "ATE (RMSE of positions after alignment) and RPE over 1, 5 and 10 m of path, poses associated by timestamp");
-  traj->add_option("--est", t->est, "estimated trajectory (TUM)")->required();
-  traj->add_option("--gt", t->gt, "ground-truth trajectory (TUM)")->required();
+  traj->add_option("--est", t->est, "estimated trajectory (TUM or KITTI)")->required();
+  traj->add_option("--gt", t->gt, "ground-truth trajectory (TUM or KITTI)")->required();
+  traj->add_option("--format", t->format, "auto: from each file's first pose line (8 numbers: TUM, 12: KITTI)")
+      ->check(CLI::IsMember({"auto", "tum", "kitti"}))->capture_default_str();
+  traj->add_option("--est-times", t->est_times, "stamps of a KITTI --est (KITTI's times.txt)");
+  traj->add_option("--gt-times", t->gt_times, "stamps of a KITTI --gt (KITTI's times.txt)");
   traj->add_option("--align", t->align, "alignment before the ATE")->check(CLI::IsMember({"se3", "sim3", "none"}))->capture_default_str();
   traj->add_option("--max-diff", t->options.max_time_diff_s, "association: nearest pose within this many seconds (as evo)")
       ->check(finiteIn(0, 1e6))->capture_default_str();

@@ -54,6 +54,34 @@ std::vector<StampedPose> readTumTrajectory(const std::string& path) {
   return out;
 }
 
+TrajectoryFormat detectTrajectoryFormat(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw DataError(path, "cannot open the trajectory file");
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (!contentLine(line)) continue;
+    std::istringstream ls(line);
+    int fields = 0;
+    for (std::string word; ls >> word;) ++fields;
+    if (fields == 8) return TrajectoryFormat::Tum;
+    if (fields == 12) return TrajectoryFormat::Kitti;
+    throw DataError(path + ":" + std::to_string(n), "a pose line has " + std::to_string(fields) +
+                                                        " fields: TUM has 8 (t tx ty tz qx qy qz qw), KITTI 12 (a 3x4 matrix, row-major)");
+  }
+  throw DataError(path, "no poses in the file");
+}
+
+std::vector<StampedPose> readTrajectory(const std::string& path, TrajectoryFormat format, const std::string& times_path,
+                                        const std::string& times_option) {
+  if (format == TrajectoryFormat::Auto) format = detectTrajectoryFormat(path);
+  if (format == TrajectoryFormat::Tum) return readTumTrajectory(path);
+  if (times_path.empty())
+    throw DataError(path, "holds KITTI poses, which carry no time stamps: give " + times_option + " (KITTI's times.txt, a time in seconds a line)");
+  return readKittiTrajectory(path, times_path);
+}
+
 std::vector<StampedPose> readKittiTrajectory(const std::string& path, const std::string& times_path) {
   std::ifstream in(path), times(times_path);
   if (!in) throw DataError(path, "cannot open the trajectory file");

@@ -291,3 +291,27 @@ TEST(Cli, CtrlCAlsoSavesTheMap) {
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.output.find("--save-map-every needs --save-map"), std::string::npos) << bad.output;
 }
+
+TEST(Cli, EvalTrajReadsKittiPosesWithTheirTimes) {
+  TempDir d;
+  // Three poses along x, as TUM and as KITTI (3x4 row-major) with KITTI's times.txt.
+  std::string tum, kitti, times;
+  for (int i = 0; i < 3; ++i) {
+    const std::string t = std::to_string(10 + i), x = std::to_string(i);
+    tum += t + " " + x + " 0 0 0 0 0 1\n";
+    kitti += "1 0 0 " + x + " 0 1 0 0 0 0 1 0\n";
+    times += t + "\n";
+  }
+  writeFile(d.file("gt.tum"), tum);
+  writeFile(d.file("est.txt"), kitti);
+  writeFile(d.file("times.txt"), times);
+  const auto ok = runCommand(cli("eval traj --est " + d.file("est.txt") + " --est-times " + d.file("times.txt") + " --gt " + d.file("gt.tum") +
+                                 " --json " + d.file("m.json")));
+  ASSERT_EQ(ok.exit_code, 0) << ok.output;
+  EXPECT_NE(semesh::test::readFile(d.file("m.json")).find("\"ate_rmse_m\": 0.0"), std::string::npos) << semesh::test::readFile(d.file("m.json"));
+  // Without the times: an error that names the file and the option (not "quaternion is not unit length").
+  const auto missing = runCommand(cli("eval traj --est " + d.file("est.txt") + " --gt " + d.file("gt.tum")));
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_NE(missing.output.find("est.txt"), std::string::npos) << missing.output;
+  EXPECT_NE(missing.output.find("--est-times"), std::string::npos) << missing.output;
+}

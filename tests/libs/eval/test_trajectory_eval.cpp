@@ -1,8 +1,12 @@
 // `semesh eval traj` metrics on cases with hand-computable answers.
+#include <functional>
+
 #include <gtest/gtest.h>
 
 #include "semesh/errors.hpp"
 #include "semesh/eval/trajectory_metrics.hpp"
+#include "semesh/util/trajectory.hpp"
+#include "test_support.hpp"
 
 using namespace semesh;
 using namespace semesh::eval;
@@ -79,4 +83,68 @@ TEST(TrajectoryEval, AssociationByTimestampAndClearErrors) {
   EXPECT_EQ(evaluateTrajectory(est, gt, TrajectoryEvalOptions{}).matched, 201u);
   for (auto& p : est) p.stamp += 10 * kNsPerSecond * 100;
   EXPECT_THROW(evaluateTrajectory(est, gt, TrajectoryEvalOptions{}), Error);
+}
+
+namespace {
+
+/// `poses` as KITTI lines (3x4, row-major) and KITTI's times.txt.
+void writeKitti(const std::vector<StampedPose>& poses, const std::string& path, const std::string& times) {
+  std::ostringstream p, t;
+  p.precision(17);
+  t.precision(17);
+  for (const StampedPose& s : poses) {
+    const Eigen::Matrix4d m = s.T_W_I.matrix();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) p << m(r, c) << (r == 2 && c == 3 ? "\n" : " ");
+    t << toSeconds(s.stamp) << "\n";
+  }
+  test::writeFile(path, p.str());
+  test::writeFile(times, t.str());
+}
+
+std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(TrajectoryFiles, TumAndKittiAreToldApartAndReadAlike) {
+  test::TempDir d;
+  writeTumTrajectory(d.file("a.tum"), line());
+  writeKitti(line(), d.file("a.txt"), d.file("times.txt"));
+  EXPECT_EQ(detectTrajectoryFormat(d.file("a.tum")), TrajectoryFormat::Tum);
+  EXPECT_EQ(detectTrajectoryFormat(d.file("a.txt")), TrajectoryFormat::Kitti);
+  const auto tum = readTrajectory(d.file("a.tum"), TrajectoryFormat::Auto, "", "--gt-times");
+  const auto kitti = readTrajectory(d.file("a.txt"), TrajectoryFormat::Auto, d.file("times.txt"), "--gt-times");
+  ASSERT_EQ(tum.size(), kitti.size());
+  for (std::size_t i = 0; i < tum.size(); ++i) {
+    EXPECT_NEAR(toSeconds(tum[i].stamp), toSeconds(kitti[i].stamp), 1e-6);
+    EXPECT_LT((tum[i].T_W_I.matrix() - kitti[i].T_W_I.matrix()).cwiseAbs().maxCoeff(), 1e-6);
+  }
+  // The same trajectory in the two formats: no error at all.
+  EXPECT_LT(evaluateTrajectory(kitti, tum, {}).ate_rmse, 1e-6);
+}
+
+TEST(TrajectoryFiles, WhatCannotBeReadIsNamed) {
+  test::TempDir d;
+  writeKitti(line(), d.file("a.txt"), d.file("times.txt"));
+  // KITTI poses without their times: the error names the file and the option to set.
+  const std::string no_times = errorOf([&] { readTrajectory(d.file("a.txt"), TrajectoryFormat::Auto, "", "--est-times"); });
+  EXPECT_NE(no_times.find("a.txt"), std::string::npos) << no_times;
+  EXPECT_NE(no_times.find("--est-times"), std::string::npos) << no_times;
+  // Neither format: the line and both field counts.
+  test::writeFile(d.file("b.txt"), "# stamp x y z\n1.0 2.0 3.0 4.0 5.0 6.0 7.0\n");
+  const std::string seven = errorOf([&] { detectTrajectoryFormat(d.file("b.txt")); });
+  EXPECT_NE(seven.find("b.txt:2"), std::string::npos) << seven;
+  EXPECT_NE(seven.find("7 fields"), std::string::npos) << seven;
+  EXPECT_NE(seven.find("KITTI 12"), std::string::npos) << seven;
+  // A TUM file read as KITTI by request says KITTI's rule.
+  writeTumTrajectory(d.file("a.tum"), line());
+  const std::string forced = errorOf([&] { readTrajectory(d.file("a.tum"), TrajectoryFormat::Kitti, d.file("times.txt"), "--gt-times"); });
+  EXPECT_NE(forced.find("12 numbers"), std::string::npos) << forced;
 }

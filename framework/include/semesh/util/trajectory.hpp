@@ -15,6 +15,16 @@ SEMESH_API std::vector<StampedPose> readTumTrajectory(const std::string& path);
 /// Reads KITTI poses (12 numbers a line, 3x4 row-major) with stamps from `times_path`
 /// (one time in seconds a line, as KITTI's times.txt).
 SEMESH_API std::vector<StampedPose> readKittiTrajectory(const std::string& path, const std::string& times_path);
+
+enum class TrajectoryFormat { Auto, Tum, Kitti };
+/// The format of a trajectory file from its first pose line: 8 numbers are TUM, 12 KITTI.
+/// Throws DataError naming the file and line when it is neither.
+SEMESH_API TrajectoryFormat detectTrajectoryFormat(const std::string& path);
+/// TUM or KITTI (`Auto`: detected). KITTI poses carry no stamps: `times_path` (KITTI's
+/// times.txt) is required for them, and its absence is an error naming the option
+/// `times_option` a user would set.
+SEMESH_API std::vector<StampedPose> readTrajectory(const std::string& path, TrajectoryFormat format, const std::string& times_path,
+                                                   const std::string& times_option);
 SEMESH_API void writeTumTrajectory(const std::string& path, const std::vector<StampedPose>& poses);
 
 /// Interpolation in SE(3): slerp of the rotation, linear translation.
