@@ -25,3 +25,19 @@ odometry:
 masks:
   plugin: coco_panoptic
   path: masks   # masks/cam0, masks/cam1, masks/cam2
+filters:
+  - {plugin: mask_erosion}
+  - {plugin: boundary_distance}
+  - {plugin: depth_discontinuity}
+  - {plugin: thin_segments}
+transfer:
+  plugin: direct_projection
+map:
+  voxel_size: 0.1
+integrator:
+  plugin: semantic_tsdf
+uncertainty:
+  plugin: uncertainty
+mesher:
+  plugin: marching_cubes
+# No exporters given: the run writes mesh.ply and mesh.usda into --out.

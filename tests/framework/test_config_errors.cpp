@@ -124,6 +124,11 @@ TEST(ConfigErrors, MissingStagesAndPluginKey) {
   const std::string e = buildError("source: {scans: 3}\nodometry: {plugin: test_odometry}\n", {}, &file);
   expectHas(e, file + ":1:9: error: missing required key 'source.plugin'");
   expectHas(buildError(kValid + "mesher: {plugin: x}\n"), "'mesher' needs an enabled 'integrator' stage");
+  // Masks that no transfer reads: refused where they are given, naming the stage to add.
+  const std::string masks = buildError(kValid + "masks: {plugin: x}\n", {}, &file);
+  expectHas(masks, file + ":4:");
+  expectHas(masks, "no 'transfer' stage labels the points with them");
+  expectHas(masks, "transfer: {plugin: direct_projection}");
 }
 
 TEST(ConfigErrors, StageGivenTwice) {

@@ -59,6 +59,12 @@ Pipeline buildPipeline(const PipelineConfig& config, const PluginRegistry& regis
     if (!config.stagesOf(dependent).empty() && config.stagesOf(StageKind::Integrator).empty())
       throw ConfigError(config.stagesOf(dependent).front()->where,
                         std::string("'") + stageKey(dependent) + "' needs an enabled 'integrator' stage to read the map from");
+  // Masks nothing reads would be decoded for every frame and then dropped, and the run
+  // would make an unlabelled map without a word.
+  if (!config.stagesOf(StageKind::MaskSource).empty() && config.stagesOf(StageKind::LabelTransfer).empty())
+    throw ConfigError(config.stagesOf(StageKind::MaskSource).front()->where,
+                      "'masks' are read but no 'transfer' stage labels the points with them: add one (transfer: {plugin: direct_projection}) "
+                      "or disable the masks");
   if (!config.stagesOf(StageKind::ProjectionFilter).empty() && config.stagesOf(StageKind::LabelTransfer).empty())
     throw ConfigError(config.stagesOf(StageKind::ProjectionFilter).front()->where,
                       "'filters' act inside the label transfer: add an enabled 'transfer' stage or disable the filters");
