@@ -11,7 +11,8 @@ class ConstantVelocityOdometry : public Odometry {
  public:
   explicit ConstantVelocityOdometry(const StageInit& init)
       : speed_(init.params.getDouble("speed")), log_(init.params.getPath("log")),
-        nan_pose_at_(static_cast<int>(init.params.getInt("nan_pose_at_scan"))) {}
+        nan_pose_at_(static_cast<int>(init.params.getInt("nan_pose_at_scan"))), needs_imu_(init.params.getBool("needs_imu")) {}
+  bool needsImu() const override { return needs_imu_; }
   void addImu(const ImuSample& imu) override {
     if (imu.stamp < last_imu_) ++imu_out_of_order_;
     if (!imu.gyro.allFinite() || !imu.accel.allFinite()) ++imu_nonfinite_;
@@ -44,12 +45,14 @@ class ConstantVelocityOdometry : public Odometry {
   Timestamp last_imu_ = 0;
   int imu_count_ = 0, imu_out_of_order_ = 0, imu_nonfinite_ = 0;
   int nan_pose_at_, scans_ = 0;
+  bool needs_imu_ = false;
 };
 
 std::vector<ParamSpec> schema() {
   return {ParamSpec::real("speed", 1.0, "platform speed along x, m/s").range(-100, 100),
           ParamSpec::path("log", "", "append one line per scan to this file (empty: no log)"),
-          ParamSpec::integer("nan_pose_at_scan", 0, "give this scan (1-based) a NaN pose (0: none)").range(0, 1000000)};
+          ParamSpec::integer("nan_pose_at_scan", 0, "give this scan (1-based) a NaN pose (0: none)").range(0, 1000000),
+          ParamSpec::boolean("needs_imu", false, "needsImu(): an inertial odometry")};
 }
 
 }  // namespace

@@ -19,8 +19,12 @@ class TestSource : public DataSource {
         swap_pairs_(init.params.getBool("swap_pairs")),
         nan_points_(static_cast<int>(init.params.getInt("nan_points"))), nan_imu_every_(static_cast<int>(init.params.getInt("nan_imu_every"))),
         late_scans_(static_cast<Timestamp>(init.params.getInt("late_scans_ms")) * 1000000) {
+    // -1: the source does not say; 0/1 (cameras: a count) what it says it delivers.
+    if (const auto imu = init.params.getInt("says_imu"); imu >= 0) streams_.imu = imu != 0;
+    if (const auto cams = init.params.getInt("says_cameras"); cams >= 0) streams_.cameras = static_cast<std::size_t>(cams);
     build();
   }
+  Streams streams() const override { return streams_; }
   bool next(SensorEvent& e) override {
     if (pos_ >= events_.size()) return false;
     if (const auto* s = std::get_if<LidarScan>(&events_[pos_])) {
@@ -82,6 +86,7 @@ class TestSource : public DataSource {
       for (std::size_t i = 0; i + 1 < events_.size(); i += 2) std::swap(events_[i], events_[i + 1]);
   }
 
+  Streams streams_;
   int scans_, points_, fail_at_, sleep_ms_;
   bool swap_pairs_;
   int nan_points_;
@@ -100,7 +105,9 @@ std::vector<ParamSpec> schema() {
           ParamSpec::integer("nan_points", 0, "NaN points appended to each scan").range(0, 1000),
           ParamSpec::integer("nan_imu_every", 0, "every n-th IMU sample has a NaN or infinite rate (0: none)").range(0, 1000000),
           ParamSpec::integer("late_scans_ms", 0, "every second scan is stored this late (ms)").range(0, 10000),
-          ParamSpec::text("mode", "plane", "scene kind").oneOf({"plane", "box"})};
+          ParamSpec::text("mode", "plane", "scene kind").oneOf({"plane", "box"}),
+          ParamSpec::integer("says_imu", -1, "streams(): whether IMU data comes (0, 1; -1: not said)").range(-1, 1),
+          ParamSpec::integer("says_cameras", -1, "streams(): how many cameras (-1: not said)").range(-1, 16)};
 }
 
 }  // namespace

@@ -131,6 +131,19 @@ TEST(ConfigErrors, MissingStagesAndPluginKey) {
   expectHas(masks, "transfer: {plugin: direct_projection}");
 }
 
+TEST(ConfigErrors, AnInertialOdometryWithoutImuDataIsRefusedBeforeTheRun) {
+  std::string file;
+  const std::string base = "name: t\nsource: {plugin: test_source, scans: 3, says_imu: ";
+  const std::string e = buildError(base + "0}\nodometry: {plugin: test_odometry, needs_imu: true}\n", {}, &file);
+  expectHas(e, file + ":3:");
+  expectHas(e, "odometry 'test_odometry' needs IMU data, and the source reads none");
+  expectHas(e, "trajectory_file");
+  // With IMU data, or a source that does not say: built.
+  EXPECT_EQ(buildError(base + "1}\nodometry: {plugin: test_odometry, needs_imu: true}\n"), "");
+  EXPECT_EQ(buildError(base + "-1}\nodometry: {plugin: test_odometry, needs_imu: true}\n"), "");
+  EXPECT_EQ(buildError(base + "0}\nodometry: {plugin: test_odometry}\n"), "");
+}
+
 TEST(ConfigErrors, StageGivenTwice) {
   std::string file;
   const std::string e = buildError(kValid + "source: {plugin: test_source}\n", {}, &file);

@@ -75,6 +75,13 @@ class SEMESH_API DataSource : public Stage {
   virtual bool next(SensorEvent& event) = 0;
   /// Number of LiDAR scans, when known in advance (for progress / ETA).
   virtual std::optional<std::size_t> expectedScans() const { return std::nullopt; }
+  /// What the recording will deliver, as far as the source knows before reading it (unset:
+  /// not known), so that a pipeline that cannot work is refused before the run.
+  struct Streams {
+    std::optional<bool> imu;
+    std::optional<std::size_t> cameras;
+  };
+  virtual Streams streams() const { return {}; }
 };
 
 /// A scan after odometry: deskewed to its end time, with the IMU pose at that time.
@@ -93,6 +100,8 @@ class SEMESH_API Odometry : public Stage {
   virtual bool processScan(const LidarScan& scan, OdometryOutput& out) = 0;
   /// T_W_I at time t for any t inside the processed window (camera stamps between scans).
   virtual std::optional<Eigen::Isometry3d> poseAt(Timestamp t) const = 0;
+  /// True when no pose comes without IMU data (an inertial odometry).
+  virtual bool needsImu() const { return false; }
 };
 
 class SEMESH_API MaskSource : public Stage {
@@ -132,6 +141,8 @@ class SEMESH_API LabelTransfer : public Stage {
   ~LabelTransfer() override;
   /// Fills `out` with every point of the scan (same order), labelled where possible.
   virtual void transfer(const TransferInput& in, LabelledCloud& out) = 0;
+  /// True when it labels points from camera frames (so that it can do nothing without).
+  virtual bool needsCameras() const { return false; }
 };
 
 class SEMESH_API Integrator : public Stage {

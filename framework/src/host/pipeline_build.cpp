@@ -44,11 +44,26 @@ std::unique_ptr<T> construct(const ResolvedStage& r, const Calibration& calib, c
   return std::unique_ptr<T>(typed);
 }
 
+/// Stages that were each set up fine but cannot work together on this recording: said
+/// before the run, where it used to end with "scans processed 0".
+void refuseWhatCannotWork(const Pipeline& p, const PipelineConfig& config) {
+  const DataSource::Streams streams = p.source->streams();
+  auto where = [&](StageKind kind) { return config.stagesOf(kind).front()->where; };
+  const std::string odometry = config.stagesOf(StageKind::Odometry).front()->plugin;
+  if (p.odometry->needsImu() && streams.imu == false)
+    throw ConfigError(where(StageKind::Odometry), "odometry '" + odometry +
+                                                      "' needs IMU data, and the source reads none: give the source its IMU "
+                                                      "(source.topics.imu, or imu_file), or take poses from a file made elsewhere "
+                                                      "(odometry: {plugin: trajectory_file, path: poses.tum})");
+  if (p.transfer && p.transfer->needsCameras() && streams.cameras == std::size_t{0})
+    throw ConfigError(where(StageKind::LabelTransfer), "transfer '" + config.stagesOf(StageKind::LabelTransfer).front()->plugin +
+                                                           "' labels points from camera frames, and the source reads none: give it "
+                                                           "camera topics (source.topics.cameras) or disable the transfer and the masks");
+}
+
 }  // namespace
 
 Pipeline buildPipeline(const PipelineConfig& config, const PluginRegistry& registry, const std::string& out_dir) {
-  Pipeline p;
-  p.config = config;
   auto need = [&](StageKind kind, const std::string& why) {
     if (config.stagesOf(kind).empty())
       throw ConfigError(fileStart(config), std::string("the pipeline has no enabled '") + stageKey(kind) + "' stage (" + why + ")");
@@ -69,7 +84,9 @@ Pipeline buildPipeline(const PipelineConfig& config, const PluginRegistry& regis
     throw ConfigError(config.stagesOf(StageKind::ProjectionFilter).front()->where,
                       "'filters' act inside the label transfer: add an enabled 'transfer' stage or disable the filters");
 
-  return buildStages(config, registry, out_dir, allStageKinds());
+  Pipeline p = buildStages(config, registry, out_dir, allStageKinds());
+  refuseWhatCannotWork(p, config);
+  return p;
 }
 
 Pipeline buildStages(const PipelineConfig& config, const PluginRegistry& registry, const std::string& out_dir,

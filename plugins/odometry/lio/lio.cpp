@@ -105,6 +105,8 @@ class LioOdometry : public Odometry {
     return true;
   }
 
+  bool needsImu() const override { return true; }  // it initialises and predicts from the IMU
+
   std::optional<Eigen::Isometry3d> poseAt(Timestamp t) const override {
     if (history_.empty() || t < history_.front().t || t > history_.back().t) return std::nullopt;
     auto hi = std::lower_bound(history_.begin(), history_.end(), t, [](const TimedPose& p, Timestamp x) { return p.t < x; });

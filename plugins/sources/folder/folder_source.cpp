@@ -37,6 +37,7 @@ class FolderSource : public DataSource {
     if (!fs::is_directory(root_)) throw p.error("path", "'" + root_ + "' is not a folder");
     indexScans(p);
     const fs::path imu = fs::path(root_) / p.getString("imu_file");
+    streams_.imu = fs::exists(imu);
     if (fs::exists(imu)) readImu(imu.string());
     else if (!p.getBool("lidar_only"))
       throw p.error("imu_file", "no IMU file '" + imu.string() + "'; set lidar_only: true to run without one");
@@ -44,6 +45,7 @@ class FolderSource : public DataSource {
     if (!p.isGiven("cameras"))
       for (const auto& c : init.calibration.cameras)
         if (fs::is_directory(fs::path(root_) / c.name)) cams.push_back(c.name);
+    streams_.cameras = cams.size();
     for (std::size_t i = 0; i < cams.size(); ++i) {
       const fs::path dir = fs::path(root_) / cams[i];
       if (!fs::is_directory(dir)) throw p.error("cameras", "no camera folder '" + dir.string() + "'");
@@ -78,6 +80,7 @@ class FolderSource : public DataSource {
   }
 
   std::optional<std::size_t> expectedScans() const override { return scans_.size(); }
+  Streams streams() const override { return streams_; }
 
   void finish() override {
     if (report_) reportDecodeStats(*report_, stats_);
@@ -200,6 +203,7 @@ class FolderSource : public DataSource {
   std::vector<Item> items_;
   std::vector<std::string> scans_, images_;
   std::vector<ImuSample> imu_;
+  Streams streams_;
   std::size_t pos_ = 0;
 };
 

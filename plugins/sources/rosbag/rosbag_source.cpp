@@ -53,6 +53,7 @@ class RosbagSource : public DataSource {
   }
 
   std::optional<std::size_t> expectedScans() const override { return expected_scans_; }
+  Streams streams() const override { return streams_; }
 
   void finish() override {
     if (report_) {
@@ -114,11 +115,13 @@ class RosbagSource : public DataSource {
     if (imus.size() > 1) throw p.error("topics", "one IMU topic, please (got " + std::to_string(imus.size()) + ")");
     if (imus.empty() && !p.getBool("lidar_only"))
       throw p.error("topics", "no IMU topic given (topics.imu); set lidar_only: true to run without one");
+    streams_.imu = !imus.empty();
     for (const auto& t : imus) {
       require(t, {kImu});
       roles_[t] = TopicRole{Kind::Imu, 0};
     }
     const auto cams = listOf("cameras");
+    streams_.cameras = cams.size();
     for (std::size_t i = 0; i < cams.size(); ++i) {
       require(cams[i], {kImage, kCompressed});
       // The calibration's camera whose rostopic matches, else the list position.
@@ -188,6 +191,7 @@ class RosbagSource : public DataSource {
   std::map<std::string, TopicRole> roles_;
   std::size_t messages_ = 0;
   std::optional<std::size_t> expected_scans_;
+  Streams streams_;
 };
 
 std::vector<ParamSpec> schema() {

@@ -39,6 +39,8 @@ class DirectProjection : public LabelTransfer {
     }
   }
 
+  bool needsCameras() const override { return true; }
+
   void transfer(const TransferInput& in, LabelledCloud& out) override {
     const LidarCloud& scan = *in.scan.deskewed;
     toUnlabelled(scan, out);

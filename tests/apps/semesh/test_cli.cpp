@@ -315,3 +315,4 @@ TEST(Cli, EvalTrajReadsKittiPosesWithTheirTimes) {
   EXPECT_NE(missing.output.find("est.txt"), std::string::npos) << missing.output;
   EXPECT_NE(missing.output.find("--est-times"), std::string::npos) << missing.output;
 }
+
