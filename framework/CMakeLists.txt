@@ -15,6 +15,7 @@ add_library(semesh SHARED
   src/util/pcd_check.cpp
   src/host/pipeline_build.cpp
   src/host/pipeline_run.cpp
+  src/host/run_summary.cpp
   src/util/ply.cpp
   src/util/mesh_export.cpp
   src/util/point_fields.cpp

@@ -24,6 +24,7 @@ struct RunArgs {
   std::vector<std::string> overrides;
   std::string out_dir = "semesh_out";
   bool quiet = false;
+  bool verbose = false;
   bool progress = true;
   bool view = false;
   std::string load_map, save_map;
@@ -150,12 +151,12 @@ int runPipelineCommand(const RunArgs& ra) {
     runPipeline(p, opt, result);
   } catch (...) {
     catchStopSignals(false);
-    if (!ra.quiet) std::cerr << formatSummary(result);
+    if (!ra.quiet) std::cerr << formatSummary(result, ra.out_dir, ra.verbose);
     throw;
   }
   catchStopSignals(false);
-  if (!ra.quiet) std::cout << formatSummary(result);
-  std::cout << "wrote " << ra.out_dir << "/report.json\n";
+  if (!ra.quiet) std::cout << formatSummary(result, ra.out_dir, ra.verbose);
+  else std::cout << "wrote " << ra.out_dir << "/report.json\n";
   // 128 + the signal, as a shell reports a process the signal ended (130 for Ctrl-C).
   return result.interrupted ? 128 + (g_signal.load() ? g_signal.load() : SIGINT) : kOk;
 }
@@ -169,6 +170,7 @@ void addRunCommands(CLI::App& app, Action& action) {
   addSetOption(*run, ra->overrides, "override a stage's parameter (repeatable), e.g. --set integrator.voxel_size=0.05");
   run->add_option("--out", ra->out_dir, "output folder")->capture_default_str();
   run->add_flag("--quiet", ra->quiet, "warnings and errors only, no summary");
+  run->add_flag("--verbose", ra->verbose, "the summary also gives the time per stage and per scan and every counter (all are in report.json)");
   run->add_flag("!--no-progress", ra->progress, "no progress bar");
   run->add_flag("--view", ra->view, "watch the run in a VTK window (the vtk_viewer observer; see `semesh plugins vtk_viewer`)");
   run->add_option("--load-map", ra->load_map, "continue integrating into a saved map")->type_name("MAP.smap");

@@ -108,7 +108,7 @@ TEST(DemoPipeline, ShippedPipelineWithLioAndLabelTransferOnASimulatedRecording) 
   // The demo as shipped (lio, three filters, direct projection), on the small recording.
   const auto& rec = smallRecording();
   TempDir d;
-  const std::string cmd = std::string("'") + SEMESH_CLI + "' run '" + SEMESH_SOURCE_DIR + "/configs/demo.yaml' --quiet --out " + d.file("out") +
+  const std::string cmd = std::string("'") + SEMESH_CLI + "' run '" + SEMESH_SOURCE_DIR + "/configs/demo.yaml' --no-progress --out " + d.file("out") +
                           " --set source.path=" + rec.file("recording.bag") +
                           " --set 'source.topics={lidar: /os_cloud_node/points, imu: /imu/data, cameras: [/cam0/image_raw]}'" +
                           " --set masks.path=" + rec.file("masks") + " --set calibration.camchain=" + rec.file("camchain.yaml") +
@@ -117,6 +117,15 @@ TEST(DemoPipeline, ShippedPipelineWithLioAndLabelTransferOnASimulatedRecording) 
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto report = nlohmann::json::parse(readFile(d.file("out/report.json")));
   EXPECT_GE(report["scans"].get<int>(), 8);  // the first second initialises the filter
+  // The summary starts with what was written, then why scans were skipped.
+  const std::string summary = r.output.substr(r.output.find("semesh run summary"));
+  EXPECT_EQ(summary.find("  wrote " + d.file("out") + ":"), summary.find('\n') + 1) << summary;
+  EXPECT_NE(summary.find("mesh.ply"), std::string::npos) << summary;
+  EXPECT_NE(summary.find(std::to_string(report["mesh"]["faces"].get<long long>()) + " triangles"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("labelled/"), std::string::npos) << summary;
+  EXPECT_NE(summary.find(" skipped: " + std::to_string(report["scans_dropped"]["during_initialization"].get<int>()) +
+                         " while the odometry initialised"), std::string::npos) << summary;
+  EXPECT_EQ(summary.find("counters:"), std::string::npos) << summary;  // behind --verbose
   EXPECT_GT(report["counters"]["transfer.points_labelled"].get<long long>(), 10000);
   const auto labels = runCommand(std::string("'") + SEMESH_CLI + "' eval labels --labelled " + d.file("out/labelled") + " --gt " +
                                  rec.file("gt_labels") + " --json " + d.file("labels.json"));

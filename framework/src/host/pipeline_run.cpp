@@ -417,37 +417,4 @@ void runPipeline(Pipeline& p, const RunOptions& options, RunResult& result) {
   if (failure) std::rethrow_exception(failure);
 }
 
-std::string formatSummary(const RunResult& r) {
-  std::ostringstream os;
-  os << std::fixed << std::setprecision(3);
-  os << "semesh run summary" << (r.interrupted ? " (interrupted)" : "") << "\n";
-  os << "  scans processed      " << r.scans_processed << "\n";
-  os << "  recording duration   " << r.recording_seconds << " s\n";
-  os << "  wall time            " << r.wall_seconds << " s\n";
-  os << "  real-time factor     " << std::setprecision(2)
-     << (r.wall_seconds > 0 ? r.recording_seconds / r.wall_seconds : 0.0) << "x\n";
-  os << "  peak memory          " << std::setprecision(1) << peakRssBytes() / (1024.0 * 1024.0) << " MiB\n";
-  os << "  time per stage (s, total; source/masks run on the reader thread):\n";
-  // The name column fits the longest stage or phase name, plus two spaces.
-  const auto stage_times = r.report.stageTimes();
-  std::size_t name_width = 18;
-  for (const auto& kv : stage_times) name_width = std::max(name_width, kv.first.size());
-  const int column = static_cast<int>(name_width) + 2;
-  for (const auto& kv : stage_times)
-    os << "    " << std::left << std::setw(column) << kv.first << std::right << std::setprecision(3) << kv.second << "\n";
-  const auto per_scan = r.report.perScanMillis();
-  if (!per_scan.empty()) {
-    os << "  time per scan (ms: median / p95 / max):\n";
-    for (const auto& kv : per_scan)
-      os << "    " << std::left << std::setw(column) << kv.first << std::right << std::setprecision(2) << kv.second[0] << " / "
-         << kv.second[1] << " / " << kv.second[2] << "\n";
-  }
-  const auto counters = r.report.counters();
-  if (!counters.empty()) {
-    os << "  counters:\n";
-    for (const auto& kv : counters) os << "    " << std::left << std::setw(44) << kv.first << std::right << kv.second << "\n";
-  }
-  return os.str();
-}
-
 }  // namespace semesh

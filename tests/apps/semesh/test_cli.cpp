@@ -181,7 +181,12 @@ TEST(Cli, RunSucceedsFailsOnBadDataAndWritesTheReport) {
   const auto ok = runCommand(cli("run " + d.file("p.yaml") + " --out " + d.file("out")));
   EXPECT_EQ(ok.exit_code, 0) << ok.output;
   EXPECT_NE(ok.output.find("real-time factor"), std::string::npos) << ok.output;
+  EXPECT_EQ(ok.output.find("time per stage ("), std::string::npos) << ok.output;
   EXPECT_TRUE(boost::filesystem::exists(d.file("out/report.json")));
+  const auto verbose = runCommand(cli("run " + d.file("p.yaml") + " --out " + d.file("verbose") + " --verbose"));
+  EXPECT_EQ(verbose.exit_code, 0) << verbose.output;
+  EXPECT_NE(verbose.output.find("time per stage ("), std::string::npos) << verbose.output;
+  EXPECT_NE(verbose.output.find("time per scan ("), std::string::npos) << verbose.output;
   const auto bad = runCommand(cli("run " + d.file("p.yaml") + " --out " + d.file("bad") + " --set source.fail_at_scan=2"));
   EXPECT_EQ(bad.exit_code, 1) << bad.output;
   EXPECT_NE(bad.output.find("simulated unreadable message at scan 2"), std::string::npos) << bad.output;

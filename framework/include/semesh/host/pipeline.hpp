@@ -72,7 +72,9 @@ struct RunResult {
 /// exporters; writes OUT/report.json and OUT/trajectory.tum.
 SEMESH_API void runPipeline(Pipeline& pipeline, const RunOptions& options, RunResult& result);
 
-/// Human summary: per-stage time, real-time factor, peak memory, counters.
-SEMESH_API std::string formatSummary(const RunResult& result);
+/// Human summary: the files written into `out_dir` (none listed when empty), the scans
+/// integrated and skipped with why, the real-time factor and peak memory; with `verbose`
+/// also the time per stage and per scan and every counter.
+SEMESH_API std::string formatSummary(const RunResult& result, const std::string& out_dir = "", bool verbose = false);
 
 }  // namespace semesh
