@@ -167,7 +167,7 @@ void addRunCommands(CLI::App& app, Action& action) {
   auto ra = std::make_shared<RunArgs>();
   CLI::App* run = app.add_subcommand("run", "run a pipeline on its recording; writes DIR/report.json");
   run->add_option("pipeline", ra->pipeline, "the pipeline file (YAML)")->required()->type_name("PIPELINE.yaml");
-  addSetOption(*run, ra->overrides, "override a stage's parameter (repeatable), e.g. --set integrator.voxel_size=0.05");
+  addSetOption(*run, ra->overrides, "override a stage's parameter (repeatable), e.g. --set map.voxel_size=0.05; LIST+=PLUGIN or LIST+={plugin: NAME, key: value} adds an entry to filters, exporters or observers");
   run->add_option("--out", ra->out_dir, "output folder")->capture_default_str();
   run->add_flag("--quiet", ra->quiet, "warnings and errors only, no summary");
   run->add_flag("--verbose", ra->verbose, "the summary also gives the time per stage and per scan and every counter (all are in report.json)");
@@ -184,7 +184,7 @@ void addRunCommands(CLI::App& app, Action& action) {
   auto va = std::make_shared<RunArgs>();
   CLI::App* validate = app.add_subcommand("validate", "check a pipeline as 'run' would, without running it");
   validate->add_option("pipeline", va->pipeline, "the pipeline file (YAML)")->required()->type_name("PIPELINE.yaml");
-  addSetOption(*validate, va->overrides, "override a stage's parameter (repeatable)");
+  addSetOption(*validate, va->overrides, "override a stage's parameter (repeatable); LIST+=PLUGIN adds a list entry");
   validate->callback([&action, va] { action = [va] { return validatePipeline(*va); }; });
 }
 

@@ -144,6 +144,29 @@ TEST(ConfigErrors, AnInertialOdometryWithoutImuDataIsRefusedBeforeTheRun) {
   EXPECT_EQ(buildError(base + "0}\nodometry: {plugin: test_odometry}\n"), "");
 }
 
+TEST(ConfigErrors, AListEntryIsAddedWithPlusEquals) {
+  // A viewer (here the test observer) added to a pipeline that has none, and an exporter
+  // with a parameter: built, as entries at the end of their lists.
+  EXPECT_EQ(buildError(kValid, {"observers+={plugin: test_observer, file: seen.txt}", "exporters+=test_exporter"}), "");
+  TempDir d;
+  writeFile(d.file("p.yaml"), kValid + "exporters: [{plugin: test_exporter}]\n");
+  const PipelineConfig cfg = loadPipelineConfig(d.file("p.yaml"), {"exporters+={plugin: test_exporter, enabled: false}", "observers+=test_observer"});
+  std::vector<const StageConfig*> exporters;
+  for (const auto& s : cfg.stages)
+    if (s.kind == StageKind::Exporter) exporters.push_back(&s);
+  ASSERT_EQ(exporters.size(), 2u);
+  EXPECT_EQ(exporters[1]->path, "exporters[1]");
+  EXPECT_FALSE(exporters[1]->enabled);
+  // And addressed by position afterwards, as entries from the file are: the observer's
+  // required key given after it was added.
+  expectHas(buildError(kValid, {"observers+=test_observer"}), "missing required key 'observers[0].file'");
+  EXPECT_EQ(buildError(kValid, {"observers+=test_observer", "observers.0.file=seen.txt"}), "");
+  // What cannot be added says why.
+  expectHas(buildError(kValid, {"odometry+=test_odometry"}), "'odometry' is one stage, not a list: choose its plugin with odometry.plugin=NAME");
+  expectHas(buildError(kValid, {"exporters+={enabled: true}"}), "give a plugin name or {plugin: NAME, key: value, ...}");
+  expectHas(buildError(kValid, {"observer+=test_observer"}), "unknown stage 'observer' (did you mean 'observers'?)");
+}
+
 TEST(ConfigErrors, StageGivenTwice) {
   std::string file;
   const std::string e = buildError(kValid + "source: {plugin: test_source}\n", {}, &file);

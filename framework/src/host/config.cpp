@@ -326,6 +326,47 @@ void applyOverride(const std::string& text, PipelineConfig& cfg) {
   applyOverride(text, cfg, SourceLocation{"command line", -1, -1, "--set " + text}, fs::current_path().string());
 }
 
+/// `stage+=plugin` or `stage+={plugin: NAME, key: value, ...}`: a new entry at the end of a
+/// list stage (filters, exporters, observers), so that a variant can add a viewer or an
+/// exporter without a copy of the pipeline.
+void appendListEntry(const std::string& head, const std::string& rhs, const YAML::Node& value, PipelineConfig& cfg,
+                     const SourceLocation& where, const std::string& cwd) {
+  StageKind kind;
+  if (!stageKindOf(head, kind)) {
+    const auto known = allTopLevelKeys();
+    throw ConfigError(where, "unknown stage '" + head + "'" + didYouMean(head, known) + "; known: " + joinNames(known));
+  }
+  if (!isListStage(kind))
+    throw ConfigError(where, "'" + head + "' is one stage, not a list: choose its plugin with " + head + ".plugin=NAME");
+  std::size_t entries = 0;
+  for (const auto& s : cfg.stages) entries += s.kind == kind;
+  StageConfig sc;
+  sc.kind = kind;
+  sc.path = head + "[" + std::to_string(entries) + "]";
+  sc.where = sc.plugin_where = where;
+  if (value.IsScalar()) {
+    sc.plugin = rhs;
+  } else if (value.IsMap()) {
+    for (const auto& kv : value) {
+      const std::string key = kv.first.as<std::string>("");
+      if (key == "plugin") {
+        sc.plugin = kv.second.as<std::string>("");
+      } else if (key == "enabled") {
+        try {
+          sc.enabled = kv.second.as<bool>();
+        } catch (const YAML::Exception&) {
+          throw ConfigError(where, "'" + head + "+=': 'enabled' expects true or false");
+        }
+      } else {
+        sc.params[key] = ParamSource{kv.second, where, cwd};
+      }
+    }
+  }
+  if (sc.plugin.empty())
+    throw ConfigError(where, "'" + head + "+=' adds an entry: give a plugin name or {plugin: NAME, key: value, ...}");
+  cfg.stages.push_back(sc);
+}
+
 /// One stage.key=value override; `cwd` resolves relative paths in it.
 void applyOverride(const std::string& text, PipelineConfig& cfg, const SourceLocation& where, const std::string& cwd) {
   const auto eq = text.find('=');
@@ -338,6 +379,10 @@ void applyOverride(const std::string& text, PipelineConfig& cfg, const SourceLoc
     value = YAML::Load(rhs);
   } catch (const YAML::Exception& e) {
     throw ConfigError(where, "the value '" + rhs + "' is not valid YAML: " + e.msg);
+  }
+  if (lhs.size() > 1 && lhs.back() == '+') {
+    appendListEntry(lhs.substr(0, lhs.size() - 1), rhs, value, cfg, where, cwd);
+    return;
   }
   const auto parts = splitDots(lhs);
   const std::string& head = parts[0];
