@@ -19,6 +19,20 @@ bool contentLine(std::string& line) {
   return line.find_first_not_of(" \t\r") != std::string::npos;
 }
 
+/// Calls `fn(line, number)` for each line of `path` that has content once '#' comments
+/// are cut; `fn` returns false to stop.
+template <typename Fn>
+void forEachContentLine(const std::string& path, Fn&& fn) {
+  std::ifstream in(path);
+  if (!in) throw DataError(path, "cannot open the trajectory file");
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (contentLine(line) && !fn(line, n)) return;
+  }
+}
+
 void checkIncreasing(const std::vector<StampedPose>& poses, const std::string& path, int line) {
   if (poses.size() >= 2 && poses.back().stamp <= poses[poses.size() - 2].stamp)
     throw DataError(path + ":" + std::to_string(line), "time stamps must increase");
@@ -27,14 +41,8 @@ void checkIncreasing(const std::vector<StampedPose>& poses, const std::string& p
 }  // namespace
 
 std::vector<StampedPose> readTumTrajectory(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw DataError(path, "cannot open the trajectory file");
   std::vector<StampedPose> out;
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (!contentLine(line)) continue;
+  forEachContentLine(path, [&](const std::string& line, int n) {
     std::istringstream ls(line);
     double v[8];
     for (double& x : v)
@@ -49,28 +57,27 @@ std::vector<StampedPose> readTumTrajectory(const std::string& path) {
     p.T_W_I.translation() = Eigen::Vector3d(v[1], v[2], v[3]);
     out.push_back(p);
     checkIncreasing(out, path, n);
-  }
+    return true;
+  });
   if (out.empty()) throw DataError(path, "no poses in the file");
   return out;
 }
 
 TrajectoryFormat detectTrajectoryFormat(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw DataError(path, "cannot open the trajectory file");
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (!contentLine(line)) continue;
+  std::optional<TrajectoryFormat> format;
+  forEachContentLine(path, [&](const std::string& line, int n) {
     std::istringstream ls(line);
     int fields = 0;
     for (std::string word; ls >> word;) ++fields;
-    if (fields == 8) return TrajectoryFormat::Tum;
-    if (fields == 12) return TrajectoryFormat::Kitti;
-    throw DataError(path + ":" + std::to_string(n), "a pose line has " + std::to_string(fields) +
-                                                        " fields: TUM has 8 (t tx ty tz qx qy qz qw), KITTI 12 (a 3x4 matrix, row-major)");
-  }
-  throw DataError(path, "no poses in the file");
+    if (fields == 8) format = TrajectoryFormat::Tum;
+    else if (fields == 12) format = TrajectoryFormat::Kitti;
+    else
+      throw DataError(path + ":" + std::to_string(n), "a pose line has " + std::to_string(fields) +
+                                                          " fields: TUM has 8 (t tx ty tz qx qy qz qw), KITTI 12 (a 3x4 matrix, row-major)");
+    return false;  // the first pose line decides
+  });
+  if (!format) throw DataError(path, "no poses in the file");
+  return *format;
 }
 
 std::vector<StampedPose> readTrajectory(const std::string& path, TrajectoryFormat format, const std::string& times_path,
