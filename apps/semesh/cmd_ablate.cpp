@@ -284,7 +284,12 @@ void writeOutputs(const Grid& g, const std::string& out, const std::vector<nlohm
   md << "# Ablation: " << fs::path(g.file).filename().string() << "\n\nBase `" << fs::path(g.base).filename().string() << "`; accuracy is the inlier RMSE at tau = "
      << g.eval.tau << " m, completeness and F1 in % at tau (and F1 at each threshold); integrator ms is the median per scan, mesher s the whole run's meshing.\n";
   for (const Named& rec : g.recordings) {
-    md << "\n## " << rec.name << "\n\n| Method | Acc. (cm) | Comp. (%) | F1 (%) |";
+    md << "\n## " << rec.name << "\n\n"
+       << (rec.gt_trajectory.empty()
+               ? "Each mesh is compared as it is, in its run's odometry frame (no `gt_trajectory` for this recording: with "
+                 "poses of the pipeline's own odometry, give it, or the scores are of two frames, not of the mesh).\n\n"
+               : "Each mesh is carried into the ground truth's frame by its own run's trajectory alignment (`gt_trajectory`).\n\n")
+       << "| Method | Acc. (cm) | Comp. (%) | F1 (%) |";
     for (double t : g.eval.thresholds) md << " F1 @" << t << " |";
     md << " integrator ms | mesher s | wall s |\n|---|---|---|---|";
     for (std::size_t k = 0; k < g.eval.thresholds.size(); ++k) md << "---|";

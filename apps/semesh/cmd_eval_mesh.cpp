@@ -105,6 +105,12 @@ int evalMesh(const MeshArgs& m) {
   if (r.gt_faces_skipped || r.reconstruction_faces_skipped)
     std::fprintf(stderr, "semesh eval mesh: warning: left out %zu ground-truth and %zu reconstruction triangles with a non-finite corner\n",
                  r.gt_faces_skipped, r.reconstruction_faces_skipped);
+  // A mesh in the odometry's frame scored against a ground truth in its own frame scores
+  // low without a word: say so when most of the mesh is far and no alignment was given.
+  if (align.empty() && !o.icp && r.reconstruction_points && r.at_tau.acc_percent < 50)
+    std::fprintf(stderr, "semesh eval mesh: warning: only %.1f %% of the mesh lies within %.2f m of the ground truth: are they in one "
+                 "frame? A mesh in the odometry's frame needs --align (semesh eval traj --est OUT/trajectory.tum --gt GT_TRAJECTORY "
+                 "--json T.json, then --align T.json)\n", r.at_tau.acc_percent, o.tau);
   const std::string table_md = r.markdown(names);
   std::printf("%zu reconstruction samples, %zu ground-truth points, D_max %.2f m, distances to the nearest %s\n\n%s", r.reconstruction_points,
               r.gt_points, o.d_max, o.distance == eval::DistanceMode::Surface ? "triangle" : "sample", table_md.c_str());

@@ -64,9 +64,9 @@ TEST(EvalMesh, AgreesWithOpen3DOnTheSameSamples) {
   mc->update(map, changed);
   writeSemanticMeshPly(dir.file("mesh.ply"), mc->mesh());
   // Ground truth: points on a sphere of radius 0.72 m, plus a far patch nothing matches.
+  using T = PlyWriter::Type;
+  std::vector<Eigen::Vector3f> pts;
   {
-    using T = PlyWriter::Type;
-    std::vector<Eigen::Vector3f> pts;
     for (int i = 0; i < 20000; ++i) {
       const double z = -1 + 2 * (i + 0.5) / 20000, phi = i * 2.399963;
       const double r = std::sqrt(1 - z * z);
@@ -90,6 +90,24 @@ TEST(EvalMesh, AgreesWithOpen3DOnTheSameSamples) {
                             " --samples 30000 --dmax 1.0 --thresholds 0.01,0.03,0.3 --json " + dir.file("m.json") + " --samples-out " +
                             dir.file("samples") + " --md " + dir.file("m.md") + " --error-ply " + dir.file("err"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.find("are they in one frame?"), std::string::npos) << r.output;
+  {
+    // The same ground truth 0.5 m away (a mesh left in the odometry's frame): warned of.
+    PlyWriter w(dir.file("gt_far.ply"));
+    w.element("vertex", pts.size());
+    for (const char* n : {"x", "y", "z"}) w.property(T::Float, n);
+    w.beginData();
+    for (const auto& p : pts) {
+      w.put(p.x() + 0.5f);
+      w.put(p.y());
+      w.put(p.z());
+    }
+    w.close();
+    const auto far = runCommand(std::string("'") + SEMESH_CLI + "' eval mesh --mesh " + dir.file("mesh.ply") + " --gt " + dir.file("gt_far.ply") +
+                                " --samples 30000 --dmax 1.0 --tau 0.05");
+    ASSERT_EQ(far.exit_code, 0) << far.output;
+    EXPECT_NE(far.output.find("are they in one frame? A mesh in the odometry's frame needs --align"), std::string::npos) << far.output;
+  }
   const nlohmann::json ours = nlohmann::json::parse(test::readFile(dir.file("m.json")));
   // The reference: Open3D's distances on our samples, the metrics in numpy.
   const std::string script =
