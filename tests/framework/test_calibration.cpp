@@ -1,12 +1,18 @@
 // Calibration reading: the project's Kalibr camchains for NTU VIRAL and Oxford Spires must
 // reproduce the real published calibration files they were converted from, read here by
 // independent readers (OpenCV's FileStorage for the OpenCV-YAML files, yaml-cpp for the
-// plain ones), and every malformed input must be named with its key and line.
+// plain ones), a converted KITTI calibration must project as KITTI's own matrices do, and
+// every malformed input must be named with its key and line.
+#include <fstream>
+#include <map>
+#include <sstream>
+
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 #include <yaml-cpp/yaml.h>
 
 #include "semesh/calibration.hpp"
+#include "semesh/camera_model.hpp"
 #include "semesh/errors.hpp"
 #include "test_support.hpp"
 
@@ -203,4 +209,55 @@ TEST(Calibration, ImplausibleIntrinsicsAndExtrinsicsAreRefusedAtLoadTime) {
   }
   writeFile(d.file("li.yaml"), "T_imu_lidar: [1, 0, 0, 9.5, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]\n");
   EXPECT_NEAR(loadLidarImuExtrinsic(d.file("li.yaml")).translation().x(), 9.5, 1e-12);
+}
+
+TEST(Calibration, KittiCalibrationConvertsToProjectionsThatMatchKittisMatrices) {
+  // tools/convert_calibration.py kitti on a real KITTI calib.txt; the converted camchain and
+  // lidar_imu.yaml, loaded as a run loads them, must project Velodyne points where KITTI's
+  // own P2 * R0_rect * Tr_velo_to_cam does.
+  const std::string dir = sharedData("kitti-object-3frames/training");
+  TempDir d;
+  std::string py = "python3";
+  if (test::runCommand("python3 -c 'import numpy'").exit_code != 0) py = "/usr/bin/python3";
+  const auto r = test::runCommand(py + " '" + SEMESH_SOURCE_DIR + "/tools/convert_calibration.py' kitti " + dir + "/calib/000001.txt " +
+                                  d.str() + " " + dir + "/image_2/000001.png");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Calibration calib = loadCalibration(d.file("camchain.yaml"), d.file("lidar_imu.yaml"));
+  ASSERT_EQ(calib.cameras.size(), 2u);
+  EXPECT_EQ(calib.cameras[0].intrinsics.width, 1242);
+  EXPECT_EQ(calib.cameras[0].intrinsics.height, 375);
+  // KITTI's matrices, read here directly.
+  std::map<std::string, std::vector<double>> m;
+  std::ifstream cf(dir + "/calib/000001.txt");
+  for (std::string line; std::getline(cf, line);) {
+    const auto colon = line.find(':');
+    if (colon == std::string::npos) continue;
+    std::istringstream in(line.substr(colon + 1));
+    for (double v; in >> v;) m[line.substr(0, colon)].push_back(v);
+  }
+  Eigen::Matrix4d R0 = Eigen::Matrix4d::Identity(), Tr = Eigen::Matrix4d::Identity();
+  Eigen::Matrix<double, 3, 4> P2, P3;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 4; ++j) {
+      if (j < 3) R0(i, j) = m["R0_rect"][static_cast<std::size_t>(i * 3 + j)];
+      Tr(i, j) = m["Tr_velo_to_cam"][static_cast<std::size_t>(i * 4 + j)];
+      P2(i, j) = m["P2"][static_cast<std::size_t>(i * 4 + j)];
+      P3(i, j) = m["P3"][static_cast<std::size_t>(i * 4 + j)];
+    }
+  int compared = 0;
+  for (double x = 5; x <= 40; x += 5)
+    for (double y = -6; y <= 6; y += 3)
+      for (double z = -1.5; z <= 1.5; z += 1.5) {
+        const Eigen::Vector4d X(x, y, z, 1);
+        for (int cam = 0; cam < 2; ++cam) {
+          const Eigen::Vector3d h = (cam == 0 ? P2 : P3) * R0 * Tr * X;
+          const Eigen::Vector2d expected = h.head<2>() / h.z();
+          const CameraModel model(calib.cameras[static_cast<std::size_t>(cam)].intrinsics);
+          const Eigen::Vector3d p_C = calib.T_C_L(static_cast<std::size_t>(cam)) * X.head<3>();
+          ASSERT_GT(p_C.z(), 0.0);
+          EXPECT_LT((model.distort(p_C) - expected).norm(), 1e-3) << cam << ": " << X.transpose();
+          ++compared;
+        }
+      }
+  EXPECT_EQ(compared, 240);
 }
