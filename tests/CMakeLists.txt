@@ -95,7 +95,8 @@ add_dependencies(test_transfer semesh_plugin_direct_projection semesh_plugin_mas
 semesh_add_test(test_integration plugins/integrators/semantic_tsdf/test_semantic_tsdf.cpp
   plugins/integrators/semantic_tsdf/test_semantic_tsdf_parallel.cpp
   plugins/integrators/semantic_tsdf/test_reference_integration.cpp plugins/integrators/semantic_tsdf/test_instances.cpp
-  plugins/integrators/semantic_tsdf/test_label_consistency.cpp LIBS semesh_plugin_semantic_tsdf_testing semesh_bench_support)
+  plugins/integrators/semantic_tsdf/test_label_consistency.cpp plugins/integrators/semantic_tsdf/test_facing_check.cpp
+  LIBS semesh_plugin_semantic_tsdf_testing semesh_bench_support)
 add_dependencies(test_integration semesh_plugin_semantic_tsdf)
 
 semesh_add_test(test_mesh plugins/meshers/marching_cubes/test_marching_cubes.cpp plugins/exporters/test_exporters.cpp)

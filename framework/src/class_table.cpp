@@ -84,6 +84,12 @@ ClassTable ClassTable::ade20k() {
   // A few centimetres across: at a few metres a mask of one is a few pixels wide, less than
   // the model's boundary error (docs/thin_structures.md).
   for (const char* thin : {"railing", "bannister", "pole"}) t.classes_[*t.idOf(thin)].thin = true;
+  // Surfaces seen from one side only: a mask's "ceiling" on a point below the sensor, or
+  // "road" above it, is a wrong-class segment (docs/instances.md). Not the floor: a gallery's
+  // or a landing's slab is floor on its underside too, and that is seen from below.
+  for (const char* up : {"road", "grass", "sidewalk", "earth", "field", "sand", "rug", "path", "runway", "dirt track", "land"})
+    t.classes_[*t.idOf(up)].facing = Facing::Up;
+  t.classes_[*t.idOf("ceiling")].facing = Facing::Down;
   // A few colours people expect to recognise at a glance.
   t.classes_[0].rgb = {{150, 150, 150}};   // wall
   t.classes_[3].rgb = {{140, 100, 70}};    // floor
@@ -143,6 +149,13 @@ ClassTable ClassTable::load(const std::string& path) {
         } catch (const YAML::Exception&) {
           throw fail(th, "'" + key + ".thin': expected true or false");
         }
+      }
+      if (const YAML::Node f = c["faces"]) {
+        const std::string faces = f.as<std::string>("");
+        if (faces == "up") info.facing = Facing::Up;
+        else if (faces == "down") info.facing = Facing::Down;
+        else if (faces == "any") info.facing = Facing::Any;
+        else throw fail(f, "'" + key + ".faces': expected up, down or any (got '" + faces + "')");
       }
       if (c["color"]) {
         const auto rgb = c["color"].as<std::vector<int>>();

@@ -32,13 +32,17 @@ TEST(ClassTable, BuiltInRulesTightenThinClassesAndSpareFloorsTheDropOff) {
   EXPECT_FALSE(byName(t, "ceiling").drop_off);
   for (const char* thin : {"railing", "bannister", "pole"}) EXPECT_TRUE(byName(t, thin).thin) << thin;
   for (const char* wide : {"wall", "column", "bench"}) EXPECT_FALSE(byName(t, wide).thin) << wide;
+  for (const char* up : {"road", "rug", "grass"}) EXPECT_EQ(byName(t, up).facing, Facing::Up) << up;
+  EXPECT_EQ(byName(t, "ceiling").facing, Facing::Down);
+  for (const char* any : {"wall", "floor", "stairs", "column"}) EXPECT_EQ(byName(t, any).facing, Facing::Any) << any;
 }
 
 TEST(ClassTable, AFileOverridesTheBuiltInRules) {
   test::TempDir dir;
   test::writeFile(dir.file("c.yaml"),
                   "base: ade20k\nclasses:\n  - {id: 0, truncation: 1.2}\n  - {id: 3, truncation: 1.2, drop_off: true}\n"
-                  "  - {id: 69, drop_off: false, thin: true}\n  - {id: 38, thin: false}\n");
+                  "  - {id: 69, drop_off: false, thin: true}\n  - {id: 38, thin: false}\n  - {id: 5, faces: any}\n"
+                  "  - {id: 53, faces: up}\n");
   const ClassTable t = ClassTable::load(dir.file("c.yaml"));
   EXPECT_DOUBLE_EQ(byName(t, "wall").truncation_multiplier, 1.2);
   EXPECT_TRUE(byName(t, "floor").drop_off);
@@ -48,6 +52,9 @@ TEST(ClassTable, AFileOverridesTheBuiltInRules) {
   EXPECT_FALSE(byName(t, "railing").thin);
   EXPECT_TRUE(byName(t, "bannister").thin);     // untouched entries keep the built-in rule
   EXPECT_FALSE(byName(t, "ceiling").drop_off);
+  EXPECT_EQ(byName(t, "ceiling").facing, Facing::Any);
+  EXPECT_EQ(byName(t, "stairs").facing, Facing::Up);
+  EXPECT_EQ(byName(t, "road").facing, Facing::Up);  // kept from the base
 }
 
 TEST(ClassTable, BadRulesNameTheFileAndLine) {
@@ -67,6 +74,9 @@ TEST(ClassTable, BadRulesNameTheFileAndLine) {
   const std::string thin = message("base: ade20k\nclasses:\n  - {id: 38, thin: maybe}\n");
   EXPECT_NE(thin.find("bad.yaml:3"), std::string::npos) << thin;
   EXPECT_NE(thin.find("'classes[0].thin': expected true or false"), std::string::npos) << thin;
+  const std::string faces = message("base: ade20k\nclasses:\n  - {id: 5, faces: sideways}\n");
+  EXPECT_NE(faces.find("bad.yaml:3"), std::string::npos) << faces;
+  EXPECT_NE(faces.find("'classes[0].faces': expected up, down or any (got 'sideways')"), std::string::npos) << faces;
   const std::string trunc = message("base: ade20k\nclasses:\n  - {id: 38, truncation: -1}\n");
   EXPECT_NE(trunc.find("bad.yaml:3"), std::string::npos) << trunc;
   EXPECT_NE(trunc.find("must be positive"), std::string::npos) << trunc;

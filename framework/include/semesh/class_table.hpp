@@ -13,6 +13,10 @@
 
 namespace semesh {
 
+/// Which way a class's surfaces face in a level world frame. A floor's top can be seen only
+/// from above it and a ceiling only from below, whatever a mask says.
+enum class Facing : std::uint8_t { Any, Up, Down };
+
 struct ClassInfo {
   std::uint16_t id = 0;
   std::string name;
@@ -23,6 +27,9 @@ struct ClassInfo {
   /// Narrower than a mask's boundary error (railings, bannisters, poles): the mask filters
   /// keep its segments whole, and the map lets its label win on a share of the votes.
   bool thin = false;
+  /// Up (floors, roads): a point of this class lies below the sensor that saw it; Down
+  /// (ceilings): above it. The integrator drops a label that contradicts this.
+  Facing facing = Facing::Any;
 };
 
 class SEMESH_API ClassTable {
@@ -35,6 +42,7 @@ class SEMESH_API ClassTable {
   ///   closed: true          # labels outside the table are errors (false: "unknown")
   ///   classes:
   ///     - {id: 38, name: railing, color: [255, 0, 0], thing: true, truncation: 0.5, drop_off: true, thin: true}
+  ///     - {id: 5, name: ceiling, faces: down}   # up, down or any
   static ClassTable load(const std::string& path);
   /// "ade20k" or a file path.
   static ClassTable fromSpec(const std::string& spec);

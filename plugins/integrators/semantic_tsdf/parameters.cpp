@@ -37,6 +37,11 @@ std::vector<ParamSpec> parameterSchema() {
           ParamSpec::real("thin_label_share", 0.0,
                           "a thin class (class table thin: true) labels a voxel holding this share of its label votes; 0: the majority always")
               .range(0.0, 1.0),
+          ParamSpec::boolean("facing_check", true,
+                             "a label of a class whose surfaces face up (class table faces: up, e.g. floor) on a point above the "
+                             "sensor, or down (ceiling) below it, is dropped; the point's geometry is fused"),
+          ParamSpec::realList("world_up", {0.0, 0.0, 1.0}, "the map frame's up direction, for facing_check (lio's world: +z)")
+              .range(-1e6, 1e6),
           ParamSpec::boolean("segment_vetting", true,
                              "a mask segment whose points mostly hit voxels the map has settled as another class gives no label votes"),
           ParamSpec::real("vetting_evidence", 3.0, "a voxel's label is settled at this many full-score votes at the point's range").range(0.0, 1e6),
@@ -97,6 +102,34 @@ FragmentParams fragmentParams(const ParamSet& p, bool instances) {
   fp.orphan_rounds = static_cast<int>(p.getInt("orphan_rounds"));
   fp.touch_voxels = static_cast<int>(p.getInt("touch_voxels"));
   return fp;
+}
+
+ClassLookups classLookups(const ClassTable& classes, const ParamSet& p) {
+  const bool class_drop_off = p.getBool("class_drop_off"), stuff_instances = p.getBool("stuff_instances");
+  ClassLookups l;
+  l.f_label.assign(0x10000, 1.0f);
+  l.known.assign(0x10000, 0);
+  l.drop_off.assign(0x10000, 1);
+  l.instanced.assign(0x10000, 1);
+  for (const ClassInfo& c : classes.all()) {
+    l.drop_off[c.id] = !class_drop_off || c.drop_off;
+    l.f_label[c.id] = static_cast<float>(c.truncation_multiplier);
+    l.known[c.id] = 1;
+    l.instanced[c.id] = c.is_thing || stuff_instances;
+  }
+  l.label_rule.thin_share = static_cast<float>(p.getDouble("thin_label_share"));
+  if (l.label_rule.thin_share > 0) {
+    l.label_rule.thin.assign(0x10000, 0);
+    for (const ClassInfo& c : classes.all()) l.label_rule.thin[c.id] = c.thin;
+  }
+  if (p.getBool("semantics") && p.getBool("facing_check")) {
+    const std::vector<double> up = p.getDoubleList("world_up");
+    if (up.size() != 3) throw p.error("world_up", "expected [x, y, z]");
+    const Eigen::Vector3d u(up[0], up[1], up[2]);
+    if (!(u.norm() > 1e-9)) throw p.error("world_up", "must not be the zero vector");
+    l.facing = FacingCheck(classes, u);
+  }
+  return l;
 }
 
 VettingParams vettingParams(const ParamSet& p, bool semantics) {

@@ -3,9 +3,12 @@
 // stage so that the integrator's file holds only the integration.
 #include <vector>
 
+#include "facing_check.hpp"
 #include "fragment_folding.hpp"
 #include "instance_tracker.hpp"
+#include "label_histogram.hpp"
 #include "segment_vetting.hpp"
+#include "semesh/class_table.hpp"
 #include "semesh/params.hpp"
 
 namespace semesh::tsdf {
@@ -18,5 +21,19 @@ std::vector<ParamSpec> parameterSchema();
 InstanceParams instanceParams(const ParamSet& p, bool semantics);
 FragmentParams fragmentParams(const ParamSet& p, bool instances);
 VettingParams vettingParams(const ParamSet& p, bool semantics);
+
+/// The class table's rules as flat tables by label id (0..65535), looked up per point
+/// without a map search.
+struct ClassLookups {
+  std::vector<float> f_label;          ///< truncation multiplier (eq. 3)
+  std::vector<std::uint8_t> known;     ///< in the class table (an open table fuses the rest, counted)
+  std::vector<std::uint8_t> drop_off;  ///< eq. 4a applies behind this class's surfaces
+  /// Its segments become map instances (thing classes; a label outside the table may be a
+  /// thing, so it keeps them too).
+  std::vector<std::uint8_t> instanced;
+  LabelRule label_rule;                ///< which label a voxel's histogram gives it (thin classes)
+  FacingCheck facing;                  ///< floors seen from above, ceilings from below
+};
+ClassLookups classLookups(const ClassTable& classes, const ParamSet& p);
 
 }  // namespace semesh::tsdf

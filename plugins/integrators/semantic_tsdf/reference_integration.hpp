@@ -21,6 +21,7 @@
 
 #include <Eigen/Geometry>
 
+#include "facing_check.hpp"
 #include "fusion_rules.hpp"
 #include "label_histogram.hpp"
 #include "semesh/point_types.hpp"
@@ -42,6 +43,7 @@ struct TsdfSettings {
   std::vector<float> f_label;                          ///< truncation multiplier by label id
   std::vector<std::uint8_t> drop_off_by_label;         ///< eq. 4a applies, by label id
   LabelRule label_rule;                                ///< the label a histogram gives its voxel
+  FacingCheck facing;                                  ///< labels the sensor's height rules out
 };
 
 class ReferenceIntegration {

@@ -57,7 +57,6 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     if (mu_min_ > mu_max_) throw p.error("truncation_min_voxels", "is larger than truncation_max_voxels");
     semantics_ = p.getBool("semantics");
     dynamic_ = p.getBool("dynamic_truncation");
-    class_drop_off_ = p.getBool("class_drop_off");
     const std::string weighting = p.getString("weighting");
     weighting_ = weighting == "inv_z2" ? 1 : (weighting == "inv_r2" ? 2 : 0);
     rules_.epsilon = p.getDouble("epsilon_voxels") * voxel_;
@@ -86,7 +85,6 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     const InstanceParams ip = instanceParams(p, semantics_);
     const FragmentParams fp = fragmentParams(p, ip.assign);
     instance_band_ = p.getDouble("instance_band_voxels") * voxel_;
-    const bool stuff_instances = p.getBool("stuff_instances");
     budget_mb_ = p.getDouble("memory_budget_mb");
     budget_where_ = p.where("memory_budget_mb");
     budget_auto_ = budget_mb_ == 0;
@@ -94,30 +92,15 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     budget_blocks_ = static_cast<std::size_t>(budget_mb_ * 1024 * 1024 / sizeof(SemanticMap::Block));
     const auto threads = p.getInt("threads");
     arena_ = std::make_unique<tbb::task_arena>(threads > 0 ? static_cast<int>(threads) : tbb::task_arena::automatic);
-    // Truncation multipliers by label id, looked up per point without a map search.
-    f_label_.assign(0x10000, 1.0f);
-    known_.assign(0x10000, 0);
-    drop_off_by_label_.assign(0x10000, 1);
-    // A label outside the class table may be a thing: it keeps its segments' instances.
-    instanced_.assign(0x10000, 1);
-    for (const ClassInfo& c : classes_.all()) {
-      drop_off_by_label_[c.id] = !class_drop_off_ || c.drop_off;
-      f_label_[c.id] = static_cast<float>(c.truncation_multiplier);
-      known_[c.id] = 1;
-      instanced_[c.id] = c.is_thing || stuff_instances;
-    }
-    label_rule_.thin_share = static_cast<float>(p.getDouble("thin_label_share"));
-    if (label_rule_.thin_share > 0) {
-      label_rule_.thin.assign(0x10000, 0);
-      for (const ClassInfo& c : classes_.all()) label_rule_.thin[c.id] = c.thin;
-    }
-    instances_ = MapInstances(ip, fp, instance_band_, instanced_);
+    lookups_ = classLookups(classes_, p);
+    instances_ = MapInstances(ip, fp, instance_band_, lookups_.instanced);
     vetting_ = SegmentVetting(vettingParams(p, semantics_));
     island_voxels_ = static_cast<int>(p.getInt("label_island_voxels"));
     fold_remainders_ = fp.enabled && p.getBool("remainder_folding");
     fragment_voxels_ = fp.fragment_voxels;
     settings_ = TsdfSettings{voxel_, mu0_, mu_min_, mu_max_, min_range_, max_range_, semantics_, dynamic_, use_scores_, weighting_,
-                             rules_, rules_without_drop_off_, edges_, mults_, confidence_, f_label_, drop_off_by_label_, label_rule_};
+                             rules_, rules_without_drop_off_, edges_, mults_, confidence_, lookups_.f_label, lookups_.drop_off,
+                             lookups_.label_rule, lookups_.facing};
   }
 
 
@@ -138,7 +121,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
       instances_.flush(map, changed, report_);
       // Then the remainder and the specks (label_islands.hpp). The surface there is every
       // voxel that can be a face's nearest cell corner (|sdf| up to a cell's diagonal).
-      const Consolidation c = LabelIslands(island_voxels_, std::sqrt(3.0) * voxel_, label_rule_, instanced_)
+      const Consolidation c = LabelIslands(island_voxels_, std::sqrt(3.0) * voxel_, lookups_.label_rule, lookups_.instanced)
                                   .consolidate(map, fold_remainders_ ? fragment_voxels_ : -1);
       for (const BlockIndex& b : c.changed) changed.insert(b);
       if (report_) {
@@ -234,9 +217,9 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     const double inv = 1.0 / voxel_;
     // The skips are counted in the same pass, sparing a second, serial pass over the
     // 100-byte prepared points.
-    std::atomic<std::int64_t> skipped{0}, unknown{0}, bad_scores{0};
+    std::atomic<std::int64_t> skipped{0}, unknown{0}, bad_scores{0}, against_facing{0};
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pts.size(), 2048), [&](const auto& range) {
-      std::int64_t skipped_here = 0, unknown_here = 0, bad_scores_here = 0;
+      std::int64_t skipped_here = 0, unknown_here = 0, bad_scores_here = 0, against_facing_here = 0;
       for (std::size_t i = range.begin(); i != range.end(); ++i) {
         const LabelledPoint& q = pts.points[i];
         PreparedPoint& P = prepared_[i];
@@ -260,17 +243,21 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
         P.weight = static_cast<float>(weighting_ == 1 ? 1.0 / std::max(pL.z() * pL.z(), 1e-2)
                                                       : (weighting_ == 2 ? 1.0 / std::max(r * r, 1e-2) : 1.0));
         P.label = semantics_ ? q.label : kNoLabel;
+        if (lookups_.facing.contradicts(P.label, P.p, t)) {
+          P.label = kNoLabel;
+          ++against_facing_here;
+        }
         // A mask score is a probability; another scale (percent, logits) or NaN is clamped
         // into [0, 1] (NaN to 0) and counted, rather than trusted as a vote's weight.
         const float c = q.confidence;
         const bool score_ok = c >= 0.0f && c <= 1.0f;
         P.score = score_ok ? c : (c > 1.0f ? 1.0f : 0.0f);
         if (!score_ok && P.label != kNoLabel) ++bad_scores_here;
-        if (P.label != kNoLabel && !known_[P.label]) ++unknown_here;  // open class table: fused, counted
+        if (P.label != kNoLabel && !lookups_.known[P.label]) ++unknown_here;  // open class table: fused, counted
         // A segment is a thing class and a mask instance (none without either).
         if (P.label != kNoLabel && q.instance != 0) {
           mask_segment_[i] = (static_cast<std::uint64_t>(P.label) << 32) | q.instance;
-          if (instanced_[P.label]) segment_key_[i] = mask_segment_[i];
+          if (lookups_.instanced[P.label]) segment_key_[i] = mask_segment_[i];
         }
         P.instance = 0;
         P.voxel = (P.p * inv).array().floor().cast<int>();
@@ -280,10 +267,12 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
       skipped += skipped_here;
       unknown += unknown_here;
       bad_scores += bad_scores_here;
+      against_facing += against_facing_here;
     });
     if (skipped && report_) report_->count("integrator.points_out_of_range", skipped);
     if (unknown && report_) report_->count("integrator.labels_outside_class_table", unknown);
     if (bad_scores && report_) report_->count("integrator.mask_scores_outside_0_1", bad_scores);
+    if (against_facing && report_) report_->count("integrator.labels_against_facing", against_facing);
     const SemanticVoxel* at_origin = map.voxel(map.voxelIndexOf(origin_));
     origin_inside_ = at_origin && at_origin->weight > 0 && at_origin->sdf < 0;
     if (origin_inside_ && report_) {
@@ -328,8 +317,8 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
       if (semantics_) {
         // eq. 3 with the voxel's current label at the hit, else the point's own.
         std::uint16_t l = v && v->label != kNoLabel ? v->label : P.label;
-        const double f = l == kNoLabel ? 1.0 : f_label_[l];
-        P.drop_off = l == kNoLabel || drop_off_by_label_[l];
+        const double f = l == kNoLabel ? 1.0 : lookups_.f_label[l];
+        P.drop_off = l == kNoLabel || lookups_.drop_off[l];
         P.mu = dynamic_ ? static_cast<float>(dynamicTruncation(mu0_, f, rangeMultiplier(P.range, edges_, mults_), mu_min_, mu_max_))
                         : static_cast<float>(mu0_);
         if (v && v->instance != 0 && P.label != kNoLabel && v->label == P.label && v->weight > 0 && std::abs(v->sdf) <= instance_band_)
@@ -518,7 +507,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     if (!(inc > 0)) return;
     SemanticVoxel& v = g.nb.blocks[kCentreSlot]->voxels[local];
     const std::uint16_t before = v.label;
-    addToHistogram(v, win.label, static_cast<float>(inc), label_rule_);
+    addToHistogram(v, win.label, static_cast<float>(inc), lookups_.label_rule);
     // Instances are sticky: a voxel keeps its map instance while its class stays, so that
     // segments covering two instances keep providing co-occurrence evidence until the
     // consolidation merges them; a class change resets it.
@@ -578,17 +567,13 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
   const ClassTable& classes_;
   double voxel_, mu0_, mu_min_, mu_max_, min_range_, max_range_, instance_band_;
   ConfidenceTable confidence_;
-  bool semantics_, dynamic_, class_drop_off_ = true, use_scores_, carving_, origin_inside_ = false;
+  bool semantics_, dynamic_, use_scores_, carving_, origin_inside_ = false;
   int weighting_ = 0, fast_rays_ = 1, island_voxels_ = 0, fragment_voxels_ = 0;
   bool fold_remainders_ = false;  ///< with fragment folding: the final pass folds the remainder too
   Strategy strategy_ = Strategy::Simple;
   FusionParams rules_, rules_without_drop_off_;
-  std::vector<std::uint8_t> drop_off_by_label_;
   std::vector<double> edges_, mults_;
-  std::vector<float> f_label_;
-  std::vector<std::uint8_t> known_;
-  LabelRule label_rule_;                 ///< which label a voxel's histogram gives it (thin classes)
-  std::vector<std::uint8_t> instanced_;  ///< per label: its segments become map instances (thing classes)
+  ClassLookups lookups_;
   std::size_t budget_blocks_ = 0;
   double budget_mb_ = 0;
   bool budget_auto_ = false;
