@@ -25,6 +25,7 @@
 #include "semesh/eval/panoptic_metrics.hpp"
 #include "semesh/class_table.hpp"
 #include "semesh/host/config.hpp"
+#include "semesh/host/pipeline.hpp"
 #include "semesh/errors.hpp"
 #include "semesh/util/ply.hpp"
 #include "semesh/util/trajectory.hpp"
@@ -412,6 +413,30 @@ Eigen::Isometry3d runsLidarImu(const Grid& g, const Named& rec) {
   return loadCalibration("", fs::absolute(cfg.lidar_imu_file, g.dir).string()).T_I_L;
 }
 
+/// --check: every run's pipeline (the base with its recording's and variant's settings) is
+/// checked as `validate --skip-inputs` does, read from the grid's folder as the runs are.
+int checkGrid(const std::string& grid_file) {
+  const Grid g = readGrid(grid_file);
+  PluginRegistry registry;
+  const fs::path here = fs::current_path();
+  fs::current_path(g.dir);
+  try {
+    for (const Named& r : g.recordings)
+      for (const Named& v : g.variants) {
+        std::vector<std::string> set = r.set;
+        set.insert(set.end(), v.set.begin(), v.set.end());
+        checkPipelineConfig(loadPipelineConfig(g.base, set), registry);
+      }
+  } catch (...) {
+    fs::current_path(here);
+    throw;
+  }
+  fs::current_path(here);
+  std::printf("%s: ok (%zu recordings x %zu variants; the recordings and other input files were not opened)\n", grid_file.c_str(),
+              g.recordings.size(), g.variants.size());
+  return kOk;
+}
+
 int ablate(const std::string& grid_file, std::string out, int jobs) {
   const Grid g = readGrid(grid_file);
   out = fs::absolute(out).lexically_normal().string();
@@ -499,6 +524,7 @@ void addAblateCommand(CLI::App& app, Action& action) {
   struct AblateArgs {
     std::string grid, out = "ablation_out";
     int jobs = 0;
+    bool check = false;
   };
   auto a = std::make_shared<AblateArgs>();
   CLI::App* cmd = app.add_subcommand(
@@ -510,7 +536,9 @@ void addAblateCommand(CLI::App& app, Action& action) {
   cmd->add_option("grid", a->grid, "the grid file")->required()->type_name("GRID.yaml");
   cmd->add_option("--out", a->out, "output folder")->capture_default_str()->type_name("DIR");
   cmd->add_option("--jobs", a->jobs, "runs at once (0: the grid's jobs, else one per core)")->check(wholeIn(0, 1024))->capture_default_str();
-  cmd->callback([&action, a] { action = [a] { return ablate(a->grid, a->out, a->jobs); }; });
+  cmd->add_flag("--check", a->check,
+                "only check every run's pipeline (stages, plugins, parameters, as validate --skip-inputs); run nothing");
+  cmd->callback([&action, a] { action = [a] { return a->check ? checkGrid(a->grid) : ablate(a->grid, a->out, a->jobs); }; });
 }
 
 }  // namespace semesh::cli

@@ -27,6 +27,7 @@ struct RunArgs {
   bool verbose = false;
   bool progress = true;
   bool view = false;
+  bool skip_inputs = false;  ///< validate: stages and parameters only
   std::string load_map, save_map;
   std::size_t save_map_every = 0;
 };
@@ -110,11 +111,11 @@ void catchStopSignals(bool on) {
 int validatePipeline(const RunArgs& ra) {
   const PipelineConfig cfg = loadPipelineConfig(ra.pipeline, ra.overrides);
   PluginRegistry registry;
-  Pipeline p = buildPipeline(cfg, registry, "");
-  std::cout << ra.pipeline << ": ok (" << p.description.size() << " stages";
-  for (auto it = p.description.begin(); it != p.description.end(); ++it)
-    std::cout << (it == p.description.begin() ? ": " : ", ") << it.key() << "=" << it.value()["plugin"].get<std::string>();
-  std::cout << ")\n";
+  const nlohmann::json stages = ra.skip_inputs ? checkPipelineConfig(cfg, registry) : buildPipeline(cfg, registry, "").description;
+  std::cout << ra.pipeline << ": ok (" << stages.size() << " stages";
+  for (auto it = stages.begin(); it != stages.end(); ++it)
+    std::cout << (it == stages.begin() ? ": " : ", ") << it.key() << "=" << it.value()["plugin"].get<std::string>();
+  std::cout << ")" << (ra.skip_inputs ? "; the recording, calibration and other input files were not opened" : "") << "\n";
   return kOk;
 }
 
@@ -185,6 +186,9 @@ void addRunCommands(CLI::App& app, Action& action) {
   CLI::App* validate = app.add_subcommand("validate", "check a pipeline as 'run' would, without running it");
   validate->add_option("pipeline", va->pipeline, "the pipeline file (YAML)")->required()->type_name("PIPELINE.yaml");
   addSetOption(*validate, va->overrides, "override a stage's parameter (repeatable); LIST+=PLUGIN adds a list entry");
+  validate->add_flag("--skip-inputs", va->skip_inputs,
+                      "check the stages, plugins, parameters and class table only, without opening the recording, the "
+                      "calibration or any other input (a pipeline written for data not on this machine)");
   validate->callback([&action, va] { action = [va] { return validatePipeline(*va); }; });
 }
 

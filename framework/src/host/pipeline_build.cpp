@@ -61,9 +61,8 @@ void refuseWhatCannotWork(const Pipeline& p, const PipelineConfig& config) {
                                                            "camera topics (source.topics.cameras) or disable the transfer and the masks");
 }
 
-}  // namespace
-
-Pipeline buildPipeline(const PipelineConfig& config, const PluginRegistry& registry, const std::string& out_dir) {
+/// The stages a run needs and the ones that need each other, from the file alone.
+void checkStructure(const PipelineConfig& config) {
   auto need = [&](StageKind kind, const std::string& why) {
     if (config.stagesOf(kind).empty())
       throw ConfigError(fileStart(config), std::string("the pipeline has no enabled '") + stageKey(kind) + "' stage (" + why + ")");
@@ -83,7 +82,24 @@ Pipeline buildPipeline(const PipelineConfig& config, const PluginRegistry& regis
   if (!config.stagesOf(StageKind::ProjectionFilter).empty() && config.stagesOf(StageKind::LabelTransfer).empty())
     throw ConfigError(config.stagesOf(StageKind::ProjectionFilter).front()->where,
                       "'filters' act inside the label transfer: add an enabled 'transfer' stage or disable the filters");
+}
 
+}  // namespace
+
+nlohmann::json checkPipelineConfig(const PipelineConfig& config, const PluginRegistry& registry) {
+  checkStructure(config);
+  nlohmann::json d = nlohmann::json::object();
+  for (const auto& sc : config.stages)
+    if (sc.enabled) {
+      const ResolvedStage r = resolve(sc, registry);
+      d[sc.path] = nlohmann::json{{"plugin", sc.plugin}, {"file", r.plugin->file}, {"params", r.params.asText()}};
+    }
+  ClassTable::fromSpec(config.classes);  // a table file is configuration, not an input
+  return d;
+}
+
+Pipeline buildPipeline(const PipelineConfig& config, const PluginRegistry& registry, const std::string& out_dir) {
+  checkStructure(config);
   Pipeline p = buildStages(config, registry, out_dir, allStageKinds());
   refuseWhatCannotWork(p, config);
   return p;

@@ -41,6 +41,12 @@ struct Pipeline {
 SEMESH_API Pipeline buildPipeline(const PipelineConfig& config, const PluginRegistry& registry,
                                   const std::string& out_dir);
 
+/// What buildPipeline checks before it opens anything: the stages a run needs and their
+/// dependencies, every plugin and parameter, the class table; not the calibration, the
+/// recording or any file a stage reads (`semesh validate --skip-inputs`). Returns each
+/// enabled stage's plugin and parameters, as Pipeline::description.
+SEMESH_API nlohmann::json checkPipelineConfig(const PipelineConfig& config, const PluginRegistry& registry);
+
 /// Only the stages of the given kinds (e.g. the mesher and exporters for `semesh remesh`),
 /// with the class table and calibration; no data source or odometry is required.
 SEMESH_API Pipeline buildStages(const PipelineConfig& config, const PluginRegistry& registry, const std::string& out_dir,
