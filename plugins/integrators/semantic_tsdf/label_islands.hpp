@@ -49,7 +49,8 @@ class LabelIslands {
       : max_voxels_(max_voxels), band_(band), rule_(std::move(rule)), thing_(std::move(thing)) {}
 
   /// The final consolidation: the remainder folded (with `remainder_min_voxels` >= 0; see
-  /// foldRemainders), the specks dissolved, the remainder folded once more. Each step can
+  /// foldRemainders), the specks dissolved, the remainder folded once more, then the
+  /// segments too small for their class dropped (withMinimumAreas). Each step can
   /// leave work for the other (a dissolved piece a speck of the class its voxels fall back
   /// to, a dissolved speck thing surface with no object), hence the second folding.
   Consolidation consolidate(SemanticMap& map, int remainder_min_voxels) {
@@ -68,8 +69,17 @@ class LabelIslands {
     fold();
     add(dissolve(map));
     fold();
+    add(dropSmallSegments(map, thin_band_, object_min_area_, stuff_min_area_));
     sortUniqueBlocks(out.changed);
     return out;
+  }
+
+  /// consolidate() then also drops segments under these areas (see dropSmallSegments).
+  LabelIslands& withMinimumAreas(double thin_band, int object_min_area, int stuff_min_area) {
+    thin_band_ = thin_band;
+    object_min_area_ = object_min_area;
+    stuff_min_area_ = stuff_min_area;
+    return *this;
   }
 
   /// Class components under max_voxels lose their class.
@@ -82,6 +92,51 @@ class LabelIslands {
       ++out.islands;
       out.voxels += static_cast<std::int64_t>(c.size());
     });
+    sortUniqueBlocks(out.changed);
+    return out;
+  }
+
+  /// Segments too small to be what their class names, by surface area: an object (a thing
+  /// class and instance; the class's remainder counts as one) under `object_min_area`, a
+  /// stuff class whose whole map surface is under `stuff_min_area` [voxel faces]. Both
+  /// are measured in voxels within `thin_band` of the surface (about one voxel face each),
+  /// not in the band the islands use, which is three voxels thick: a speck of four mesh
+  /// faces holds ten of those. Stuff is judged as a whole class, as image panoptic
+  /// post-processing drops a stuff class's pixels below an area: a real floor or flight of
+  /// stairs is never that small, while a wrong-class segment's remains are. `islands`
+  /// counts the segments, `voxels` their voxels.
+  IslandResult dropSmallSegments(SemanticMap& map, double thin_band, int object_min_area, int stuff_min_area) {
+    IslandResult out;
+    if (object_min_area <= 0 && stuff_min_area <= 0) return out;
+    struct Segment {
+      std::vector<Eigen::Vector3i> voxels;
+      int area = 0;
+    };
+    std::map<std::uint64_t, Segment> segments;  // class << 32 | instance (0 for stuff); ordered: deterministic
+    std::vector<BlockIndex> blocks = map.blockIndices();
+    sortUniqueBlocks(blocks);
+    constexpr int n = SemanticMap::kBlockEdge;
+    for (const BlockIndex& bi : blocks) {
+      const SemanticMap::Block* b = map.find(bi);
+      for (int z = 0; z < n; ++z)
+        for (int y = 0; y < n; ++y)
+          for (int x = 0; x < n; ++x) {
+            const SemanticVoxel& v = b->at(x, y, z);
+            if (!labelledSurface(v)) continue;
+            const bool thing = isThing(v.label);
+            Segment& seg = segments[static_cast<std::uint64_t>(v.label) << 32 | (thing ? v.instance : 0u)];
+            seg.voxels.push_back(bi * n + Eigen::Vector3i(x, y, z));
+            seg.area += std::abs(v.sdf) <= thin_band;
+          }
+    }
+    cached_valid_ = false;
+    for (const auto& [key, seg] : segments) {
+      const int limit = isThing(static_cast<std::uint16_t>(key >> 32)) ? object_min_area : stuff_min_area;
+      if (seg.area >= limit) continue;
+      relabel(map, seg.voxels, out.changed);
+      ++out.islands;
+      out.voxels += static_cast<std::int64_t>(seg.voxels.size());
+    }
     sortUniqueBlocks(out.changed);
     return out;
   }
@@ -172,6 +227,7 @@ class LabelIslands {
     for (const auto& c : components) visit(c);
   }
 
+  bool isThing(std::uint16_t label) const { return label < thing_.size() && thing_[label]; }
   bool labelledSurface(const SemanticVoxel& v) const { return v.label != kNoLabel && v.weight > 0 && std::abs(v.sdf) <= band_; }
 
   static BlockIndex blockOf(const Eigen::Vector3i& g) {
@@ -268,6 +324,8 @@ class LabelIslands {
 
   int max_voxels_;
   double band_;
+  double thin_band_ = 0;
+  int object_min_area_ = 0, stuff_min_area_ = 0;
   LabelRule rule_;
   std::vector<std::uint8_t> thing_;
   std::unordered_map<BlockIndex, std::array<std::uint64_t, 8>, BlockIndexHash> visited_;

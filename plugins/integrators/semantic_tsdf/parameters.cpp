@@ -51,6 +51,11 @@ std::vector<ParamSpec> parameterSchema() {
           ParamSpec::integer("label_island_voxels", 10,
                              "before the final mesh, a class holding fewer connected surface voxels than this loses their votes (0: off)")
               .range(0, 1000000),
+          ParamSpec::real("min_object_area", 0.1,
+                          "before the final mesh, an object (thing instance) with less surface than this loses its class (0: off) [m^2]")
+              .range(0, 1e6),
+          ParamSpec::real("min_stuff_area", 0.2,
+                          "... and a stuff class (wall, floor, stairs) with less surface in the whole map [m^2]").range(0, 1e6),
           ParamSpec::boolean("remainder_folding", true,
                              "with fragment_folding, before the final mesh: thing surface without an instance joins the object it touches, "
                              "or loses its class when it touches none and is under fragment_voxels"),

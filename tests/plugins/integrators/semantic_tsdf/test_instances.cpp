@@ -270,7 +270,7 @@ TEST(SemanticTsdf, AFragmentIsFoldedIntoItsObjectByTheEnd) {
   EXPECT_FALSE(changed.empty());  // the mesher is told
   EXPECT_EQ(report.counter("integrator.instance_folds"), 1);
   // fragment_folding: false keeps it.
-  auto keep = makeTsdf("{voxel_size: 0.1, fragment_folding: false}");
+  auto keep = makeTsdf("{voxel_size: 0.1, fragment_folding: false, min_object_area: 0}");  // else too small to be a column
   RunReport r2;
   keep->start(r2);
   SemanticMap m2(0.1);

@@ -14,7 +14,7 @@ using semesh::test::wallScan;
 
 namespace {
 
-constexpr std::uint16_t kWall = 0, kFloor = 3, kDoor = 14, kColumn = 42;  // ADE20K; door and column are things
+constexpr std::uint16_t kWall = 0, kFloor = 3, kDoor = 14, kColumn = 42, kStairs = 53;  // ADE20K; door and column are things
 
 /// A surface voxel of `label` at (x, y, 0) whose histogram holds `votes` confidence units of it.
 SemanticVoxel& put(SemanticMap& map, int x, int y, std::uint16_t label, float votes = 1.0f, std::uint16_t instance = 0) {
@@ -102,6 +102,41 @@ TEST(LabelIslands, ASmallClassPatchTakesItsOtherVotesOrItsSurroundings) {
   EXPECT_EQ(labelAt(map, -5, -5), kFloor);
   EXPECT_EQ(labelAt(map, 6, 6), kWall);
   EXPECT_EQ(LabelIslands(0, 0.1, LabelRule{}, thingTable()).dissolve(map).islands, 0);  // off
+}
+
+TEST(LabelIslands, SegmentsTooSmallForTheirClassAreDroppedByArea) {
+  SemanticMap map(0.1);
+  for (int x = -8; x <= 8; ++x)
+    for (int y = -8; y <= 8; ++y) put(map, x, y, kWall);
+  // Door 3: 2 x 2 faces. Door 4: 2 x 4 voxels of which only two lie within the thin band
+  // (the rest 1.2 voxels off the surface): two faces. Column 5: 3 x 3 faces.
+  for (int x = 0; x <= 1; ++x)
+    for (int y = 0; y <= 1; ++y) put(map, x, y, kDoor, 1.0f, 3);
+  for (int x = 4; x <= 5; ++x)
+    for (int y = 0; y <= 3; ++y) put(map, x, y, kDoor, 1.0f, 4).sdf = y == 0 ? 0.0f : 0.12f;
+  for (int x = -3; x <= -1; ++x)
+    for (int y = 4; y <= 6; ++y) put(map, x, y, kColumn, 1.0f, 5);
+  // Stairs in two pieces, 6 + 6 faces: the class holds 12 in the whole map. Floor: 25.
+  for (int x = -7; x <= -6; ++x)
+    for (int y = -7; y <= -5; ++y) {
+      put(map, x, y, kStairs);
+      put(map, x + 10, y, kStairs);
+    }
+  for (int x = -4; x <= 0; ++x)
+    for (int y = -5; y <= -1; ++y) put(map, x, y, kFloor);
+  const IslandResult r = LabelIslands(0, 0.2, LabelRule{}, thingTable()).dropSmallSegments(map, 0.05, 5, 20);
+  EXPECT_EQ(r.islands, 3);  // doors 3 and 4, the stairs
+  EXPECT_EQ(r.voxels, 4 + 8 + 12);
+  EXPECT_EQ(labelAt(map, 0, 0), kWall);
+  EXPECT_EQ(instanceAt(map, 0, 0), 0);
+  EXPECT_EQ(labelAt(map, 5, 3), kWall);
+  EXPECT_EQ(labelAt(map, -7, -7), kWall);
+  EXPECT_EQ(labelAt(map, 3, -5), kWall);
+  EXPECT_EQ(labelAt(map, -2, 5), kColumn);  // nine faces: an object
+  EXPECT_EQ(instanceAt(map, -2, 5), 5);
+  EXPECT_EQ(labelAt(map, -2, -2), kFloor);  // 25 faces of stuff
+  // Off: nothing dropped.
+  EXPECT_EQ(LabelIslands(0, 0.2, LabelRule{}, thingTable()).dropSmallSegments(map, 0.05, 0, 0).islands, 0);
 }
 
 TEST(LabelIslands, RemainderPiecesJoinTheObjectTheyTouchOrDissolveWhenSmall) {
