@@ -74,7 +74,8 @@ add_dependencies(test_io semesh_plugin_rosbag semesh_plugin_folder semesh_plugin
 semesh_add_test(test_sim libs/sim/test_simulator.cpp LIBS semesh_sim semesh_eval)
 
 # End to end: the semesh command on simulated recordings.
-semesh_add_test(test_e2e e2e/test_demo_pipeline.cpp e2e/test_persistence.cpp apps/semesh/test_validate.cpp LIBS semesh_sim)
+semesh_add_test(test_e2e e2e/test_demo_pipeline.cpp e2e/test_persistence.cpp apps/semesh/test_validate.cpp apps/semesh/test_info.cpp
+  LIBS semesh_sim)
 add_dependencies(test_e2e semesh_cli semesh_plugin_rosbag semesh_plugin_coco_panoptic semesh_plugin_onnx_segmenter semesh_plugin_trajectory_file
   semesh_plugin_lio semesh_plugin_direct_projection semesh_plugin_mask_erosion semesh_plugin_boundary_distance
   semesh_plugin_depth_discontinuity semesh_plugin_semantic_tsdf semesh_plugin_uncertainty semesh_plugin_marching_cubes

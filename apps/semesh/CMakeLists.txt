@@ -14,11 +14,12 @@ add_executable(semesh_cli
   cmd_ablate.cpp
   cmd_view.cpp
   cmd_remesh.cpp
+  cmd_info.cpp
   eval_pictures.cpp
   ablation_plots.cpp
 )
 set_target_properties(semesh_cli PROPERTIES OUTPUT_NAME semesh)
-target_link_libraries(semesh_cli PRIVATE semesh semesh_sim semesh_eval semesh_view semesh_bench_support CLI11::CLI11)
+target_link_libraries(semesh_cli PRIVATE semesh semesh_sim semesh_rosbag_io semesh_eval semesh_view semesh_bench_support CLI11::CLI11)
 target_compile_definitions(semesh_cli PRIVATE SEMESH_VERSION_STRING="${PROJECT_VERSION}")
 semesh_set_warnings(semesh_cli)
 

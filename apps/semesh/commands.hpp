@@ -51,5 +51,6 @@ void addBenchPipelineCommands(CLI::App& bench, Action& action);  // bench pipeli
 void addAblateCommand(CLI::App& app, Action& action);
 void addViewCommand(CLI::App& app, Action& action);
 void addRemeshCommand(CLI::App& app, Action& action);
+void addInfoCommand(CLI::App& app, Action& action);
 
 }  // namespace semesh::cli

@@ -15,8 +15,10 @@ const char* kUsageText =
     "  run PIPELINE.yaml [--set stage.key=value]... [--out DIR] [--quiet] [--view]\n"
     "      [--load-map MAP.smap] [--save-map MAP.smap [--save-map-every N]]\n"
     "                        run a pipeline on its recording; writes DIR/report.json\n"
-    "  validate PIPELINE.yaml [--set stage.key=value]...\n"
+    "  validate PIPELINE.yaml [--set stage.key=value]... [--skip-inputs]\n"
     "                        check a pipeline as 'run' would, without running it\n"
+    "  info RECORDING.bag [--pipeline PIPELINE.yaml] [--json OUT]\n"
+    "                        topics, counts, rates, time span, point fields and images of a recording\n"
     "  plugins [NAME]        list plugins by stage, or one plugin's parameters\n"
     "  sim [--duration S] [--seed N] [--out DIR] [...]\n"
     "                        write a simulated recording with exact ground truth\n"
@@ -69,6 +71,7 @@ int main(int argc, char** argv) {
   addAblateCommand(app, action);
   addViewCommand(app, action);
   addRemeshCommand(app, action);
+  addInfoCommand(app, action);
   app.require_subcommand(1, 1);
   bool known = false;
   for (const CLI::App* sub : app.get_subcommands({})) known = known || sub->get_name() == cmd;
