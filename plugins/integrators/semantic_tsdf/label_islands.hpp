@@ -113,22 +113,12 @@ class LabelIslands {
       int area = 0;
     };
     std::map<std::uint64_t, Segment> segments;  // class << 32 | instance (0 for stuff); ordered: deterministic
-    std::vector<BlockIndex> blocks = map.blockIndices();
-    sortUniqueBlocks(blocks);
-    constexpr int n = SemanticMap::kBlockEdge;
-    for (const BlockIndex& bi : blocks) {
-      const SemanticMap::Block* b = map.find(bi);
-      for (int z = 0; z < n; ++z)
-        for (int y = 0; y < n; ++y)
-          for (int x = 0; x < n; ++x) {
-            const SemanticVoxel& v = b->at(x, y, z);
-            if (!labelledSurface(v)) continue;
-            const bool thing = isThing(v.label);
-            Segment& seg = segments[static_cast<std::uint64_t>(v.label) << 32 | (thing ? v.instance : 0u)];
-            seg.voxels.push_back(bi * n + Eigen::Vector3i(x, y, z));
-            seg.area += std::abs(v.sdf) <= thin_band;
-          }
-    }
+    forEachVoxel(map, [&](const SemanticVoxel& v, const Eigen::Vector3i& g) {
+      if (!labelledSurface(v)) return;
+      Segment& seg = segments[static_cast<std::uint64_t>(v.label) << 32 | (isThing(v.label) ? v.instance : 0u)];
+      seg.voxels.push_back(g);
+      seg.area += std::abs(v.sdf) <= thin_band;
+    });
     cached_valid_ = false;
     for (const auto& [key, seg] : segments) {
       const int limit = isThing(static_cast<std::uint16_t>(key >> 32)) ? object_min_area : stuff_min_area;
@@ -190,43 +180,45 @@ class LabelIslands {
   /// them with `whole`. Components are collected before any is visited (visit may relabel).
   template <typename In, typename Visit>
   void forEachComponent(SemanticMap& map, In&& in, Visit&& visit, bool whole = false) {
-    std::vector<BlockIndex> blocks = map.blockIndices();
-    sortUniqueBlocks(blocks);
     visited_.clear();
     cached_valid_ = false;
     auto member = [&](const SemanticVoxel& v) { return labelledSurface(v) && in(v); };
     std::vector<Eigen::Vector3i> queue;
     std::vector<std::vector<Eigen::Vector3i>> components;
     const std::size_t keep = whole ? SIZE_MAX : static_cast<std::size_t>(std::max(max_voxels_, 1));
+    forEachVoxel(map, [&](const SemanticVoxel& v, const Eigen::Vector3i& start) {
+      if (!member(v) || !markVisited(start)) return;
+      queue.assign(1, start);
+      for (std::size_t head = 0; head < queue.size(); ++head) {
+        const Eigen::Vector3i c = queue[head];
+        for (int dz = -1; dz <= 1; ++dz)
+          for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+              const Eigen::Vector3i u = c + Eigen::Vector3i(dx, dy, dz);
+              const SemanticVoxel* w = voxelAt(map, u);
+              if (w && member(*w) && w->label == v.label && markVisited(u)) queue.push_back(u);
+            }
+      }
+      // Cut at `keep` voxels: dissolve() only needs to know that a component is not small.
+      if (queue.size() > keep) queue.resize(keep);
+      components.push_back(queue);
+    });
+    for (const auto& c : components) visit(c);
+  }
+
+  /// Calls `fn(voxel, its global index)` for every voxel, in block order (deterministic).
+  template <typename Fn>
+  static void forEachVoxel(SemanticMap& map, Fn&& fn) {
+    std::vector<BlockIndex> blocks = map.blockIndices();
+    sortUniqueBlocks(blocks);
     constexpr int n = SemanticMap::kBlockEdge;
     for (const BlockIndex& bi : blocks) {
       const SemanticMap::Block* b = map.find(bi);
       for (int z = 0; z < n; ++z)
         for (int y = 0; y < n; ++y)
-          for (int x = 0; x < n; ++x) {
-            const SemanticVoxel& v = b->at(x, y, z);
-            if (!member(v)) continue;
-            const Eigen::Vector3i start = bi * n + Eigen::Vector3i(x, y, z);
-            if (!markVisited(start)) continue;
-            queue.assign(1, start);
-            for (std::size_t head = 0; head < queue.size(); ++head) {
-              const Eigen::Vector3i c = queue[head];
-              for (int dz = -1; dz <= 1; ++dz)
-                for (int dy = -1; dy <= 1; ++dy)
-                  for (int dx = -1; dx <= 1; ++dx) {
-                    const Eigen::Vector3i u = c + Eigen::Vector3i(dx, dy, dz);
-                    const SemanticVoxel* w = voxelAt(map, u);
-                    if (w && member(*w) && w->label == v.label && markVisited(u)) queue.push_back(u);
-                  }
-            }
-            // Cut at `keep` voxels: dissolve() only needs to know that a component is not small.
-            if (queue.size() > keep) queue.resize(keep);
-            components.push_back(queue);
-          }
+          for (int x = 0; x < n; ++x) fn(b->at(x, y, z), Eigen::Vector3i(bi * n + Eigen::Vector3i(x, y, z)));
     }
-    for (const auto& c : components) visit(c);
   }
-
   bool isThing(std::uint16_t label) const { return label < thing_.size() && thing_[label]; }
   bool labelledSurface(const SemanticVoxel& v) const { return v.label != kNoLabel && v.weight > 0 && std::abs(v.sdf) <= band_; }
 
