@@ -106,7 +106,9 @@ add_dependencies(test_mesh semesh_plugin_marching_cubes semesh_plugin_ply semesh
 # Mesh evaluation (semesh eval mesh), against Open3D.
 semesh_add_test(test_eval libs/eval/test_mesh_metrics.cpp libs/eval/test_surface_distance.cpp libs/eval/test_panoptic_metrics.cpp
   libs/eval/test_label_metrics.cpp
-  apps/semesh/test_ablate.cpp LIBS semesh_eval semesh_sim)
+  apps/semesh/test_ablate.cpp apps/semesh/test_ablation_plots.cpp ${CMAKE_SOURCE_DIR}/apps/semesh/ablation_plots.cpp
+  LIBS semesh_eval semesh_sim opencv_imgcodecs opencv_imgproc)
+target_include_directories(test_eval PRIVATE ${CMAKE_SOURCE_DIR}/apps/semesh)
 add_dependencies(test_eval semesh_cli semesh_plugin_marching_cubes semesh_plugin_semantic_tsdf semesh_plugin_ply semesh_plugin_usd
   semesh_plugin_rosbag semesh_plugin_trajectory_file)
 

@@ -43,6 +43,22 @@ void frame(cv::Mat& img, const std::string& title, const std::string& x_label, c
   }
 }
 
+/// Series `s`'s marker: a circle, square, triangle or diamond, smaller for later series,
+/// outlined, so that series with the same values (an ablation that changed nothing) still
+/// show one inside the other.
+void marker(cv::Mat& img, cv::Point at, std::size_t s) {
+  const int r = std::max(3, 9 - 2 * static_cast<int>(s / 4));
+  std::vector<cv::Point> shape;
+  switch (s % 4) {
+    case 0: cv::circle(img, at, r, colour(s), -1, cv::LINE_AA); cv::circle(img, at, r, cv::Scalar(0, 0, 0), 1, cv::LINE_AA); return;
+    case 1: shape = {{at.x - r, at.y - r}, {at.x + r, at.y - r}, {at.x + r, at.y + r}, {at.x - r, at.y + r}}; break;
+    case 2: shape = {{at.x, at.y - r}, {at.x + r, at.y + r}, {at.x - r, at.y + r}}; break;
+    default: shape = {{at.x, at.y - r}, {at.x + r, at.y}, {at.x, at.y + r}, {at.x - r, at.y}}; break;
+  }
+  cv::fillConvexPoly(img, shape, colour(s), cv::LINE_AA);
+  cv::polylines(img, shape, true, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+}
+
 void save(const std::string& path, const cv::Mat& img) {
   if (!cv::imwrite(path, img)) throw DataError(path, "cannot write the PNG");
 }
@@ -73,34 +89,47 @@ void plotLines(const std::string& path, const std::string& title, const std::str
   for (std::size_t s = 0; s < series.size(); ++s) {
     for (std::size_t i = 0; i + 1 < series[s].y.size() && i + 1 < x.size(); ++i)
       cv::line(img, {px(x[i]), py(series[s].y[i])}, {px(x[i + 1]), py(series[s].y[i + 1])}, colour(s), 2, cv::LINE_AA);
-    for (std::size_t i = 0; i < series[s].y.size() && i < x.size(); ++i) cv::circle(img, {px(x[i]), py(series[s].y[i])}, 4, colour(s), -1, cv::LINE_AA);
+    for (std::size_t i = 0; i < series[s].y.size() && i < x.size(); ++i) marker(img, {px(x[i]), py(series[s].y[i])}, s);
     const int ly = kTop + 20 + 22 * static_cast<int>(s);
-    cv::line(img, {kW - kRight + 15, ly - 5}, {kW - kRight + 40, ly - 5}, colour(s), 3);
+    cv::line(img, {kW - kRight + 15, ly - 5}, {kW - kRight + 40, ly - 5}, colour(s), 2);
+    marker(img, {kW - kRight + 27, ly - 5}, s);
     cv::putText(img, series[s].name, {kW - kRight + 45, ly}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   }
   save(path, img);
 }
 
-void plotBars(const std::string& path, const std::string& title, const std::string& y_label, const std::vector<std::string>& labels,
-              const std::vector<double>& values) {
+ValueAxis valueAxis(const std::vector<double>& values) {
+  if (values.empty()) return {};
+  const auto [mn, mx] = std::minmax_element(values.begin(), values.end());
+  // The spread with a margin, and at least 1 % of the values' size: differences below that
+  // (92.6301 against 92.6304) are noise, and an axis stretched to them would show them large.
+  const double width = std::max(1.3 * (*mx - *mn), std::max(1e-6, 0.01 * std::abs(*mx)));
+  const double mid = 0.5 * (*mn + *mx);
+  return {mid - 0.5 * width, mid + 0.5 * width};
+}
+
+ValueAxis plotDots(const std::string& path, const std::string& title, const std::string& y_label, const std::vector<std::string>& labels,
+                   const std::vector<double>& values) {
   cv::Mat img(kH, kW, CV_8UC3, cv::Scalar(255, 255, 255));
-  double lo = values.empty() ? 0 : *std::min_element(values.begin(), values.end());
-  double hi = values.empty() ? 1 : *std::max_element(values.begin(), values.end());
-  // Bars start below the smallest value so that differences of a few tenths show.
-  const double span = std::max(hi - lo, 1e-6);
-  lo = std::max(0.0, lo - span);
-  hi += 0.1 * span;
-  frame(img, title, "", y_label, lo, hi);
-  const int n = static_cast<int>(values.size()), width = n ? (kW - kRight - kLeft) / n : 0;
+  const ValueAxis axis = valueAxis(values);
+  frame(img, title, "", y_label, axis.lo, axis.hi);
+  const int digits = std::min(decimalsFor((axis.hi - axis.lo) / 5) + 1, 3);
+  const std::string range = "axis " + fmt(axis.lo, digits) + " to " + fmt(axis.hi, digits) + (axis.lo > 0 ? ", not from zero" : "");
+  cv::putText(img, range, {kLeft, kTop - 8}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(90, 90, 90), 1, cv::LINE_AA);
+  const int n = static_cast<int>(values.size()), step = n ? (kW - kRight - kLeft) / n : 0;
   for (int i = 0; i < n; ++i) {
-    const int x = kLeft + i * width + width / 6, y = kH - kBottom - static_cast<int>((kH - kBottom - kTop) * (values[static_cast<std::size_t>(i)] - lo) / (hi - lo));
-    cv::rectangle(img, {x, y}, {x + width * 2 / 3, kH - kBottom}, colour(static_cast<std::size_t>(i)), -1);
-    cv::putText(img, fmt(values[static_cast<std::size_t>(i)]), {x, y - 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    const double v = values[static_cast<std::size_t>(i)];
+    const int x = kLeft + i * step + step / 2, y = kH - kBottom - static_cast<int>((kH - kBottom - kTop) * (v - axis.lo) / (axis.hi - axis.lo));
+    const cv::Scalar c = colour(static_cast<std::size_t>(i));
+    cv::line(img, {kLeft, y}, {kW - kRight, y}, cv::Scalar(235, 235, 235), 1);  // a level to compare the others with
+    cv::circle(img, {x, y}, 7, c, -1, cv::LINE_AA);
+    cv::putText(img, fmt(v, digits), {x - 22, y - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
     const int ly = kTop + 20 + 22 * i;
-    cv::rectangle(img, {kW - kRight + 15, ly - 12}, {kW - kRight + 35, ly + 2}, colour(static_cast<std::size_t>(i)), -1);
+    cv::circle(img, {kW - kRight + 25, ly - 5}, 6, c, -1, cv::LINE_AA);
     cv::putText(img, labels[static_cast<std::size_t>(i)], {kW - kRight + 42, ly}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   }
   save(path, img);
+  return axis;
 }
 
 }  // namespace semesh::cli

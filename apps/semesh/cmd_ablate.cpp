@@ -346,8 +346,8 @@ void writeOutputs(const Grid& g, const std::string& out, const std::vector<nlohm
                 g.eval.thresholds, f1_series);
       char title[128];
       std::snprintf(title, sizeof title, "%s: F1 at %.2f m", rec.name.c_str(), bar_tau);
-      plotBars(out + "/f1_bars_" + rec.name + ".png", title, "F1 [%]", bar_labels, bar_values);
-      md << "\n![F1 against the threshold](f1_vs_threshold_" << rec.name << ".png)\n![F1 per variant](f1_bars_" << rec.name << ".png)\n";
+      plotDots(out + "/f1_variants_" + rec.name + ".png", title, "F1 [%]", bar_labels, bar_values);
+      md << "\n![F1 against the threshold](f1_vs_threshold_" << rec.name << ".png)\n![F1 per variant](f1_variants_" << rec.name << ".png)\n";
     }
     if (g.panoptic) {
       md << "\n| " << rec.name << " | PQ | PQ things | PQ stuff | objects whole (%) | instances per object |\n|---|---|---|---|---|---|\n";

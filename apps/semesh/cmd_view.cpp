@@ -35,6 +35,7 @@ struct ViewArgs {
   std::string screenshot, colour = "label", camera = "iso", size = "1280x960", classes, range;
   double tau_sem = 0.5, tau_geom = 0.5, point_size = 2;
   bool no_legend = false;
+  bool colour_given = false;  ///< --color was on the command line
 };
 
 int view(const ViewArgs& a) {
@@ -44,6 +45,7 @@ int view(const ViewArgs& a) {
   view::PanelOptions options;
   options.offscreen = false;
   options.colour.mode = a.colour;
+  options.colour.fall_back = !a.colour_given;
   options.camera = view::parseCameraPreset(a.camera);
   {
     int w = 0, h = 0;
@@ -71,6 +73,10 @@ int view(const ViewArgs& a) {
     p.data = view::loadViewData(f);
     if (p.data.skipped_points) std::cerr << "semesh view: " << f << ": " << p.data.skipped_points << " points with non-finite coordinates left out\n";
     p.title = f;
+    const std::string shown = view::effectiveMode(p.data, options.colour);
+    if (shown != options.colour.mode)
+      std::cerr << "semesh view: " << f << " has no per-vertex '" << options.colour.mode << "': coloured by " << shown
+                << " (--color chooses)\n";
     panels.push_back(std::move(p));
   }
   if (!screenshot.empty()) {
@@ -94,7 +100,7 @@ void addViewCommand(CLI::App& app, Action& action) {
       "with linked cameras. Keys in the window: 1-8 colouring (in the order of --color), t/i/f camera, k screenshot");
   cmd->add_option("files", v->files, "meshes and clouds")->type_name("FILE...");
   cmd->add_option("--compare", v->compare, "side by side (the same as giving both files)")->expected(2)->type_name("A B");
-  cmd->add_option("--color,--colour", v->colour,
+  CLI::Option* colour = cmd->add_option("--color,--colour", v->colour,
                   "label, instance, s_sem, s_geom, category, height, error (eval mesh's error clouds), rgb, or any per-vertex\n"
                   "property name")
       ->capture_default_str()->type_name("MODE");
@@ -108,8 +114,9 @@ void addViewCommand(CLI::App& app, Action& action) {
   cmd->add_option("--tau-geom", v->tau_geom, "geometric category threshold")->check(finiteIn(0, 1))->capture_default_str();
   cmd->add_option("--point-size", v->point_size, "point size for clouds")->check(finiteIn(0.1, 100))->capture_default_str();
   cmd->add_flag("--no-legend", v->no_legend, "no legend or colour bar");
-  cmd->callback([&action, v] {
+  cmd->callback([&action, v, colour] {
     if (v->files.empty() && v->compare.empty()) throw CLI::RequiredError("FILE... or --compare A B");
+    v->colour_given = colour->count() > 0;
     action = [v] { return view(*v); };
   });
 }

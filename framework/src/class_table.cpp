@@ -94,6 +94,8 @@ ClassTable ClassTable::ade20k() {
   t.classes_[0].rgb = {{150, 150, 150}};   // wall
   t.classes_[3].rgb = {{140, 100, 70}};    // floor
   t.classes_[5].rgb = {{200, 200, 230}};   // ceiling
+  t.classes_[8].rgb = {{100, 170, 230}};   // windowpane: glass, not a second floor brown
+  t.classes_[14].rgb = {{40, 160, 150}};   // door: not a second bench purple
   t.classes_[38].rgb = {{230, 30, 30}};    // railing
   t.classes_[42].rgb = {{240, 200, 60}};   // column
   t.closed_ = true;

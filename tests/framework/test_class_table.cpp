@@ -1,10 +1,13 @@
 // The class table: the built-in ADE20K rules the label-aware TSDF reads (truncation
 // multipliers, which classes fuse without the behind-surface drop-off), overrides from a
 // file, and errors that name the file and line.
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "semesh/class_table.hpp"
 #include "semesh/errors.hpp"
+#include "semesh/util/colour_maps.hpp"
 #include "test_support.hpp"
 
 using namespace semesh;
@@ -35,6 +38,19 @@ TEST(ClassTable, BuiltInRulesTightenThinClassesAndSpareFloorsTheDropOff) {
   for (const char* up : {"road", "rug", "grass"}) EXPECT_EQ(byName(t, up).facing, Facing::Up) << up;
   EXPECT_EQ(byName(t, "ceiling").facing, Facing::Down);
   for (const char* any : {"wall", "floor", "stairs", "column"}) EXPECT_EQ(byName(t, any).facing, Facing::Any) << any;
+}
+
+TEST(ClassTable, AHallsClassesAndUnlabelledLookDifferent) {
+  const ClassTable t = ClassTable::ade20k();
+  std::vector<std::pair<std::string, std::array<std::uint8_t, 3>>> shown{{"unlabelled", kUnlabelledColour}};
+  for (const char* name : {"wall", "floor", "ceiling", "windowpane", "door", "railing", "column", "stairs", "bench"})
+    shown.emplace_back(name, byName(t, name).rgb);
+  for (std::size_t i = 0; i < shown.size(); ++i)
+    for (std::size_t j = i + 1; j < shown.size(); ++j) {
+      double d2 = 0;
+      for (std::size_t k = 0; k < 3; ++k) d2 += std::pow(double(shown[i].second[k]) - double(shown[j].second[k]), 2);
+      EXPECT_GT(std::sqrt(d2), 60.0) << shown[i].first << " and " << shown[j].first << " look alike";
+    }
 }
 
 TEST(ClassTable, AFileOverridesTheBuiltInRules) {

@@ -11,6 +11,25 @@
 
 namespace semesh::sim {
 
+namespace {
+
+/// The simulated world's paint by class: fixed, apart from the display palette of the
+/// class table, which may change without repainting the world (the shipped segmentation
+/// model learnt these colours, and recordings made before stay the same). A class's paint
+/// is its distinctColour with five classes painted as people expect them.
+std::array<std::uint8_t, 3> paintOf(std::uint16_t label) {
+  switch (label) {
+    case 0: return {{150, 150, 150}};   // wall
+    case 3: return {{140, 100, 70}};    // floor
+    case 5: return {{200, 200, 230}};   // ceiling
+    case 38: return {{230, 30, 30}};    // railing
+    case 42: return {{240, 200, 60}};   // column
+    default: return distinctColour(label);
+  }
+}
+
+}  // namespace
+
 CameraSim::CameraSim(const CameraOptions& o) : options_(o) {
   // One ray per pixel centre through the inverse of the radtan model, so rendering and
   // OpenCV's projectPoints agree exactly on which pixel a point falls in.
@@ -87,7 +106,7 @@ RenderedFrame CameraSim::render(const RayCaster& caster, const Scene& scene, con
     const double tex = uniform01(0x5eed, 9, static_cast<std::uint64_t>(cell.x() * 73856093 ^ cell.y() * 19349669 ^ cell.z() * 83492791));
     const float shade = (0.35f + 0.65f * std::abs(h.normal.dot(light))) * static_cast<float>(0.88 + 0.24 * tex) *
                         static_cast<float>(0.92 + 0.16 * uniform01(0x7ea1, 10, inst));
-    const auto rgb = classes.colourOf(label);
+    const auto rgb = paintOf(label);
     cv::Vec3b& px = f.image.at<cv::Vec3b>(v, u);
     px = cv::Vec3b(cv::saturate_cast<std::uint8_t>(rgb[2] * shade), cv::saturate_cast<std::uint8_t>(rgb[1] * shade),
                    cv::saturate_cast<std::uint8_t>(rgb[0] * shade));

@@ -48,7 +48,15 @@ std::pair<double, double> finiteRange(const std::vector<float>& values) {
 
 }  // namespace
 
-Colouring colourVertices(const ViewData& data, const ColourRequest& req) {
+std::string effectiveMode(const ViewData& data, const ColourRequest& req) {
+  const bool missing = (req.mode == "label" || req.mode == "instance") && !data.has(req.mode);
+  if (!req.fall_back || !missing) return req.mode;
+  return !data.points.empty() && data.rgb.size() == data.points.size() ? "rgb" : "height";
+}
+
+Colouring colourVertices(const ViewData& data, const ColourRequest& asked) {
+  ColourRequest req = asked;
+  req.mode = effectiveMode(data, asked);
   Colouring c;
   c.title = req.mode;
   const std::size_t n = data.points.size();
@@ -60,7 +68,7 @@ Colouring colourVertices(const ViewData& data, const ColourRequest& req) {
     for (std::size_t i = 0; i < n; ++i) {
       const float l = labels[i];
       const bool none = !(l >= 0 && l < kNoLabel);
-      c.colours[i] = none ? kNoValueGrey : classes.colourOf(static_cast<std::uint16_t>(l));
+      c.colours[i] = none ? kUnlabelledColour : classes.colourOf(static_cast<std::uint16_t>(l));
       ++c.counts[none ? -1 : static_cast<std::int64_t>(l)];
     }
   } else if (req.mode == "instance") {
@@ -147,7 +155,7 @@ void fillObjectLegend(const ClassTable& classes, Colouring& c) {
       continue;
     }
     const std::string name = cls < 0 ? "unlabelled" : classes.nameOf(static_cast<std::uint16_t>(cls));
-    const Rgb colour = cls < 0 ? kNoValueGrey : classes.colourOf(static_cast<std::uint16_t>(cls));
+    const Rgb colour = cls < 0 ? kUnlabelledColour : classes.colourOf(static_cast<std::uint16_t>(cls));
     c.legend.emplace_back(name + ": " + std::to_string(n) + (n == 1 ? " object" : " objects"), colour);
   }
   const auto none = c.counts.find(0);
@@ -167,7 +175,7 @@ void fillLegend(const ColourRequest& req, Colouring& c) {
   }
   auto entry = [&](std::int64_t id) -> std::pair<std::string, Rgb> {
     if (req.mode == "label") {
-      if (id < 0) return {"unlabelled", kNoValueGrey};
+      if (id < 0) return {"unlabelled", kUnlabelledColour};
       const auto u = static_cast<std::uint16_t>(id);
       return {classes.nameOf(u), classes.colourOf(u)};
     }

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <fstream>
+#include <iterator>
 
 #include <boost/algorithm/string/case_conv.hpp>
 #include <boost/filesystem.hpp>
@@ -203,6 +205,27 @@ ViewData loadObj(const std::string& path) {
   return d;
 }
 
+/// KITTI's velodyne .bin: float32 x y z intensity per point, nothing else.
+ViewData loadKittiBin(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  const std::vector<char> raw((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (raw.size() % 16 != 0)
+    throw DataError(path, "a KITTI .bin holds float32 x y z intensity records (16 bytes); this one has " + std::to_string(raw.size()) + " bytes");
+  ViewData d;
+  d.source = path;
+  const std::size_t n = raw.size() / 16;
+  d.points.resize(n);
+  auto& intensity = d.properties["intensity"];
+  intensity.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    float r[4];
+    std::memcpy(r, raw.data() + 16 * i, sizeof r);
+    d.points[i] = Eigen::Vector3f(r[0], r[1], r[2]);
+    intensity[i] = r[3];
+  }
+  return d;
+}
+
 }  // namespace
 
 ViewData loadViewData(const std::string& path) {
@@ -212,7 +235,8 @@ ViewData loadViewData(const std::string& path) {
   if (ext == ".ply") d = loadPly(path);
   else if (ext == ".pcd") d = loadPcd(path);
   else if (ext == ".obj") d = loadObj(path);
-  else throw DataError(path, "has an extension semesh cannot show (it reads .ply, .pcd and .obj)");
+  else if (ext == ".bin") d = loadKittiBin(path);
+  else throw DataError(path, "has an extension semesh cannot show (it reads .ply, .pcd, .obj and KITTI .bin)");
   dropNonFinite(d);
   return d;
 }

@@ -10,6 +10,7 @@
 #include "semesh/util/mesh_export.hpp"
 #include "semesh/plugin.hpp"
 #include "semesh/util/atomic_file.hpp"
+#include "semesh/util/colour_maps.hpp"
 
 namespace {
 
@@ -81,7 +82,7 @@ class ObjExporter : public Exporter {
   }
   std::array<std::uint8_t, 3> colourOf(const MeshPart& p) const {
     if (by_instance_ && p.instance) return distinctColour(p.instance);
-    return p.label == kNoLabel ? std::array<std::uint8_t, 3>{{180, 180, 180}} : classes_.colourOf(p.label);
+    return p.label == kNoLabel ? kUnlabelledColour : classes_.colourOf(p.label);
   }
 
   const ClassTable& classes_;

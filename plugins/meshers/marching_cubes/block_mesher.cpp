@@ -5,6 +5,8 @@
 
 #include <vtkMarchingCubesTriangleCases.h>
 
+#include "semesh/util/colour_maps.hpp"
+
 namespace semesh::mc {
 
 namespace {
@@ -134,7 +136,7 @@ void meshBlock(const SemanticMap& map, const BlockIndex& index, const ColourTabl
 }
 
 ColourTable makeColourTable(const ClassTable& classes) {
-  ColourTable t(0x10000, std::array<std::uint8_t, 3>{{180, 180, 180}});
+  ColourTable t(0x10000, kUnlabelledColour);
   for (const ClassInfo& c : classes.all()) t[c.id] = classes.colourOf(c.id);
   return t;
 }

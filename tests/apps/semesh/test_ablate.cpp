@@ -62,7 +62,7 @@ TEST(Ablate, RunsAGridWritesTablesAndPlotsAndReusesFinishedRuns) {
   EXPECT_NE(md.find("| Method | Acc. (cm) | Comp. (%) | F1 (%) |"), std::string::npos) << md;
   EXPECT_NE(md.find("| coarse |"), std::string::npos);
   EXPECT_NE(md.find("carried into the ground truth's frame by its own run's trajectory alignment"), std::string::npos) << md;
-  for (const char* png : {"out/f1_vs_threshold_small.png", "out/f1_bars_small.png"})
+  for (const char* png : {"out/f1_vs_threshold_small.png", "out/f1_variants_small.png"})
     EXPECT_GT(boost::filesystem::file_size(d.file(png)), 1000u) << png;
   // The same grid again: nothing runs. Then one variant changes: only it runs.
   const auto again = runCommand(cmd);

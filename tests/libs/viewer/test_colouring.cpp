@@ -1,4 +1,6 @@
 // Colouring modes and file loading for the viewers: no display needed.
+#include <fstream>
+
 #include <gtest/gtest.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_types.h>
@@ -38,7 +40,7 @@ TEST(Colouring, LabelsTakeTheClassTableColoursAndTheLegendCountsThem) {
   ASSERT_EQ(c.colours.size(), 4u);
   EXPECT_EQ(c.colours[0], ade.colourOf(0));
   EXPECT_EQ(c.colours[2], ade.colourOf(3));
-  EXPECT_EQ(c.colours[3], kNoValueGrey);
+  EXPECT_EQ(c.colours[3], kUnlabelledColour);
   ASSERT_EQ(c.legend.size(), 3u);
   EXPECT_EQ(c.legend[0].first, ade.nameOf(0));  // most vertices first
   EXPECT_EQ(c.counts.at(0), 2u);
@@ -140,6 +142,48 @@ TEST(Colouring, AMissingPropertyIsNamedWithTheFile) {
   EXPECT_THROW(colourVertices(d, req), DataError);
   req.mode = "no_such_property";
   EXPECT_THROW(colourVertices(d, req), DataError);
+}
+
+TEST(Colouring, ADefaultModeTheFileCannotGiveFallsBack) {
+  ViewData d = fourVertices();
+  d.properties.erase("label");
+  ColourRequest req;  // mode label
+  EXPECT_THROW(colourVertices(d, req), DataError);  // asked for: refused, naming the file
+  req.fall_back = true;
+  EXPECT_EQ(effectiveMode(d, req), "height");
+  const Colouring by_height = colourVertices(d, req);
+  EXPECT_TRUE(by_height.scalar);
+  EXPECT_EQ(by_height.title, "height");
+  EXPECT_NE(by_height.colours[0], by_height.colours[3]);  // z 0 and 2
+  d.rgb = {{{255, 0, 0}}, {{0, 255, 0}}, {{0, 0, 255}}, {{9, 9, 9}}};
+  EXPECT_EQ(effectiveMode(d, req), "rgb");
+  EXPECT_EQ(colourVertices(d, req).colours[1], (Rgb{{0, 255, 0}}));
+  // A file that has labels keeps them.
+  EXPECT_EQ(effectiveMode(fourVertices(), req), "label");
+}
+
+TEST(ViewData, ReadsAKittiBinAndRefusesATruncatedOne) {
+  TempDir dir;
+  const float records[8] = {1, 2, 3, 0.5f, -4, 5, 6, 0.25f};
+  {
+    std::ofstream out(dir.file("000000.bin"), std::ios::binary);
+    out.write(reinterpret_cast<const char*>(records), sizeof records);
+  }
+  const ViewData d = loadViewData(dir.file("000000.bin"));
+  ASSERT_EQ(d.points.size(), 2u);
+  EXPECT_EQ(d.points[1], Eigen::Vector3f(-4, 5, 6));
+  EXPECT_FLOAT_EQ(d.property("intensity", "test")[0], 0.5f);
+  {
+    std::ofstream out(dir.file("cut.bin"), std::ios::binary);
+    out.write(reinterpret_cast<const char*>(records), 20);
+  }
+  try {
+    loadViewData(dir.file("cut.bin"));
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("cut.bin"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("16 bytes"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ViewData, ReadsOurPlyAPcdWithLabelsAndAnObj) {

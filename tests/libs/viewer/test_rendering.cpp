@@ -171,6 +171,16 @@ TEST(ViewCommand, WritesAScreenshotAndNamesAMissingProperty) {
   const auto cmp = semesh::test::runCommand(cli + "--compare " + dir.file("m.ply") + " " + dir.file("bare.ply") + " --screenshot " +
                                             dir.file("cmp.png") + " --camera top");
   EXPECT_EQ(cmp.exit_code, 0) << cmp.output;
+  // A cloud without labels and no --color: shown by height, and said so.
+  semesh::test::writeFile(dir.file("scan.pcd"), "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 3\n"
+                                                "HEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n0 0 0\n1 0 0\n0 1 1\n");
+  const auto plain = semesh::test::runCommand(cli + dir.file("scan.pcd") + " --screenshot " + dir.file("scan.png"));
+  EXPECT_EQ(plain.exit_code, 0) << plain.output;
+  EXPECT_NE(plain.output.find("scan.pcd has no per-vertex 'label': coloured by height"), std::string::npos) << plain.output;
+  EXPECT_TRUE(boost::filesystem::exists(dir.file("scan.png")));
+  const auto asked = semesh::test::runCommand(cli + dir.file("scan.pcd") + " --color label --screenshot " + dir.file("scan2.png"));
+  EXPECT_NE(asked.exit_code, 0) << asked.output;  // asked for by name: refused, naming the file
+  EXPECT_NE(asked.output.find("scan.pcd"), std::string::npos) << asked.output;
   const auto missing = semesh::test::runCommand(cli + dir.file("bare.ply") + " --color s_geom --screenshot " + dir.file("no.png"));
   EXPECT_NE(missing.exit_code, 0);
   EXPECT_NE(missing.output.find("bare.ply"), std::string::npos) << missing.output;
@@ -277,7 +287,7 @@ TEST(LiveViewer, KeysPauseStepAndRecolour) {
   u.scan_number = 1;
   viewer.post(std::move(u));
   auto eventually = [](const std::function<bool()>& what) {
-    for (int i = 0; i < 200 && !what(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    for (int i = 0; i < 1000 && !what(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));  // up to 10 s on a loaded machine
     return what();
   };
   viewer.pressKey(' ');

@@ -10,8 +10,11 @@ namespace semesh {
 
 using Rgb = std::array<std::uint8_t, 3>;
 
-/// For vertices without a value (no class, no instance).
+/// For vertices without a value (no instance, no scalar).
 constexpr Rgb kNoValueGrey{{180, 180, 180}};
+/// Surface without a class: a dark slate, unlike any class colour (the wall is a mid grey), so
+/// that what the labels did not reach reads as a gap, not as a class.
+constexpr Rgb kUnlabelledColour{{80, 80, 95}};
 
 /// Blue (0) -> green (0.5) -> red (1); t is clamped to [0, 1].
 inline Rgb scalarRamp(double t) {

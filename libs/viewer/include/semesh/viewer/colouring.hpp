@@ -29,7 +29,13 @@ struct ColourRequest {
   const ClassTable* classes = nullptr;  ///< for label names and colours; null: ADE20K
   double tau_sem = 0.5, tau_geom = 0.5;
   std::optional<std::pair<double, double>> range;  ///< scalar modes: fixed [lo, hi]
+  /// The mode is a default nobody asked for: a file without labels (a plain scan, a PCD)
+  /// is coloured by its own colours, else by height, instead of refused.
+  bool fall_back = false;
 };
+
+/// The mode `req` gives `data`: its own, or with fall_back what the file can show.
+std::string effectiveMode(const ViewData& data, const ColourRequest& req);
 
 struct Colouring {
   std::vector<Rgb> colours;  ///< per vertex
