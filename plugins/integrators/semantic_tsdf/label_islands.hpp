@@ -25,9 +25,18 @@
 #include "band_caster.hpp"
 #include "instance_blocks.hpp"
 #include "label_histogram.hpp"
+#include "semesh/report.hpp"
 #include "semesh/voxel_block_map.hpp"
 
 namespace semesh::tsdf {
+
+/// The final consolidation's settings (the stage parameters label_island_voxels,
+/// min_object_area, min_stuff_area, remainder_folding with fragment_voxels).
+struct ConsolidationParams {
+  int island_voxels = 10;
+  double min_object_area = 0.1, min_stuff_area = 0.2;  ///< [m^2]
+  int remainder_min_voxels = -1;                       ///< -1: the remainder is not folded
+};
 
 struct IslandResult {
   std::int64_t islands = 0, voxels = 0;
@@ -325,5 +334,22 @@ class LabelIslands {
   SemanticMap::Block* cached_block_ = nullptr;
   bool cached_valid_ = false;
 };
+
+/// The final consolidation on a map of `voxel` m voxels, with its blocks added to
+/// `changed` and its counters and time in `report` (when given). The surface is every
+/// voxel that can be a face's nearest cell corner (|sdf| up to a cell's diagonal); areas
+/// are counted in voxels within half a voxel of it, one per voxel face.
+inline void consolidateLabels(SemanticMap& map, double voxel, const ConsolidationParams& p, const LabelRule& rule,
+                              const std::vector<std::uint8_t>& thing, BlockIndexSet& changed, RunReport* report) {
+  const auto faces = [&](double m2) { return static_cast<int>(std::ceil(m2 / (voxel * voxel))); };
+  const Consolidation c = LabelIslands(p.island_voxels, std::sqrt(3.0) * voxel, rule, thing)
+                              .withMinimumAreas(0.5 * voxel, faces(p.min_object_area), faces(p.min_stuff_area))
+                              .consolidate(map, p.remainder_min_voxels);
+  for (const BlockIndex& b : c.changed) changed.insert(b);
+  if (!report) return;
+  if (c.islands) report->count("integrator.label_islands", c.islands);
+  if (c.voxels) report->count("integrator.label_island_voxels", c.voxels);
+  if (c.adopted) report->count("integrator.remainder_voxels_adopted", c.adopted);
+}
 
 }  // namespace semesh::tsdf

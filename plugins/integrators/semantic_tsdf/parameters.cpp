@@ -137,6 +137,15 @@ ClassLookups classLookups(const ClassTable& classes, const ParamSet& p) {
   return l;
 }
 
+ConsolidationParams consolidationParams(const ParamSet& p, const FragmentParams& fragments) {
+  ConsolidationParams cp;
+  cp.island_voxels = static_cast<int>(p.getInt("label_island_voxels"));
+  cp.min_object_area = p.getDouble("min_object_area");
+  cp.min_stuff_area = p.getDouble("min_stuff_area");
+  cp.remainder_min_voxels = fragments.enabled && p.getBool("remainder_folding") ? fragments.fragment_voxels : -1;
+  return cp;
+}
+
 VettingParams vettingParams(const ParamSet& p, bool semantics) {
   VettingParams vp;
   vp.enabled = semantics && p.getBool("segment_vetting");

@@ -7,6 +7,7 @@
 #include "fragment_folding.hpp"
 #include "instance_tracker.hpp"
 #include "label_histogram.hpp"
+#include "label_islands.hpp"
 #include "segment_vetting.hpp"
 #include "semesh/class_table.hpp"
 #include "semesh/params.hpp"
@@ -21,6 +22,7 @@ std::vector<ParamSpec> parameterSchema();
 InstanceParams instanceParams(const ParamSet& p, bool semantics);
 FragmentParams fragmentParams(const ParamSet& p, bool instances);
 VettingParams vettingParams(const ParamSet& p, bool semantics);
+ConsolidationParams consolidationParams(const ParamSet& p, const FragmentParams& fragments);
 
 /// The class table's rules as flat tables by label id (0..65535), looked up per point
 /// without a map search.

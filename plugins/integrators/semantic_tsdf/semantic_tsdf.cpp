@@ -95,11 +95,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     lookups_ = classLookups(classes_, p);
     instances_ = MapInstances(ip, fp, instance_band_, lookups_.instanced);
     vetting_ = SegmentVetting(vettingParams(p, semantics_));
-    island_voxels_ = static_cast<int>(p.getInt("label_island_voxels"));
-    min_object_area_ = p.getDouble("min_object_area");
-    min_stuff_area_ = p.getDouble("min_stuff_area");
-    fold_remainders_ = fp.enabled && p.getBool("remainder_folding");
-    fragment_voxels_ = fp.fragment_voxels;
+    consolidation_ = consolidationParams(p, fp);
     settings_ = TsdfSettings{voxel_, mu0_, mu_min_, mu_max_, min_range_, max_range_, semantics_, dynamic_, use_scores_, weighting_,
                              rules_, rules_without_drop_off_, edges_, mults_, confidence_, lookups_.f_label, lookups_.drop_off,
                              lookups_.label_rule, lookups_.facing};
@@ -121,19 +117,8 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     arena_->execute([&] {
       PhaseClock clock(report_);
       instances_.flush(map, changed, report_);
-      // Then the remainder and the specks (label_islands.hpp). The surface there is every
-      // voxel that can be a face's nearest cell corner (|sdf| up to a cell's diagonal).
-      // Areas in voxel faces: one voxel within half a voxel of the surface per face.
-      const auto faces = [&](double m2) { return static_cast<int>(std::ceil(m2 / (voxel_ * voxel_))); };
-      const Consolidation c = LabelIslands(island_voxels_, std::sqrt(3.0) * voxel_, lookups_.label_rule, lookups_.instanced)
-                                  .withMinimumAreas(0.5 * voxel_, faces(min_object_area_), faces(min_stuff_area_))
-                                  .consolidate(map, fold_remainders_ ? fragment_voxels_ : -1);
-      for (const BlockIndex& b : c.changed) changed.insert(b);
-      if (report_) {
-        if (c.islands) report_->count("integrator.label_islands", c.islands);
-        if (c.voxels) report_->count("integrator.label_island_voxels", c.voxels);
-        if (c.adopted) report_->count("integrator.remainder_voxels_adopted", c.adopted);
-      }
+      // Then the remainder, the specks and the segments too small for their class.
+      consolidateLabels(map, voxel_, consolidation_, lookups_.label_rule, lookups_.instanced, changed, report_);
       clock.lap("integrator.final_consolidation");
     });
   }
@@ -573,9 +558,8 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
   double voxel_, mu0_, mu_min_, mu_max_, min_range_, max_range_, instance_band_;
   ConfidenceTable confidence_;
   bool semantics_, dynamic_, use_scores_, carving_, origin_inside_ = false;
-  int weighting_ = 0, fast_rays_ = 1, island_voxels_ = 0, fragment_voxels_ = 0;
-  double min_object_area_ = 0, min_stuff_area_ = 0;  ///< [m^2], before the final mesh
-  bool fold_remainders_ = false;  ///< with fragment folding: the final pass folds the remainder too
+  int weighting_ = 0, fast_rays_ = 1;
+  ConsolidationParams consolidation_;  ///< the final consolidation (label_islands.hpp)
   Strategy strategy_ = Strategy::Simple;
   FusionParams rules_, rules_without_drop_off_;
   std::vector<double> edges_, mults_;
