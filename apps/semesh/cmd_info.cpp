@@ -104,24 +104,16 @@ nlohmann::json pipelineView(const std::string& pipeline, const PipelineConfig& c
   reads("lidar", lidars);
   reads("imu", topicList(topics["imu"]));
   reads("camera", cameras);
-  // The calibration's camera for each camera topic, as the rosbag source picks it: the one
-  // whose rostopic matches (or is the topic without /compressed), else the list position.
+  // The calibration's camera for each camera topic, as the rosbag source picks it.
   if (!cfg.camchain_file.empty() && !cameras.empty()) {
     const Calibration calib = loadCalibration(cfg.camchain_file, "");
     for (std::size_t i = 0; i < cameras.size(); ++i) {
-      std::size_t index = i;
-      std::string how = "by its position in topics.cameras";
-      for (std::size_t c = 0; c < calib.cameras.size(); ++c) {
-        const std::string& ct = calib.cameras[c].topic;
-        if (!ct.empty() && (cameras[i] == ct || cameras[i] == ct + "/compressed")) {
-          index = c;
-          how = "by its rostopic " + ct;
-        }
-      }
+      const std::size_t index = calib.cameraForTopic(cameras[i], i);
       const bool found = index < calib.cameras.size();
       const std::string name = found ? calib.cameras[index].name : "";
       std::cout << "  camera " << cameras[i] << ": "
-                << (found ? "calibrated as " + name + " of " + cfg.camchain_file + " (" + how + ")"
+                << (found ? "calibrated as " + name + " of " + cfg.camchain_file + " (rostopic " +
+                               (calib.cameras[index].topic.empty() ? std::string("none: by position") : calib.cameras[index].topic) + ")"
                           : "no calibration (" + cfg.camchain_file + " has " + std::to_string(calib.cameras.size()) + " cameras)")
                 << "\n";
       j["cameras_calibrated"][cameras[i]] = name;

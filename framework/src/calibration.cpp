@@ -19,6 +19,14 @@ const char* toString(DistortionModel m) {
   return "?";
 }
 
+std::size_t Calibration::cameraForTopic(const std::string& topic, std::size_t position) const {
+  for (std::size_t c = 0; c < cameras.size(); ++c) {
+    const std::string& ct = cameras[c].topic;
+    if (!ct.empty() && (topic == ct || topic == ct + "/compressed")) return c;
+  }
+  return position;
+}
+
 int Calibration::findCamera(const std::string& name) const {
   for (std::size_t i = 0; i < cameras.size(); ++i)
     if (cameras[i].name == name) return static_cast<int>(i);

@@ -42,6 +42,10 @@ struct Calibration {
   /// T_C_L = T_C_I * T_I_L for camera `i`.
   Eigen::Isometry3d T_C_L(std::size_t camera) const { return cameras.at(camera).T_C_I * T_I_L; }
   int findCamera(const std::string& name) const;
+  /// The camera for an image topic listed at `position` of a source's camera topics: the
+  /// one whose rostopic is the topic (or the topic without /compressed), else `position`
+  /// (which may be past the last camera: no calibration).
+  std::size_t cameraForTopic(const std::string& topic, std::size_t position) const;
 };
 
 /// Tolerance for |R^T R - I| (max abs element) when a rotation is read from a file.

@@ -124,12 +124,7 @@ class RosbagSource : public DataSource {
     streams_.cameras = cams.size();
     for (std::size_t i = 0; i < cams.size(); ++i) {
       require(cams[i], {kImage, kCompressed});
-      // The calibration's camera whose rostopic matches, else the list position.
-      int index = static_cast<int>(i);
-      for (std::size_t c = 0; c < calib_.cameras.size(); ++c) {
-        const std::string& ct = calib_.cameras[c].topic;
-        if (!ct.empty() && (cams[i] == ct || cams[i] == ct + "/compressed")) index = static_cast<int>(c);
-      }
+      const int index = static_cast<int>(calib_.cameraForTopic(cams[i], i));
       if (!calib_.cameras.empty() && index >= static_cast<int>(calib_.cameras.size()))
         throw p.error("topics", "camera topic '" + cams[i] + "' has no calibration (the camchain has " + std::to_string(calib_.cameras.size()) + " cameras)");
       roles_[cams[i]] = TopicRole{Kind::Camera, index};
