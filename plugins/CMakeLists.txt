@@ -3,6 +3,7 @@
 add_subdirectory(sources/rosbag)
 add_subdirectory(sources/folder)
 add_subdirectory(odometry/lio)
+add_subdirectory(odometry/lidar_odometry)
 add_subdirectory(odometry/trajectory_file)
 add_subdirectory(masks/coco_panoptic)
 add_subdirectory(masks/label_image)

@@ -81,9 +81,10 @@ add_dependencies(test_e2e semesh_cli semesh_plugin_rosbag semesh_plugin_coco_pan
   semesh_plugin_depth_discontinuity semesh_plugin_semantic_tsdf semesh_plugin_uncertainty semesh_plugin_marching_cubes
   semesh_plugin_ply semesh_plugin_usd)
 
-# Odometry: lio and trajectory evaluation.
-semesh_add_test(test_odometry plugins/odometry/lio/test_lio.cpp libs/eval/test_trajectory_eval.cpp LIBS semesh_sim semesh_eval)
-add_dependencies(test_odometry semesh_plugin_lio semesh_plugin_rosbag semesh_plugin_trajectory_file)
+# Odometry: lio, lidar_odometry and trajectory evaluation.
+semesh_add_test(test_odometry plugins/odometry/lio/test_lio.cpp plugins/odometry/lidar_odometry/test_lidar_odometry.cpp
+  libs/eval/test_trajectory_eval.cpp LIBS semesh_sim semesh_eval)
+add_dependencies(test_odometry semesh_plugin_lio semesh_plugin_lidar_odometry semesh_plugin_rosbag semesh_plugin_trajectory_file)
 
 # Label transfer: camera models against OpenCV, direct projection and its filters.
 semesh_add_test(test_transfer framework/test_camera_model.cpp plugins/transfer/direct_projection/test_direct_projection.cpp

@@ -53,7 +53,8 @@ void refuseWhatCannotWork(const Pipeline& p, const PipelineConfig& config) {
   if (p.odometry->needsImu() && streams.imu == false)
     throw ConfigError(where(StageKind::Odometry), "odometry '" + odometry +
                                                       "' needs IMU data, and the source reads none: give the source its IMU "
-                                                      "(source.topics.imu, or imu_file), or take poses from a file made elsewhere "
+                                                      "(source.topics.imu, or imu_file), take poses from the LiDAR alone "
+                                                      "(odometry: {plugin: lidar_odometry}), or from a file made elsewhere "
                                                       "(odometry: {plugin: trajectory_file, path: poses.tum})");
   if (p.transfer && p.transfer->needsCameras() && streams.cameras == std::size_t{0})
     throw ConfigError(where(StageKind::LabelTransfer), "transfer '" + config.stagesOf(StageKind::LabelTransfer).front()->plugin +

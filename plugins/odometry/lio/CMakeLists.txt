@@ -1,1 +1,1 @@
-semesh_add_plugin(lio SOURCES lio.cpp ieskf.cpp local_map.cpp)
+semesh_add_plugin(lio SOURCES lio.cpp ieskf.cpp)

@@ -1,6 +1,6 @@
 #include "ieskf.hpp"
 
-#include "so3.hpp"
+#include "semesh/util/so3.hpp"
 
 namespace semesh::lio {
 

@@ -7,12 +7,12 @@
 #include <unordered_set>
 
 #include "ieskf.hpp"
-#include "local_map.hpp"
+#include "semesh/util/local_map.hpp"
 #include "semesh/util/deskew.hpp"
 #include "semesh/plugin.hpp"
 #include "semesh/spatial_key.hpp"
 #include "semesh/util/trajectory.hpp"
-#include "so3.hpp"
+#include "semesh/util/so3.hpp"
 
 namespace {
 
@@ -250,34 +250,6 @@ class LioOdometry : public Odometry {
     return out;
   }
 
-  struct Plane {
-    Eigen::Vector3d n;
-    double d;
-    bool valid;
-  };
-
-  /// The plane through the 5 map neighbours of pw, when they are close and flat.
-  bool fitPlane(const Eigen::Vector3d& pw, Plane& pl) const {
-    Eigen::Vector3d nb[5];
-    double d2[5];
-    if (map_.nearest(pw, 5, nb, d2) < 5 || d2[4] > 1.0) return false;
-    // n . q + d = 0 through the points: least squares on n / d with the normal equations.
-    Eigen::Matrix3d AtA = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d Atb = Eigen::Vector3d::Zero();
-    for (const auto& q : nb) {
-      AtA += q * q.transpose();
-      Atb -= q;
-    }
-    Eigen::Vector3d n = AtA.ldlt().solve(Atb);
-    const double norm = n.norm();
-    if (!(norm > 1e-9) || !std::isfinite(norm)) return false;
-    pl.d = 1.0 / norm;
-    pl.n = n / norm;
-    for (const auto& q : nb)
-      if (std::abs(pl.n.dot(q) + pl.d) > plane_threshold_) return false;
-    return true;
-  }
-
   /// Iterated update; false when there were too few correspondences. Planes are searched
   /// in the first two iterations and kept after that (the pose no longer moves much).
   bool update(const std::vector<Eigen::Vector3d>& pts_I, const NavState& prior) {
@@ -293,8 +265,8 @@ class LioOdometry : public Odometry {
       for (std::size_t i = 0; i < pts_I.size(); ++i) {
         const Eigen::Vector3d& pI = pts_I[i];
         const Eigen::Vector3d pw = x.R * pI + x.p;
-        Plane& pl = planes_[i];
-        if (search) pl.valid = fitPlane(pw, pl);
+        LocalPlane& pl = planes_[i];
+        if (search) pl.valid = map_.fitPlane(pw, 1.0, plane_threshold_, pl);
         if (!pl.valid) continue;
         const double z = pl.n.dot(pw) + pl.d;
         if (std::abs(z) > 0.5) continue;
@@ -382,7 +354,7 @@ class LioOdometry : public Odometry {
   double scan_voxel_, sigma_, plane_threshold_, map_radius_, gravity_, gyro_max_, accel_max_;
   int max_iterations_, min_correspondences_;
   std::size_t scans_ = 0;
-  std::vector<Plane> planes_;
+  std::vector<LocalPlane> planes_;
 };
 
 std::vector<ParamSpec> schema() {

@@ -31,6 +31,12 @@ TEST(Cli, ValidateRefusesStagesThatCannotWorkOnTheRecording) {
   EXPECT_EQ(no_imu.exit_code, 2) << no_imu.output;
   EXPECT_NE(no_imu.output.find(d.file("no_imu.yaml") + ":3:"), std::string::npos) << no_imu.output;
   EXPECT_NE(no_imu.output.find("odometry 'lio' needs IMU data"), std::string::npos) << no_imu.output;
+  EXPECT_NE(no_imu.output.find("{plugin: lidar_odometry}"), std::string::npos) << no_imu.output;
+  // The way out named there: the same source with the LiDAR-only odometry is ok.
+  writeFile(d.file("lidar_only.yaml"), calib + "source: {plugin: rosbag, path: " + bag +
+                                           ", lidar_only: true, topics: {lidar: /os_cloud_node/points}}\nodometry: {plugin: lidar_odometry}\n");
+  const auto lidar_only = runCommand(cli("validate " + d.file("lidar_only.yaml")));
+  EXPECT_EQ(lidar_only.exit_code, 0) << lidar_only.output;
   // A transfer with masks on a source that reads no camera: refused.
   writeFile(d.file("no_cams.yaml"), semesh::test::groundTruthPoseMeshPipeline(rec) + "masks: {plugin: coco_panoptic, path: " + rec.file("masks") +
                                         "}\ntransfer: {plugin: direct_projection}\n");

@@ -1,10 +1,11 @@
 #pragma once
-// SO(3) helpers for the filter.
+// SO(3) helpers shared by the odometry plugins: hat, exponential and logarithm maps,
+// right Jacobian.
 #include <cmath>
 
 #include <Eigen/Geometry>
 
-namespace semesh::lio {
+namespace semesh {
 
 inline Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
   Eigen::Matrix3d m;
@@ -31,4 +32,4 @@ inline Eigen::Matrix3d rightJacobian(const Eigen::Vector3d& w) {
   return Eigen::Matrix3d::Identity() - (1 - std::cos(a)) / (a * a) * W + (a - std::sin(a)) / (a * a * a) * W * W;
 }
 
-}  // namespace semesh::lio
+}  // namespace semesh

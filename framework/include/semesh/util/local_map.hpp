@@ -9,19 +9,36 @@
 
 #include <Eigen/Core>
 
+#include "semesh/export.hpp"
 #include "semesh/spatial_key.hpp"
 
-namespace semesh::lio {
+namespace semesh {
 
-class LocalMap {
+/// A plane n . x + d = 0 with unit normal n.
+struct LocalPlane {
+  Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
+  double d = 0;
+  bool valid = false;
+};
+
+class SEMESH_API LocalMap {
  public:
   explicit LocalMap(double resolution);
   /// Adds a world point unless its cell already holds one. Returns true when added.
   bool insert(const Eigen::Vector3d& p);
   /// Up to k nearest points within the 3x3x3 cells around q, nearest first.
   int nearest(const Eigen::Vector3d& q, int k, Eigen::Vector3d* out, double* sq_dist) const;
+  /// The plane through the 5 map points nearest to q, when all lie within
+  /// sqrt(max_sq_dist) of q and within `flatness` of the plane: the point-to-plane
+  /// correspondence of both odometry plugins.
+  bool fitPlane(const Eigen::Vector3d& q, double max_sq_dist, double flatness, LocalPlane& plane) const;
   /// Removes cells farther than `radius` from `center` (bounds memory on long runs).
   void prune(const Eigen::Vector3d& center, double radius);
+  /// Calls fn(const Eigen::Vector3f&) for every map point, in table order.
+  template <class Fn>
+  void forEachPoint(Fn&& fn) const {
+    cells_.forEach([&](std::uint64_t, const Eigen::Vector3f& p) { fn(p); });
+  }
   std::size_t size() const { return cells_.size(); }
   bool empty() const { return cells_.empty(); }
 
@@ -34,4 +51,4 @@ class LocalMap {
   FlatKeyTable<Eigen::Vector3f> cells_{kFirstCapacity, kMaxLoadPercent};
 };
 
-}  // namespace semesh::lio
+}  // namespace semesh

@@ -1,10 +1,12 @@
-#include "local_map.hpp"
+#include "semesh/util/local_map.hpp"
 
 #include <cmath>
+
+#include <Eigen/Dense>
 #include <utility>
 #include <vector>
 
-namespace semesh::lio {
+namespace semesh {
 
 LocalMap::LocalMap(double resolution) : inv_(1.0 / resolution) {}
 
@@ -51,6 +53,28 @@ int LocalMap::nearest(const Eigen::Vector3d& q, int k, Eigen::Vector3d* out, dou
   return n;
 }
 
+bool LocalMap::fitPlane(const Eigen::Vector3d& q, double max_sq_dist, double flatness, LocalPlane& pl) const {
+  Eigen::Vector3d nb[5];
+  double d2[5];
+  if (nearest(q, 5, nb, d2) < 5 || d2[4] > max_sq_dist) return false;
+  // n . x + d = 0 through the points: least squares on n / d with the normal equations
+  // (the plane does not pass through the origin of the world frame at these distances).
+  Eigen::Matrix3d AtA = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d Atb = Eigen::Vector3d::Zero();
+  for (const auto& x : nb) {
+    AtA += x * x.transpose();
+    Atb -= x;
+  }
+  const Eigen::Vector3d n = AtA.ldlt().solve(Atb);
+  const double norm = n.norm();
+  if (!(norm > 1e-9) || !std::isfinite(norm)) return false;
+  pl.d = 1.0 / norm;
+  pl.n = n / norm;
+  for (const auto& x : nb)
+    if (std::abs(pl.n.dot(x) + pl.d) > flatness) return false;
+  return true;
+}
+
 void LocalMap::prune(const Eigen::Vector3d& c, double radius) {
   const float r2 = static_cast<float>(radius * radius);
   const Eigen::Vector3f cf = c.cast<float>();
@@ -64,4 +88,4 @@ void LocalMap::prune(const Eigen::Vector3d& c, double radius) {
   for (const auto& [key, p] : keep) cells_.insertNew(key, p);
 }
 
-}  // namespace semesh::lio
+}  // namespace semesh
