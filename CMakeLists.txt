@@ -86,4 +86,7 @@ install(FILES ${CMAKE_BINARY_DIR}/semeshConfig.cmake ${CMAKE_BINARY_DIR}/semeshC
   cmake/SemeshPlugin.cmake cmake/SemeshWarnings.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/semesh)
 install(EXPORT semeshTargets NAMESPACE semesh:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/semesh)
+# Configs and the models they name, side by side as in the source tree, so that a config's
+# relative paths (../models/...) hold in the install too.
 install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/semesh/configs)
+install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/semesh/models)

@@ -1,25 +1,26 @@
 # The demo pipeline, on a recording made by `semesh sim` (the README's first command
-# writes one to build/demo/recording). Every path is a plain key, so another recording in
-# the same formats is one --set away:
-#   semesh run configs/demo.yaml --set source.path=REC/recording.bag --set masks.path=REC/masks \
-#     --set calibration.camchain=REC/camchain.yaml --set calibration.lidar_imu=REC/lidar_imu.yaml
+# writes one to build/demo/recording). The recording folder is named once, in `vars`, so
+# another recording in the same formats (or this file installed elsewhere) is one --set away:
+#   semesh sim --out REC && semesh run configs/demo.yaml --set vars.recording=REC
 # Ground-truth poses instead of the odometry:
 #   --set odometry.plugin=trajectory_file --set odometry.path=REC/gt_trajectory.tum
+vars:
+  recording: ../build/demo/recording   # a `semesh sim` recording; elsewhere: --set vars.recording=DIR
 name: demo
 description: simulated hall; LiDAR-inertial odometry, imperfect panoptic masks
 calibration:
-  camchain: ../build/demo/recording/camchain.yaml
-  lidar_imu: ../build/demo/recording/lidar_imu.yaml
+  camchain: ${recording}/camchain.yaml
+  lidar_imu: ${recording}/lidar_imu.yaml
 classes: ade20k
 source:
   plugin: rosbag
-  path: ../build/demo/recording/recording.bag
+  path: ${recording}/recording.bag
   topics: {lidar: /os_cloud_node/points, imu: /imu/data, cameras: [/cam0/image_raw/compressed]}
 odometry:
   plugin: lio
 masks:
   plugin: coco_panoptic
-  path: ../build/demo/recording/masks
+  path: ${recording}/masks
 filters:
   - {plugin: mask_erosion}
   - {plugin: boundary_distance}

@@ -4,15 +4,17 @@
 # difference from demo.yaml is the `masks:` line; with a real model, point `model:` at
 # its ONNX file and set its input size, normalisation and classes.
 #   build/bin/semesh run configs/demo_live_model.yaml --out out/demo_live_model
+vars:
+  recording: ../build/demo/recording   # a `semesh sim` recording; elsewhere: --set vars.recording=DIR
 name: demo_live_model
 description: simulated hall; LiDAR-inertial odometry, masks from an ONNX network run on each frame
 calibration:
-  camchain: ../build/demo/recording/camchain.yaml
-  lidar_imu: ../build/demo/recording/lidar_imu.yaml
+  camchain: ${recording}/camchain.yaml
+  lidar_imu: ${recording}/lidar_imu.yaml
 classes: ade20k
 source:
   plugin: rosbag
-  path: ../build/demo/recording/recording.bag
+  path: ${recording}/recording.bag
   topics: {lidar: /os_cloud_node/points, imu: /imu/data, cameras: [/cam0/image_raw/compressed]}
 odometry:
   plugin: lio

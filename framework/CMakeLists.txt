@@ -3,6 +3,7 @@ add_library(semesh SHARED
   src/camera_model.cpp
   src/class_table.cpp
   src/host/config.cpp
+  src/host/pipeline_vars.cpp
   src/util/atomic_file.cpp
   src/util/deskew.cpp
   src/util/grouped_points.cpp

@@ -41,6 +41,7 @@ semesh_add_test(test_framework
   framework/test_text_match.cpp
   framework/test_params.cpp
   framework/test_config_errors.cpp
+  framework/test_pipeline_vars.cpp
   framework/test_class_table.cpp
   framework/test_atomic_file.cpp
   framework/test_memory.cpp
@@ -65,6 +66,9 @@ add_test(NAME source_layout COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/layout/c
 add_test(NAME out_of_tree_plugin
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree_plugin.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR}/examples/custom_plugin)
 set_tests_properties(out_of_tree_plugin PROPERTIES TIMEOUT 900)
+# The README's install section: configs, models and plugins from an install prefix.
+add_test(NAME install_works COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(install_works PROPERTIES TIMEOUT 900)
 
 # Readers (rosbag, folder, masks, point layouts) and the simulator.
 semesh_add_test(test_io framework/test_point_fields.cpp plugins/sources/rosbag/test_rosbag_source.cpp

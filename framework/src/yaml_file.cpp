@@ -25,7 +25,7 @@ int nestingDepth(const YAML::Node& n, int limit) {
 
 }  // namespace
 
-YAML::Node loadYamlFile(const std::string& path) {
+std::string readYamlText(const std::string& path) {
   // A FIFO or a device would hang the reader or fill the memory (/dev/zero): only regular
   // files, and none larger than any pipeline, class table or calibration is (a few kB).
   // yaml-cpp needs about 250 bytes of memory per byte of a long flow list, so the limit is
@@ -41,9 +41,15 @@ YAML::Node loadYamlFile(const std::string& path) {
   if (!in) throw ConfigError(SourceLocation{path, -1, -1, ""}, "cannot open the file (does it exist and is it readable?)");
   std::stringstream buffer;
   buffer << in.rdbuf();
+  return buffer.str();
+}
+
+YAML::Node loadYamlFile(const std::string& path) { return parseYamlText(readYamlText(path), path); }
+
+YAML::Node parseYamlText(const std::string& text, const std::string& path) {
   YAML::Node root;
   try {
-    root = YAML::Load(buffer.str());
+    root = YAML::Load(text);
   } catch (const YAML::DeepRecursion& e) {
     // yaml-cpp stops at 500 levels with the message "bad file"; say what is wrong.
     throw ConfigError(SourceLocation{path, e.mark.line + 1, e.mark.column + 1, ""},

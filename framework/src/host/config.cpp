@@ -9,6 +9,7 @@
 #include "semesh/log.hpp"
 
 #include "semesh/util/text_match.hpp"
+#include "pipeline_vars.hpp"
 #include "yaml_file.hpp"
 
 namespace semesh {
@@ -52,7 +53,7 @@ std::optional<double> takeDeprecatedVoxelSize(std::map<std::string, ParamSource>
 
 namespace {
 
-const std::vector<std::string> kTopLevelKeys{"name", "description", "calibration", "classes", "run", "map", "base", "set"};
+const std::vector<std::string> kTopLevelKeys{"name", "description", "calibration", "classes", "run", "map", "base", "set", "vars"};
 const std::vector<std::string> kMapKeys{"voxel_size"};
 const std::vector<std::string> kCalibrationKeys{"camchain", "lidar_imu"};
 const std::vector<std::string> kRunKeys{"queue_depth", "camera_window", "reorder_window", "log_interval", "overlap_stages"};
@@ -85,7 +86,10 @@ class ConfigReader {
  public:
   /// `chain`: the files whose `base:` led here, outermost first (cycles and depth are
   /// checked against it).
-  explicit ConfigReader(std::string file, std::vector<std::string> chain = {}) : file_(std::move(file)), chain_(std::move(chain)) {
+  /// `vars`: variable overrides, the last of a name winning (a variant's `set:` entries,
+  /// then the command line's).
+  explicit ConfigReader(std::string file, std::vector<std::string> chain = {}, std::vector<detail::VarOverride> vars = {})
+      : file_(std::move(file)), chain_(std::move(chain)), vars_(std::move(vars)) {
     base_dir_ = fs::absolute(fs::path(file_)).parent_path().string();
     chain_.push_back(fs::weakly_canonical(fs::absolute(fs::path(file_))).string());
   }
@@ -93,7 +97,7 @@ class ConfigReader {
   PipelineConfig read() {
     PipelineConfig cfg;
     cfg.file = file_;
-    const YAML::Node root = detail::loadYamlFile(file_);
+    const YAML::Node root = loadExpanded(cfg.vars);
     if (!root.IsMap())
       throw ConfigError(SourceLocation{file_, 1, 1, ""}, "a pipeline file must be a mapping of stage keys (source, odometry, ...)");
     const auto known = allTopLevelKeys();
@@ -117,6 +121,8 @@ class ConfigReader {
         readRun(kv.second, cfg);
       } else if (key == "map") {
         readMap(kv.second, cfg);
+      } else if (key == "vars") {
+        // expanded into the text before it was parsed (loadExpanded)
       } else if (key == "set") {
         throw ConfigError(where, "'set' applies overrides to a 'base' pipeline: add base: <pipeline.yaml>");
       } else {
@@ -148,7 +154,17 @@ class ConfigReader {
       throw ConfigError(locationOf(base, file_), "'base' makes a cycle: " + chainText());
     if (chain_.size() >= kMaxBaseDepth)
       throw ConfigError(locationOf(base, file_), "'base' chains more than " + std::to_string(kMaxBaseDepth) + " files: " + chainText());
-    PipelineConfig cfg = ConfigReader(base_file, chain_).read();
+    // The variant's own variable settings reach the base before the command line's.
+    std::vector<detail::VarOverride> vars;
+    if (root["set"] && root["set"].IsSequence())
+      for (const auto& item : root["set"]) {
+        detail::VarOverride v;
+        SourceLocation where = locationOf(item, file_);
+        where.note = "set: " + item.as<std::string>("");
+        if (item.IsScalar() && detail::parseVarOverride(item.Scalar(), where, base_dir_, v)) vars.push_back(v);
+      }
+    vars.insert(vars.end(), vars_.begin(), vars_.end());
+    PipelineConfig cfg = ConfigReader(base_file, chain_, vars).read();
     cfg.file = file_;
     cfg.name = fs::path(file_).stem().string();
     for (const auto& kv : root) {
@@ -162,7 +178,8 @@ class ConfigReader {
         for (const auto& item : kv.second) {
           SourceLocation where = locationOf(item, file_);
           where.note = "set: " + scalar(item, "set");
-          applyOverride(item.Scalar(), cfg, where, base_dir_);
+          if (item.Scalar().rfind("vars.", 0) == 0) continue;  // given to the base above
+          applyOverride(detail::expandVarsInOverride(item.Scalar(), cfg.vars, where), cfg, where, base_dir_);
         }
       } else {
         throw ConfigError(locationOf(kv.first, file_), "a file with 'base' may only give name, description and set, not '" + key + "'");
@@ -299,9 +316,14 @@ class ConfigReader {
     return sc;
   }
 
+  YAML::Node loadExpanded(std::map<std::string, std::string>& values) const {
+    return detail::parseYamlText(detail::expandPipelineVars(detail::readYamlText(file_), file_, vars_, values), file_);
+  }
+
   std::string file_;
   std::string base_dir_;
   std::vector<std::string> chain_;  ///< canonical paths, this file last
+  std::vector<detail::VarOverride> vars_;
   static constexpr std::size_t kMaxBaseDepth = 16;
 };
 
@@ -498,9 +520,18 @@ void addDefaultExporters(PipelineConfig& cfg, const std::string& file) {
 }  // namespace
 
 PipelineConfig loadPipelineConfig(const std::string& file, const std::vector<std::string>& overrides) {
-  PipelineConfig cfg = ConfigReader(file).read();
+  // Variables shape the file's text, so they are taken before it is read.
+  std::vector<detail::VarOverride> vars;
+  std::vector<std::string> rest;
+  for (const auto& o : overrides) {
+    detail::VarOverride v;
+    if (detail::parseVarOverride(o, SourceLocation{"command line", -1, -1, "--set " + o}, fs::current_path().string(), v)) vars.push_back(v);
+    else rest.push_back(o);
+  }
+  PipelineConfig cfg = ConfigReader(file, {}, vars).read();
   addDefaultExporters(cfg, file);  // before overrides, so that --set can address them
-  for (const auto& o : overrides) applyOverride(o, cfg);
+  for (const auto& o : rest)
+    applyOverride(detail::expandVarsInOverride(o, cfg.vars, SourceLocation{"command line", -1, -1, "--set " + o}), cfg);
   addDefaultExporters(cfg, file);  // and after, for a mesher the overrides added
   for (const auto& s : cfg.stages)
     if (s.plugin.empty())

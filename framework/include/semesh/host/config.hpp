@@ -66,6 +66,8 @@ struct PipelineConfig {
   RunSettings run;
   MapSettings map;
   std::vector<StageConfig> stages;  ///< in pipeline order; list stages in list order
+  /// The file's `vars` after overrides, relative values resolved against its folder.
+  std::map<std::string, std::string> vars;
 
   /// Enabled stages of one kind.
   std::vector<const StageConfig*> stagesOf(StageKind kind) const;
