@@ -7,6 +7,7 @@ add_library(semesh SHARED
   src/util/atomic_file.cpp
   src/util/deskew.cpp
   src/util/grouped_points.cpp
+  src/util/kitti_sequence.cpp
   src/util/local_map.cpp
   src/util/memory.cpp
   src/errors.cpp

@@ -15,6 +15,7 @@ add_executable(semesh_cli
   cmd_view.cpp
   cmd_remesh.cpp
   cmd_info.cpp
+  info_folder.cpp
   eval_pictures.cpp
   ablation_plots.cpp
 )

@@ -11,7 +11,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <boost/filesystem.hpp>
+
 #include "commands.hpp"
+#include "info_folder.hpp"
 #include "semesh/calibration.hpp"
 #include "semesh/errors.hpp"
 #include "semesh/host/config.hpp"
@@ -124,8 +127,12 @@ nlohmann::json pipelineView(const std::string& pipeline, const PipelineConfig& c
   if (!cfg.stagesOf(StageKind::Odometry).empty() && cfg.stagesOf(StageKind::Odometry).front()->plugin == "trajectory_file" && !lidars.empty()) {
     const ParamSet odo = stageParams(cfg, StageKind::Odometry, registry);
     const std::string format = odo.getString("format");
-    const auto poses = readTrajectory(odo.getPath("path"), format == "kitti" ? TrajectoryFormat::Kitti : TrajectoryFormat::Tum,
-                                      odo.getPath("times"), "odometry.times");
+    std::string times = odo.getPath("times");
+    const auto beside = boost::filesystem::path(odo.getPath("path")).parent_path() / "times.txt";
+    if (times.empty() && boost::filesystem::is_regular_file(beside)) times = beside.string();  // as trajectory_file does
+    const auto poses = readTrajectory(odo.getPath("path"),
+                                      format == "kitti" ? TrajectoryFormat::Kitti : format == "tum" ? TrajectoryFormat::Tum : TrajectoryFormat::Auto,
+                                      times, "odometry.times");
     if (!poses.empty()) {
       const Timestamp offset = static_cast<Timestamp>(odo.getDouble("time_offset") * kNsPerSecond);
       const Timestamp first = poses.front().stamp + offset, last = poses.back().stamp + offset;
@@ -147,6 +154,16 @@ int info(const std::string& recording, const std::string& pipeline, const std::s
   // The pipeline first: a typo in it is said before a page of topics.
   std::optional<PipelineConfig> cfg;
   if (!pipeline.empty()) cfg = loadPipelineConfig(pipeline, {});
+  if (boost::filesystem::is_directory(recording)) {
+    nlohmann::json j = folderInfo(recording);
+    j["path"] = recording;
+    if (cfg) std::cout << "(--pipeline is read against bags only; for a folder, `semesh validate` checks what it reads)\n";
+    if (!json_out.empty()) {
+      std::ofstream out(json_out);
+      if (!(out << j.dump(2) << "\n")) throw DataError(json_out, "cannot be written");
+    }
+    return kOk;
+  }
   const BagSummary s = rosio::summarizeBag(recording);
   printBag(s);
   nlohmann::json j = {{"path", s.path}, {"bytes", s.bytes}, {"begin_s", seconds(s.begin)}, {"end_s", seconds(s.end)},
@@ -168,9 +185,9 @@ void addInfoCommand(CLI::App& app, Action& action) {
   };
   auto a = std::make_shared<InfoArgs>();
   CLI::App* cmd = app.add_subcommand("info",
-                                     "what a recording (ROS1 bag) holds: topics with types, counts and rates, its time span, point "
+                                     "what a recording (ROS1 bag, recording folder or KITTI sequence) holds: topics with types, counts and rates, its time span, point "
                                      "fields with the per-point time and ring they give, image sizes and encodings");
-  cmd->add_option("recording", a->recording, "the recording")->required()->type_name("RECORDING.bag");
+  cmd->add_option("recording", a->recording, "the recording")->required()->type_name("RECORDING.bag|FOLDER");
   cmd->add_option("--pipeline", a->pipeline, "also say what this pipeline reads from it: its topics, the cameras its calibration "
                                              "matches, the scans its trajectory file covers")
       ->type_name("PIPELINE.yaml");

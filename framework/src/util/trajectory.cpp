@@ -8,6 +8,7 @@
 
 #include "semesh/errors.hpp"
 #include "semesh/util/atomic_file.hpp"
+#include "semesh/util/kitti_sequence.hpp"
 
 namespace semesh {
 
@@ -90,11 +91,12 @@ std::vector<StampedPose> readTrajectory(const std::string& path, TrajectoryForma
 }
 
 std::vector<StampedPose> readKittiTrajectory(const std::string& path, const std::string& times_path) {
-  std::ifstream in(path), times(times_path);
+  std::ifstream in(path);
   if (!in) throw DataError(path, "cannot open the trajectory file");
-  if (!times) throw DataError(times_path, "cannot open the times file (KITTI poses carry no stamps)");
+  if (times_path.empty()) throw DataError(path, "holds KITTI poses, which carry no time stamps: a times file (KITTI's times.txt) is needed");
+  const std::vector<Timestamp> times = readKittiTimes(times_path);
   std::vector<StampedPose> out;
-  std::string line, tline;
+  std::string line;
   int n = 0;
   while (std::getline(in, line)) {
     ++n;
@@ -104,17 +106,11 @@ std::vector<StampedPose> readKittiTrajectory(const std::string& path, const std:
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 4; ++c)
         if (!(ls >> m(r, c))) throw DataError(path + ":" + std::to_string(n), "a KITTI pose line has 12 numbers");
-    do {
-      if (!std::getline(times, tline)) throw DataError(times_path, "has fewer times than " + path + " has poses");
-    } while (!contentLine(tline));
+    if (out.size() >= times.size())
+      throw DataError(times_path, "has " + std::to_string(times.size()) + " times, fewer than " + path + " has poses");
     StampedPose p;
-    p.stamp = fromSeconds(std::stod(tline));
-    const Eigen::Matrix3d R = m.leftCols<3>();
-    if ((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-4)
-      throw DataError(path + ":" + std::to_string(n), "rotation is not orthonormal");
-    Eigen::JacobiSVD<Eigen::Matrix3d> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    p.T_W_I.linear() = svd.matrixU() * svd.matrixV().transpose();
-    p.T_W_I.translation() = m.col(3);
+    p.stamp = times[out.size()];
+    p.T_W_I = kittiRigid(m, path + ":" + std::to_string(n));
     out.push_back(p);
     checkIncreasing(out, path, n);
   }

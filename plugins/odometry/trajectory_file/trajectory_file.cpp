@@ -4,6 +4,8 @@
 #include <boost/filesystem.hpp>
 
 #include "semesh/util/deskew.hpp"
+#include "semesh/util/kitti_sequence.hpp"
+#include "semesh/log.hpp"
 #include "semesh/plugin.hpp"
 #include "semesh/util/trajectory.hpp"
 
@@ -17,11 +19,26 @@ class TrajectoryFileOdometry : public Odometry {
       : deskew_(init.params.getBool("deskew")), T_I_L_(init.calibration.T_I_L),
         offset_(fromSeconds(init.params.getDouble("time_offset"))) {
     const ParamSet& p = init.params;
-    if (!boost::filesystem::is_regular_file(p.getPath("path"))) throw p.error("path", "no such file '" + p.getPath("path") + "'");
-    std::vector<StampedPose> poses = p.getString("format") == "kitti"
-                                         ? readKittiTrajectory(p.getPath("path"), p.getPath("times"))
-                                         : readTumTrajectory(p.getPath("path"));
-    if (p.getString("frame") == "lidar") {
+    const std::string path = p.getPath("path");
+    if (!boost::filesystem::is_regular_file(path)) throw p.error("path", "no such file '" + path + "'");
+    std::vector<StampedPose> poses = readPoses(p, path);
+    std::string frame = p.getString("frame");
+    if (frame == "auto") frame = format_ == TrajectoryFormat::Tum ? "imu" : kittiCalib(p, path).empty() ? "lidar" : "kitti_camera";
+    if (frame == "kitti_camera") {
+      // KITTI's poses place the left camera (cam0) in the first camera frame; the LiDAR's
+      // are T_L0_Li = Tr^-1 * P_i * Tr with Tr = T_cam0_velo, in the first LiDAR frame,
+      // whose z is up (the camera frame's is not).
+      const std::string calib = kittiCalib(p, path);
+      if (calib.empty()) throw p.error("calib", "frame kitti_camera needs KITTI's calib.txt (none beside '" + path + "')");
+      const auto Tr = readKittiVeloToCam(calib);
+      if (!Tr) throw DataError(calib, "has no Tr (or Tr_velo_to_cam) line for frame kitti_camera");
+      for (auto& s : poses) s.T_W_I = Tr->inverse() * s.T_W_I * *Tr;
+      logInfo("trajectory_file: " + path + " holds the left camera's poses (KITTI); converted to the LiDAR's with the Tr of " + calib);
+      frame = "lidar";
+    } else if (format_ == TrajectoryFormat::Kitti && !p.isGiven("frame")) {
+      logInfo("trajectory_file: " + path + " taken as the LiDAR's poses (KITTI numbers, no calib.txt beside it; set frame: to change)");
+    }
+    if (frame == "lidar") {
       // The file holds T_W_L; the pipeline works with T_W_I = T_W_L * T_L_I.
       const Eigen::Isometry3d T_L_I = T_I_L_.inverse();
       for (auto& s : poses) s.T_W_I = s.T_W_I * T_L_I;
@@ -62,6 +79,31 @@ class TrajectoryFileOdometry : public Odometry {
   std::optional<Eigen::Isometry3d> poseAt(Timestamp t) const override { return track_.at(t); }
 
  private:
+  /// TUM or KITTI, as given or detected; KITTI's stamps from `times`, else from the
+  /// times.txt beside the poses (a KITTI sequence folder holds both).
+  std::vector<StampedPose> readPoses(const ParamSet& p, const std::string& path) {
+    const std::string format = p.getString("format");
+    format_ = format == "tum" ? TrajectoryFormat::Tum : format == "kitti" ? TrajectoryFormat::Kitti : detectTrajectoryFormat(path);
+    if (format_ == TrajectoryFormat::Tum) return readTumTrajectory(path);
+    std::string times = p.getPath("times");
+    if (times.empty()) {
+      const auto beside = boost::filesystem::path(path).parent_path() / "times.txt";
+      if (!boost::filesystem::is_regular_file(beside))
+        throw p.error("times", "'" + path + "' holds KITTI poses, which carry no time stamps, and there is no times.txt beside it: "
+                               "give times: (a file of one time in seconds per pose)");
+      times = beside.string();
+    }
+    return readKittiTrajectory(path, times);
+  }
+
+  /// The KITTI calib.txt that goes with the poses: `calib`, else one beside them.
+  static std::string kittiCalib(const ParamSet& p, const std::string& path) {
+    if (!p.getPath("calib").empty()) return p.getPath("calib");
+    const auto beside = boost::filesystem::path(path).parent_path() / "calib.txt";
+    return boost::filesystem::is_regular_file(beside) ? beside.string() : std::string();
+  }
+
+  TrajectoryFormat format_ = TrajectoryFormat::Tum;
   bool deskew_;
   Eigen::Isometry3d T_I_L_;
   Timestamp offset_;
@@ -70,9 +112,14 @@ class TrajectoryFileOdometry : public Odometry {
 
 std::vector<ParamSpec> schema() {
   return {ParamSpec::path("path", "", "trajectory file").mandatory(),
-          ParamSpec::text("format", "tum", "tum (t tx ty tz qx qy qz qw) or kitti (3x4 per line)").oneOf({"tum", "kitti"}),
-          ParamSpec::path("times", "", "for kitti: a file with one time in seconds per pose"),
-          ParamSpec::text("frame", "imu", "which frame the poses describe in the world").oneOf({"imu", "lidar"}),
+          ParamSpec::text("format", "auto", "tum (t tx ty tz qx qy qz qw), kitti (3x4 per line), or auto: from the first pose line")
+              .oneOf({"auto", "tum", "kitti"}),
+          ParamSpec::path("times", "", "for kitti: a file with one time in seconds per pose (default: times.txt beside the poses)"),
+          ParamSpec::text("frame", "auto",
+                          "the frame the poses place in the world: imu, lidar, kitti_camera (KITTI's left camera, converted with "
+                          "calib.txt's Tr), or auto: imu for TUM; for KITTI kitti_camera when a calib.txt is beside, else lidar")
+              .oneOf({"auto", "imu", "lidar", "kitti_camera"}),
+          ParamSpec::path("calib", "", "for kitti_camera: KITTI's calib.txt (default: the one beside the poses)"),
           ParamSpec::boolean("deskew", true, "move every point to the scan-end time using the poses at its own time"),
           ParamSpec::real("time_offset", 0.0, "added to the file's stamps [s]").range(-1e6, 1e6)};
 }

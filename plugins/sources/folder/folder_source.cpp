@@ -3,6 +3,7 @@
 //   DIR/lidar/timestamps.txt      one stamp per scan in file-name order (else stems are stamps)
 //   DIR/imu.csv                   stamp, gx, gy, gz, ax, ay, az
 //   DIR/<camera>/<stamp>.png|jpg  images, one folder per calibrated camera
+// or a KITTI sequence as distributed (velodyne/, times.txt, image_2/: util/kitti_sequence.hpp).
 #include <algorithm>
 #include <fstream>
 #include <sstream>
@@ -12,8 +13,10 @@
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
 
-#include "semesh/util/pcd_check.hpp"
+#include "semesh/log.hpp"
 #include "semesh/plugin.hpp"
+#include "semesh/util/kitti_sequence.hpp"
+#include "semesh/util/pcd_check.hpp"
 #include "semesh/util/point_fields.hpp"
 #include "semesh/util/stamped_files.hpp"
 
@@ -35,22 +38,35 @@ class FolderSource : public DataSource {
     const ParamSet& p = init.params;
     root_ = p.getPath("path");
     if (!fs::is_directory(root_)) throw p.error("path", "'" + root_ + "' is not a folder");
-    indexScans(p);
+    // A KITTI sequence folder (velodyne/, times.txt) is read as it is distributed.
+    if (!p.isGiven("lidar_folder") && !fs::is_directory(fs::path(root_) / "lidar")) kitti_ = KittiSequence::detect(root_);
+    if (kitti_) {
+      if (!p.isGiven("point_time")) decode_.fallback = PointTime::None;  // KITTI's scans are motion-compensated already
+      indexKittiScans(p);
+    } else {
+      indexScans(p);
+    }
     const fs::path imu = fs::path(root_) / p.getString("imu_file");
     streams_.imu = fs::exists(imu);
     if (fs::exists(imu)) readImu(imu.string());
-    else if (!p.getBool("lidar_only"))
+    else if (!p.getBool("lidar_only") && !kitti_)
       throw p.error("imu_file", "no IMU file '" + imu.string() + "'; set lidar_only: true to run without one");
     std::vector<std::string> cams = p.getStringList("cameras");
     if (!p.isGiven("cameras"))
-      for (const auto& c : init.calibration.cameras)
-        if (fs::is_directory(fs::path(root_) / c.name)) cams.push_back(c.name);
+      for (std::size_t i = 0; i < init.calibration.cameras.size(); ++i) {
+        const std::string folder = cameraFolder(init.calibration.cameras[i].name, i);
+        if (!folder.empty()) cams.push_back(folder);
+      }
     streams_.cameras = cams.size();
     for (std::size_t i = 0; i < cams.size(); ++i) {
       const fs::path dir = fs::path(root_) / cams[i];
       if (!fs::is_directory(dir)) throw p.error("cameras", "no camera folder '" + dir.string() + "'");
       int index = init.calibration.findCamera(cams[i]);
       if (index < 0) index = static_cast<int>(i);
+      if (kitti_) {
+        indexKittiImages(dir, index);
+        continue;
+      }
       StampedFiles files(dir.string(), {".png", ".jpg", ".jpeg"});
       for (const auto& f : files.files()) {
         items_.push_back({f.first, 2, images_.size(), index});
@@ -58,6 +74,14 @@ class FolderSource : public DataSource {
       }
     }
     std::stable_sort(items_.begin(), items_.end(), [](const Item& a, const Item& b) { return a.stamp < b.stamp; });
+    if (kitti_) {
+      std::string cameras;
+      for (const auto& c : cams) cameras += (cameras.empty() ? "" : ", ") + c;
+      logInfo("folder: " + root_ + " is a KITTI sequence: " + std::to_string(scans_.size()) + " scans from velodyne/ stamped by " +
+              (fs::exists(fs::path(kitti_->velodyne_dir) / "timestamps.txt") ? "velodyne/timestamps.txt" : "times.txt") +
+              (decode_.fallback == PointTime::None ? ", no per-point times (KITTI's scans are motion-compensated)" : "") +
+              (streams_.imu ? "" : ", no IMU") + (cameras.empty() ? ", no camera folder matched" : ", cameras from " + cameras));
+    }
   }
 
   bool next(SensorEvent& e) override {
@@ -87,9 +111,7 @@ class FolderSource : public DataSource {
   }
 
  private:
-  void indexScans(const ParamSet& p) {
-    const fs::path dir = fs::path(root_) / p.getString("lidar_folder");
-    if (!fs::is_directory(dir)) throw p.error("lidar_folder", "no scan folder '" + dir.string() + "'");
+  std::vector<fs::path> scanFiles(const ParamSet& p, const fs::path& dir) const {
     std::vector<fs::path> files;
     for (fs::directory_iterator it(dir), end; it != end; ++it) {
       const std::string ext = it->path().extension().string();
@@ -97,6 +119,19 @@ class FolderSource : public DataSource {
     }
     std::sort(files.begin(), files.end());
     if (files.empty()) throw p.error("lidar_folder", "no .pcd, .ply or .bin scans in '" + dir.string() + "'");
+    return files;
+  }
+
+  void indexScans(const ParamSet& p) {
+    const fs::path dir = fs::path(root_) / p.getString("lidar_folder");
+    if (!fs::is_directory(dir))
+      throw p.error("lidar_folder", "no scan folder '" + dir.string() + "' (nor a KITTI sequence's velodyne/ beside it)");
+    indexScans(p, dir);
+  }
+
+  /// Scans in `dir`, stamped by dir/timestamps.txt or by their file names.
+  void indexScans(const ParamSet& p, const fs::path& dir) {
+    const std::vector<fs::path> files = scanFiles(p, dir);
     const fs::path stamps = dir / "timestamps.txt";
     std::vector<Timestamp> times;
     if (fs::exists(stamps)) {
@@ -125,6 +160,51 @@ class FolderSource : public DataSource {
       items_.push_back({times[i], 1, scans_.size(), 0});
       scans_.push_back(files[i].string());
     }
+  }
+
+  /// velodyne/*.bin stamped by times.txt (one line per scan, in file-name order).
+  void indexKittiScans(const ParamSet& p) {
+    const fs::path dir(kitti_->velodyne_dir);
+    if (fs::exists(dir / "timestamps.txt")) return indexScans(p, dir);
+    if (kitti_->times_file.empty())
+      throw p.error("path", "'" + root_ + "' has velodyne/ but no times.txt: a KITTI sequence stamps its scans there");
+    std::vector<fs::path> files = scanFiles(p, dir);
+    kitti_times_ = readKittiTimes(kitti_->times_file);
+    if (kitti_times_.size() != files.size())
+      throw DataError(kitti_->times_file, std::to_string(kitti_times_.size()) + " times for " + std::to_string(files.size()) + " scans in " + dir.string());
+    for (std::size_t i = 0; i < files.size(); ++i) {
+      items_.push_back({kitti_times_[i], 1, scans_.size(), 0});
+      scans_.push_back(files[i].string());
+    }
+  }
+
+  /// KITTI names images by scan index (000042.png): their stamps are the scans'.
+  void indexKittiImages(const fs::path& dir, int camera) {
+    std::vector<Timestamp> times = kitti_times_;
+    if (times.empty() && !kitti_->times_file.empty()) times = readKittiTimes(kitti_->times_file);
+    for (fs::directory_iterator it(dir), end; it != end; ++it) {
+      const std::string ext = it->path().extension().string();
+      if (ext != ".png" && ext != ".jpg") continue;
+      const std::string stem = it->path().stem().string();
+      if (stem.empty() || stem.find_first_not_of("0123456789") != std::string::npos) continue;
+      const std::size_t k = std::stoul(stem);
+      if (k >= times.size())
+        throw DataError(it->path().string(), "image index " + stem + " is past the " + std::to_string(times.size()) + " times of " + kitti_->times_file);
+      items_.push_back({times[k], 2, images_.size(), camera});
+      images_.push_back(it->path().string());
+    }
+  }
+
+  /// The folder holding a calibrated camera's images: its own name, or in a KITTI
+  /// sequence image_2 / image_3 for the first two cameras (the calibration converter's
+  /// cam0 = image_2, cam1 = image_3). Empty when there is none.
+  std::string cameraFolder(const std::string& name, std::size_t index) const {
+    if (fs::is_directory(fs::path(root_) / name)) return name;
+    if (kitti_ && index < 2) {
+      const std::string kitti_name = "image_" + std::to_string(2 + index);
+      if (fs::is_directory(fs::path(root_) / kitti_name)) return kitti_name;
+    }
+    return {};
   }
 
   void readImu(const std::string& path) {
@@ -198,6 +278,8 @@ class FolderSource : public DataSource {
   }
 
   std::string root_;
+  std::optional<KittiSequence> kitti_;
+  std::vector<Timestamp> kitti_times_;
   DecodeOptions decode_;
   DecodeStats stats_;
   std::vector<Item> items_;
