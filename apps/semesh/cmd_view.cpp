@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <limits>
 #include <optional>
 
 #include "commands.hpp"
@@ -34,7 +35,8 @@ struct ViewArgs {
   std::vector<std::string> files, compare;
   std::string screenshot, colour = "label", camera = "iso", size = "1280x960", classes, range;
   double tau_sem = 0.5, tau_geom = 0.5, point_size = 2;
-  bool no_legend = false;
+  bool no_legend = false, cut_ceiling = false;
+  double cut = std::numeric_limits<double>::quiet_NaN();
   bool colour_given = false;  ///< --color was on the command line
 };
 
@@ -66,6 +68,8 @@ int view(const ViewArgs& a) {
   options.colour.tau_geom = a.tau_geom;
   options.point_size = a.point_size;
   options.legend = !a.no_legend;
+  options.cut_ceiling = a.cut_ceiling;
+  options.cut_height = a.cut;
   if (classes) options.colour.classes = &*classes;
   std::vector<view::Panel> panels;
   for (const std::string& f : files) {
@@ -97,7 +101,7 @@ void addViewCommand(CLI::App& app, Action& action) {
   CLI::App* cmd = app.add_subcommand(
       "view",
       "show meshes and clouds (.ply with any vertex properties, .pcd, .obj); several files are shown side by side\n"
-      "with linked cameras. Keys in the window: 1-8 colouring (in the order of --color), t/i/f camera, k screenshot");
+      "with linked cameras. Keys in the window: 1-8 colouring (in the order of --color), t/i/f camera, c ceiling cut (interior view), [/] move\nthe cut, k screenshot");
   cmd->add_option("files", v->files, "meshes and clouds")->type_name("FILE...");
   cmd->add_option("--compare", v->compare, "side by side (the same as giving both files)")->expected(2)->type_name("A B");
   CLI::Option* colour = cmd->add_option("--color,--colour", v->colour,
@@ -114,6 +118,9 @@ void addViewCommand(CLI::App& app, Action& action) {
   cmd->add_option("--tau-geom", v->tau_geom, "geometric category threshold")->check(finiteIn(0, 1))->capture_default_str();
   cmd->add_option("--point-size", v->point_size, "point size for clouds")->check(finiteIn(0.1, 100))->capture_default_str();
   cmd->add_flag("--no-legend", v->no_legend, "no legend or colour bar");
+  cmd->add_flag("--cut-ceiling", v->cut_ceiling, "interior view: cut away the ceiling (the top 30 % of the height, flat ceilings and "
+                                                 "vaults alike); key c in the window, [ and ] move the cut");
+  cmd->add_option("--cut", v->cut, "interior view: cut away what is above this height [m]")->check(finiteIn(-1e6, 1e6))->type_name("Z");
   cmd->callback([&action, v, colour] {
     if (v->files.empty() && v->compare.empty()) throw CLI::RequiredError("FILE... or --compare A B");
     v->colour_given = colour->count() > 0;

@@ -1,6 +1,8 @@
 #include "semesh/viewer/panel_window.hpp"
 
+#include <cmath>
 #include <cstdio>
+#include <limits>
 #include <iostream>
 
 #include <vtkActor.h>
@@ -8,7 +10,9 @@
 #include <vtkCamera.h>
 #include <vtkInteractorStyleTrackballCamera.h>
 #include <vtkObjectFactory.h>
+#include <vtkMapper.h>
 #include <vtkPNGWriter.h>
+#include <vtkPlane.h>
 #include <vtkPolyData.h>
 #include <vtkRenderWindow.h>
 #include <vtkRenderWindowInteractor.h>
@@ -39,8 +43,10 @@ void writeWindowPng(vtkRenderWindow& window, const std::string& png) {
 struct PanelWindow::Impl {
   struct View {
     Panel panel;
-    vtkSmartPointer<vtkRenderer> renderer;
+    vtkSmartPointer<vtkRenderer> renderer;         ///< the geometry and its title
+    vtkSmartPointer<vtkRenderer> legend_renderer;  ///< the legend's strip, beside it
     vtkSmartPointer<vtkPolyData> poly;
+    vtkSmartPointer<vtkActor> actor;
     vtkSmartPointer<vtkProp> legend;
   };
   PanelOptions options;
@@ -58,9 +64,22 @@ struct PanelWindow::Impl {
     for (std::size_t i = 0; i < views.size(); ++i) {
       View& v = views[i];
       setColours(*v.poly, colourings[i].colours);
-      if (v.legend) v.renderer->RemoveViewProp(v.legend);
+      if (v.legend) v.legend_renderer->RemoveViewProp(v.legend);
       v.legend = options.legend ? makeLegend(colourings[i]) : nullptr;
-      if (v.legend) v.renderer->AddViewProp(v.legend);
+      if (v.legend) v.legend_renderer->AddViewProp(v.legend);
+    }
+  }
+
+  void cutAt(double height) {
+    options.cut_height = height;
+    for (View& v : views) {
+      vtkMapper* mapper = v.actor->GetMapper();
+      mapper->RemoveAllClippingPlanes();
+      if (std::isnan(height)) continue;
+      auto plane = vtkSmartPointer<vtkPlane>::New();
+      plane->SetOrigin(0, 0, height);
+      plane->SetNormal(0, 0, -1);  // keeps the side the normal points to: below
+      mapper->AddClippingPlane(plane);
     }
   }
 };
@@ -81,13 +100,22 @@ PanelWindow::PanelWindow(std::vector<Panel> panels, const PanelOptions& options)
     v.panel = std::move(panels[i]);
     const Colouring c = colourVertices(v.panel.data, options.colour);
     v.poly = makePolyData(v.panel.data, c.colours);
+    // The legend gets a strip of the panel to itself, so no legend hides a mesh, however
+    // many panels share the window.
+    const double x0 = static_cast<double>(i) / n, x1 = static_cast<double>(i + 1) / n;
+    const double split = options.legend ? x1 - kLegendStrip * (x1 - x0) : x1;
     v.renderer = vtkSmartPointer<vtkRenderer>::New();
-    v.renderer->SetViewport(static_cast<double>(i) / n, 0, static_cast<double>(i + 1) / n, 1);
+    v.renderer->SetViewport(x0, 0, split, 1);
     v.renderer->SetBackground(0.12, 0.12, 0.14);
-    v.renderer->AddActor(makeActor(v.poly, v.panel.data.triangles.empty(), options.point_size));
+    v.actor = makeActor(v.poly, v.panel.data.triangles.empty(), options.point_size);
+    v.renderer->AddActor(v.actor);
     v.renderer->AddViewProp(makeTitle(v.panel.title.empty() ? v.panel.data.source : v.panel.title));
+    v.legend_renderer = vtkSmartPointer<vtkRenderer>::New();
+    v.legend_renderer->SetViewport(split, 0, x1, 1);
+    v.legend_renderer->SetBackground(0.09, 0.09, 0.11);
     v.legend = options.legend ? makeLegend(c) : nullptr;
-    if (v.legend) v.renderer->AddViewProp(v.legend);
+    if (v.legend) v.legend_renderer->AddViewProp(v.legend);
+    if (options.legend) m.window->AddRenderer(v.legend_renderer);
     // Linked cameras: every panel looks through the first panel's camera.
     if (!shared) shared = v.renderer->GetActiveCamera();
     else v.renderer->SetActiveCamera(shared);
@@ -106,9 +134,22 @@ PanelWindow::PanelWindow(std::vector<Panel> panels, const PanelOptions& options)
     m.bounds[2 * k + 1] = lo[k] <= hi[k] ? hi[k] : 1;
   }
   setCamera(options.camera);
+  m.cutAt(std::isnan(options.cut_height) && options.cut_ceiling ? ceilingCut() : options.cut_height);
 }
 
 PanelWindow::~PanelWindow() = default;
+
+void PanelWindow::setCut(double height) { impl_->cutAt(height); }
+
+double PanelWindow::cut() const { return impl_->options.cut_height; }
+
+double PanelWindow::ceilingCut() const {
+  const double lo = impl_->bounds[4], hi = impl_->bounds[5];
+  // A dollhouse cut: the top 30 % of the height holds a flat ceiling and a vault alike
+  // (the simulated hall's barrel vault starts at about 75 %), while walls, a gallery and
+  // what stands on the floor stay.
+  return lo + 0.7 * (hi - lo);
+}
 
 void PanelWindow::setColourMode(const std::string& mode) { impl_->recolour(mode); }
 
@@ -139,6 +180,13 @@ class ViewKeys : public vtkInteractorStyleTrackballCamera {
         std::cout << "colouring: " << mode << std::endl;
       } else if (key == 't' || key == 'i' || key == 'f') {
         target->setCamera(key == 't' ? CameraPreset::Top : (key == 'i' ? CameraPreset::Iso : CameraPreset::Fit));
+      } else if (key == 'c') {
+        target->setCut(std::isnan(target->cut()) ? target->ceilingCut() : std::numeric_limits<double>::quiet_NaN());
+        std::cout << (std::isnan(target->cut()) ? std::string("ceiling cut: off") : "ceiling cut at z = " + std::to_string(target->cut()) + " m")
+                  << std::endl;
+      } else if ((key == '[' || key == ']') && !std::isnan(target->cut())) {
+        target->setCut(target->cut() + (key == '[' ? -0.25 : 0.25));
+        std::cout << "ceiling cut at z = " << target->cut() << " m" << std::endl;
       } else if (key == 'k') {
         const std::string file = "semesh_view_" + std::to_string(++shots) + ".png";
         target->saveScreenshot(file);

@@ -117,9 +117,10 @@ vtkSmartPointer<vtkProp> makeLegend(const Colouring& c) {
     bar->SetLookupTable(lut);
     bar->SetTitle(c.title.c_str());
     bar->SetNumberOfLabels(5);
-    bar->SetPosition(0.88, 0.1);
-    bar->SetWidth(0.1);
-    bar->SetHeight(0.8);
+    // Placed in the legend's own strip (normalized viewport of its renderer).
+    bar->SetPosition(0.15, 0.08);
+    bar->SetWidth(0.5);
+    bar->SetHeight(0.84);
     return bar;
   }
   if (c.legend.empty()) return nullptr;
@@ -138,8 +139,8 @@ vtkSmartPointer<vtkProp> makeLegend(const Colouring& c) {
   }
   box->GetPositionCoordinate()->SetCoordinateSystemToNormalizedViewport();
   const double height = std::min(0.9, 0.035 * rows);
-  box->GetPositionCoordinate()->SetValue(0.78, 0.97 - height);
-  box->GetPosition2Coordinate()->SetValue(0.21, height);
+  box->GetPositionCoordinate()->SetValue(0.03, 0.97 - height);
+  box->GetPosition2Coordinate()->SetValue(0.94, height);
   box->UseBackgroundOn();
   box->SetBackgroundColor(0.1, 0.1, 0.12);
   box->SetBackgroundOpacity(0.8);

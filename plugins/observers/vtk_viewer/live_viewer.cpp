@@ -100,7 +100,7 @@ struct LiveViewer::Scene {
   view::ColourRequest request;
   vtkSmartPointer<vtkRenderWindow> window;
   vtkSmartPointer<vtkRenderWindowInteractor> interactor;
-  vtkSmartPointer<vtkRenderer> renderer, inset;
+  vtkSmartPointer<vtkRenderer> renderer, legend_strip, inset;
   std::unordered_map<std::uint64_t, Chunk> chunks;
   vtkSmartPointer<vtkActor> scan_actor, path_actor;
   vtkSmartPointer<vtkPoints> path_points;
@@ -122,12 +122,22 @@ struct LiveViewer::Scene {
     window = vtkSmartPointer<vtkRenderWindow>::New();
     window->SetSize(s.width, s.height);
     window->SetWindowName("semesh");
+    // The map on the left; a strip on the right holds the legend above the camera inset,
+    // so neither ever covers the map.
+    const double split = 1.0 - view::kLegendStrip;
     renderer = vtkSmartPointer<vtkRenderer>::New();
     renderer->SetBackground(0.12, 0.12, 0.14);
+    renderer->SetViewport(0.0, 0.0, split, 1.0);
     renderer->SetLayer(0);
     window->AddRenderer(renderer);
+    legend_strip = vtkSmartPointer<vtkRenderer>::New();
+    legend_strip->SetBackground(0.09, 0.09, 0.11);
+    legend_strip->SetViewport(split, 0.3, 1.0, 1.0);
+    legend_strip->SetLayer(0);
+    legend_strip->InteractiveOff();
+    window->AddRenderer(legend_strip);
     inset = vtkSmartPointer<vtkRenderer>::New();
-    inset->SetViewport(0.72, 0.0, 1.0, 0.3);
+    inset->SetViewport(split, 0.0, 1.0, 0.3);
     inset->SetLayer(1);
     inset->InteractiveOff();
     window->SetNumberOfLayers(2);
@@ -252,9 +262,9 @@ struct LiveViewer::Scene {
       for (const auto& [key, chunk] : chunks) view::addCounts(chunk.counts, c);
       view::fillLegend(request, c);
     }
-    if (legend) renderer->RemoveViewProp(legend);
+    if (legend) legend_strip->RemoveViewProp(legend);
     legend = view::makeLegend(c);
-    if (legend) renderer->AddViewProp(legend);
+    if (legend) legend_strip->AddViewProp(legend);
   }
 
   void setMode(const std::string& mode) {

@@ -140,6 +140,84 @@ TEST(Rendering, ComparePanelsSideBySide) {
   EXPECT_LT(distance(b, ade.colourOf(3)), distance(b, ade.colourOf(0)));
 }
 
+namespace {
+
+/// A closed 2 x 2 x 3 m room: floor (class 3) at z = 0, ceiling (class 5) at z = 3, walls
+/// (class 0); each face with vertices of its own so that its colour is its class's.
+ViewData boxRoom() {
+  ViewData d;
+  d.source = "room";
+  auto& label = d.properties["label"];
+  auto face = [&](std::array<Eigen::Vector3f, 4> c, std::uint16_t cls) {
+    const auto base = static_cast<std::uint32_t>(d.points.size());
+    for (const auto& p : c) {
+      d.points.push_back(p);
+      d.rgb.push_back({{128, 128, 128}});
+      label.push_back(cls);
+    }
+    d.triangles.push_back({{base, base + 1, base + 2}});
+    d.triangles.push_back({{base, base + 2, base + 3}});
+  };
+  using V = Eigen::Vector3f;
+  face({V(-1, -1, 0), V(1, -1, 0), V(1, 1, 0), V(-1, 1, 0)}, 3);
+  face({V(-1, -1, 3), V(1, -1, 3), V(1, 1, 3), V(-1, 1, 3)}, 5);
+  face({V(-1, -1, 0), V(1, -1, 0), V(1, -1, 3), V(-1, -1, 3)}, 0);
+  face({V(-1, 1, 0), V(1, 1, 0), V(1, 1, 3), V(-1, 1, 3)}, 0);
+  face({V(-1, -1, 0), V(-1, 1, 0), V(-1, 1, 3), V(-1, -1, 3)}, 0);
+  face({V(1, -1, 0), V(1, 1, 0), V(1, 1, 3), V(1, -1, 3)}, 0);
+  return d;
+}
+
+}  // namespace
+
+TEST(Rendering, TheCeilingCutShowsTheRoomFromInside) {
+  TempDir dir;
+  (void)display();
+  const ClassTable ade = ClassTable::ade20k();
+  PanelOptions o;
+  o.colour.classes = &ade;
+  o.camera = CameraPreset::Top;
+  o.legend = false;
+  o.width = o.height = 200;
+  renderToPng({Panel{boxRoom(), "closed"}}, o, dir.file("closed.png"));
+  o.cut_ceiling = true;
+  renderToPng({Panel{boxRoom(), "cut"}}, o, dir.file("cut.png"));
+  const cv::Mat closed = cv::imread(dir.file("closed.png")), cut = cv::imread(dir.file("cut.png"));
+  ASSERT_FALSE(closed.empty());
+  ASSERT_FALSE(cut.empty());
+  const Rgb ceiling = ade.colourOf(5), floor = ade.colourOf(3);
+  const cv::Vec3b from_above = closed.at<cv::Vec3b>(100, 100), inside = cut.at<cv::Vec3b>(100, 100);
+  EXPECT_LT(distance(from_above, ceiling), distance(from_above, floor)) << "without the cut the ceiling is what is seen";
+  EXPECT_LT(distance(inside, floor), distance(inside, ceiling)) << "with the cut the floor is seen through the open top";
+  EXPECT_LT(distance(inside, floor), 90);
+}
+
+TEST(Rendering, LegendsHaveAStripOfTheirOwn) {
+  TempDir dir;
+  (void)display();
+  const ClassTable ade = ClassTable::ade20k();
+  PanelOptions o;
+  o.colour.classes = &ade;
+  o.camera = CameraPreset::Top;
+  o.width = 800;
+  o.height = 200;
+  // Two panels, each a floor plane that would reach across the whole panel.
+  renderToPng({Panel{twoClassPlane(3, 3), "a"}, Panel{twoClassPlane(3, 3), "b"}}, o, dir.file("legend.png"));
+  const cv::Mat img = cv::imread(dir.file("legend.png"));
+  ASSERT_FALSE(img.empty());
+  const Rgb floor = ade.colourOf(3);
+  for (int panel = 0; panel < 2; ++panel) {
+    const int x1 = 400 * (panel + 1), strip = x1 - static_cast<int>(kLegendStrip * 400);
+    const cv::Vec3b centre = img.at<cv::Vec3b>(100, (400 * panel + strip) / 2);
+    EXPECT_LT(distance(centre, floor), 90) << "panel " << panel << " shows its mesh";
+    // Below the legend's one row, the strip is its background: no mesh reaches into it.
+    int mesh_pixels = 0;
+    for (int y = 60; y < 200; ++y)
+      for (int x = strip + 1; x < x1; ++x) mesh_pixels += distance(img.at<cv::Vec3b>(y, x), floor) < 90;
+    EXPECT_EQ(mesh_pixels, 0) << "panel " << panel;
+  }
+}
+
 TEST(ViewCommand, WritesAScreenshotAndNamesAMissingProperty) {
   TempDir dir;
   SemanticMesh m;

@@ -2,6 +2,7 @@
 // One window of side-by-side panels (one per file) whose cameras are linked: the scene
 // of `semesh view`, on screen or off screen, and the pictures beside `eval mesh` and
 // `ablate` numbers.
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -24,9 +25,14 @@ struct PanelOptions {
   CameraPreset camera = CameraPreset::Iso;
   ColourRequest colour;
   double point_size = 2.0;
-  bool legend = true;
+  bool legend = true;  ///< in a strip of its own beside each panel: it never covers the geometry
   bool offscreen = true;
+  /// Interior view: geometry above this height [m] is cut away (the ceiling of an indoor
+  /// map); NaN: no cut. ceilingCut() gives the height that removes a map's ceiling.
+  double cut_height = std::numeric_limits<double>::quiet_NaN();
+  bool cut_ceiling = false;  ///< when no cut_height is given: cut at ceilingCut()
 };
+
 
 class PanelWindow {
  public:
@@ -39,10 +45,17 @@ class PanelWindow {
 
   void setColourMode(const std::string& mode);
   void setCamera(CameraPreset preset);
+  /// Cuts away what is above `height` in every panel (NaN: nothing).
+  void setCut(double height);
+  /// The height that removes the ceiling of the panels' union, flat or vaulted: 70 % of
+  /// the way from its bottom to its top.
+  double ceilingCut() const;
+  double cut() const;
   /// Renders and writes a PNG; throws DataError when the file cannot be written.
   void saveScreenshot(const std::string& png);
   /// On screen: runs the window until it is closed. Keys: 1-8 colouring (label, instance,
-  /// s_sem, s_geom, category, height, error, rgb), t / i / f camera presets, k screenshot.
+  /// s_sem, s_geom, category, height, error, rgb), t / i / f camera presets, c ceiling cut
+  /// on / off, [ and ] the cut lower / higher, k screenshot.
   void interact();
 
  private:

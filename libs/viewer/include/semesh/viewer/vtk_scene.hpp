@@ -21,6 +21,10 @@ namespace semesh::view {
 enum class CameraPreset { Top, Iso, Fit };
 CameraPreset parseCameraPreset(const std::string& name);  ///< throws DataError on other names
 
+/// The width of the strip beside a view that holds its legend, as a fraction of the view:
+/// makeLegend places the legend to fill its renderer, which the viewers put in that strip.
+constexpr double kLegendStrip = 0.24;
+
 /// Points, triangles (or vertex cells for a cloud) and the colours as RGB point scalars.
 vtkSmartPointer<vtkPolyData> makePolyData(const ViewData& data, const std::vector<Rgb>& colours);
 /// Replaces the colours of poly data made by makePolyData.
