@@ -19,6 +19,7 @@ packages=(
   librosbag-storage-dev libsensor-msgs-dev libstd-msgs-dev
   libmeshoptimizer-dev libopen3d-dev
   xvfb libgl1-mesa-dri
+  slurm-wlm munge
   clang libclang-rt-14-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )

@@ -69,6 +69,10 @@ set_tests_properties(out_of_tree_plugin PROPERTIES TIMEOUT 900)
 # The README's install section: configs, models and plugins from an install prefix.
 add_test(NAME install_works COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(install_works PROPERTIES TIMEOUT 900)
+# semesh ablate through a real single-node Slurm started by the test (skipped, exit 77, only
+# where Slurm cannot start; the test says why).
+add_test(NAME slurm_ablate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_ablate.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(slurm_ablate PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 
 # Readers (rosbag, folder, masks, point layouts) and the simulator.
 semesh_add_test(test_io framework/test_point_fields.cpp plugins/sources/rosbag/test_rosbag_source.cpp

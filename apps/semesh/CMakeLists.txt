@@ -12,6 +12,8 @@ add_executable(semesh_cli
   cmd_bench_pipeline.cpp
   cmd_eval_mesh.cpp
   cmd_ablate.cpp
+  ablate_grid.cpp
+  ablate_slurm.cpp
   cmd_view.cpp
   cmd_remesh.cpp
   cmd_info.cpp

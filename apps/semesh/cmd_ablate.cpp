@@ -10,11 +10,12 @@
 #include <sstream>
 #include <thread>
 
-#include <boost/crc.hpp>
 #include <boost/filesystem.hpp>
 #include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
 
+#include "ablate_grid.hpp"
+#include "ablate_slurm.hpp"
 #include "ablation_plots.hpp"
 #include "commands.hpp"
 #include "semesh/util/atomic_file.hpp"
@@ -37,150 +38,8 @@ namespace semesh::cli {
 
 namespace {
 
-const char* kGridHelp =
-    "The grid:\n"
-    "    base: pipeline.yaml                 # relative to the grid file\n"
-    "    recordings:\n"
-    "      - {name: hall, set: [source.path=..., ...], gt: gt_points.ply, gt_trajectory: gt.tum}\n"
-    "      # gt_trajectory: the run's trajectory is evaluated, and its alignment brings the\n"
-    "      # mesh into the ground truth's frame before the mesh metrics\n"
-    "    variants:\n"
-    "      - {name: geometry_only, set: [integrator.semantics=false]}\n"
-    "      - {name: semantic_full, set: []}\n"
-    "    eval: {samples: 500000, dmax: 1.0, tau: 0.30, thresholds: [0.03, 0.05, 0.10, 0.20, 0.30], observed_voxel: 0,\n"
-    "           distance: points}              # or surface: to the nearest triangle (gt must be a mesh)\n"
-    "    panoptic: false                     # true: panoptic quality of each run's classes and instances too\n"
-    "    labels: [railing]                   # per-class label precision and recall of these classes, the\n"
-    "                                        # transfer's and the finished map's (`eval labels` with and without\n"
-    "                                        # --map); recordings then need gt_labels: their gt_labels/ folder\n"
-    "                                        # (gt must carry instances, as the simulator's gt_mesh.ply does)\n"
-    "    pictures: false                     # true: each run's mesh and error map as PNGs in results.md\n"
-    "    pictures_camera: iso                # top, iso or fit\n"
-    "  Relative paths in `set` and `gt` resolve against the grid file's folder.\n";
-
-struct Named {
-  std::string name;
-  std::vector<std::string> set;
-  std::string gt, gt_trajectory, gt_labels;
-};
-
-struct Grid {
-  std::string file, dir, base;
-  std::vector<Named> recordings, variants;
-  eval::MeshEvalOptions eval;
-  int jobs = 0;
-  bool panoptic = false;              ///< per run: `eval panoptic`'s PQ, objects whole, instances per object
-  std::vector<std::string> label_classes;  ///< per run: `eval labels` (transfer and map) of these classes
-  bool pictures = false;              ///< per run: mesh / error pictures beside the numbers
-  std::string pictures_camera = "iso";
-};
-
 /// Off-screen rendering is serialised: one VTK window at a time in this process.
 std::mutex g_render_mutex;
-
-std::string at(const YAML::Node& n, const std::string& file) {
-  return file + ":" + std::to_string(n.Mark().line + 1) + ":" + std::to_string(n.Mark().column + 1);
-}
-
-std::vector<Named> readNamed(const YAML::Node& list, const std::string& key, const Grid& g) {
-  if (!list || !list.IsSequence() || list.size() == 0)
-    throw ConfigError(SourceLocation{g.file, -1, -1, ""}, "'" + key + "' must be a non-empty list of {name, set}");
-  std::vector<Named> out;
-  for (const auto& item : list) {
-    Named n;
-    if (!item["name"]) throw ConfigError(SourceLocation{g.file, item.Mark().line + 1, item.Mark().column + 1, ""}, "an entry of '" + key + "' has no name");
-    n.name = item["name"].as<std::string>();
-    if (n.name.find_first_of("/\\ ") != std::string::npos)
-      throw ConfigError(SourceLocation{g.file, item.Mark().line + 1, item.Mark().column + 1, ""}, "name '" + n.name + "' may not contain '/', '\\' or spaces");
-    if (item["set"])
-      for (const auto& s : item["set"]) n.set.push_back(s.as<std::string>());
-    auto path = [&](const char* k) {
-      if (!item[k]) return std::string();
-      const fs::path p(item[k].as<std::string>());
-      return (p.is_absolute() ? p : fs::path(g.dir) / p).lexically_normal().string();
-    };
-    n.gt = path("gt");
-    n.gt_trajectory = path("gt_trajectory");
-    n.gt_labels = path("gt_labels");
-    out.push_back(n);
-  }
-  return out;
-}
-
-Grid readGrid(const std::string& file) {
-  Grid g;
-  g.file = file;
-  g.dir = fs::absolute(fs::path(file)).parent_path().string();
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(file);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(SourceLocation{file, e.mark.line + 1, e.mark.column + 1, ""}, "not valid YAML: " + e.msg);
-  }
-  if (!root.IsMap() || !root["base"]) throw ConfigError(SourceLocation{file, 1, 1, ""}, "a grid needs 'base', 'recordings' and 'variants'");
-  const fs::path base(root["base"].as<std::string>());
-  g.base = (base.is_absolute() ? base : fs::path(g.dir) / base).lexically_normal().string();
-  if (!fs::exists(g.base)) throw ConfigError(SourceLocation{file, root["base"].Mark().line + 1, root["base"].Mark().column + 1, ""}, "'base': no such file " + g.base);
-  g.recordings = readNamed(root["recordings"], "recordings", g);
-  g.variants = readNamed(root["variants"], "variants", g);
-  for (const Named& r : g.recordings)
-    if (r.gt.empty()) throw ConfigError(SourceLocation{file, -1, -1, ""}, "recording '" + r.name + "' has no 'gt' (a ground-truth mesh or cloud)");
-  if (const YAML::Node e = root["eval"]) {
-    if (e["samples"]) g.eval.samples = e["samples"].as<std::size_t>();
-    if (e["dmax"]) g.eval.d_max = e["dmax"].as<double>();
-    if (e["tau"]) g.eval.tau = e["tau"].as<double>();
-    if (e["thresholds"]) g.eval.thresholds = e["thresholds"].as<std::vector<double>>();
-    if (e["observed_voxel"]) g.eval.observed_voxel = e["observed_voxel"].as<double>();
-    if (e["gt_voxel"]) g.eval.gt_voxel = e["gt_voxel"].as<double>();
-    if (const YAML::Node d = e["distance"]) {
-      try {
-        g.eval.distance = eval::distanceModeFromString(d.as<std::string>());
-      } catch (const std::exception& x) {
-        throw ConfigError(SourceLocation{file, d.Mark().line + 1, d.Mark().column + 1, ""}, std::string("eval.") + x.what());
-      }
-    }
-  }
-  if (root["jobs"]) g.jobs = root["jobs"].as<int>();
-  if (root["pictures"]) g.pictures = root["pictures"].as<bool>();
-  if (root["panoptic"]) g.panoptic = root["panoptic"].as<bool>();
-  if (const YAML::Node l = root["labels"]) {
-    if (!l.IsSequence()) throw ConfigError(SourceLocation{file, l.Mark().line + 1, l.Mark().column + 1, ""}, "'labels': expected a list of class names");
-    for (const auto& c : l) g.label_classes.push_back(c.as<std::string>());
-    for (const Named& r : g.recordings)
-      if (r.gt_labels.empty())
-        throw ConfigError(SourceLocation{file, l.Mark().line + 1, l.Mark().column + 1, ""},
-                          "'labels' needs every recording's gt_labels (recording '" + r.name + "' has none)");
-  }
-  if (root["pictures_camera"]) g.pictures_camera = root["pictures_camera"].as<std::string>();
-  (void)at;
-  return g;
-}
-
-/// What a run depends on: the base file (and any file it is a variant of), the overrides,
-/// the evaluation options and the semesh build.
-std::string fingerprint(const Grid& g, const Named& rec, const Named& var) {
-  std::string text = readWholeFile(g.base);
-  const YAML::Node b = YAML::LoadFile(g.base);
-  if (b["base"]) {
-    const fs::path inner(b["base"].as<std::string>());
-    text += readWholeFile((inner.is_absolute() ? inner : fs::path(g.base).parent_path() / inner).string());
-  }
-  for (const auto& s : rec.set) text += "\nR " + s;
-  for (const auto& s : var.set) text += "\nV " + s;
-  std::ostringstream e;
-  e << g.eval.samples << ' ' << g.eval.d_max << ' ' << g.eval.tau << ' ' << g.eval.observed_voxel << ' ' << g.eval.gt_voxel;
-  for (double t : g.eval.thresholds) e << ' ' << t;
-  if (g.eval.distance == eval::DistanceMode::Surface) e << " surface";
-  if (g.pictures) e << " pictures " << g.pictures_camera;
-  if (g.panoptic) e << " panoptic";
-  for (const auto& c : g.label_classes) e << " labels " << c;
-  text += "\nE " + e.str() + "\n" + rec.gt + "\n" + rec.gt_labels + "\n" + SEMESH_VERSION_STRING;
-  boost::crc_32_type crc;
-  crc.process_bytes(text.data(), text.size());
-  char hex[16];
-  std::snprintf(hex, sizeof hex, "%08x", crc.checksum());
-  return hex;
-}
 
 /// A recording's ground truth, loaded once: its points (or mesh samples), and the mesh
 /// itself when it is one (surface distances need it).
@@ -437,75 +296,95 @@ int checkGrid(const std::string& grid_file) {
   return kOk;
 }
 
+/// Class names and the class table of the base pipeline (for the per-class metrics).
+struct RunContext {
+  std::map<std::uint16_t, std::string> class_names;
+  ClassTable classes = ClassTable::ade20k();
+};
+
+RunContext runContext(const Grid& g) {
+  RunContext c;
+  c.classes = ClassTable::fromSpec(loadPipelineConfig(g.base, {}).classes);
+  for (const ClassInfo& info : c.classes.all()) c.class_names[info.id] = info.name;
+  return c;
+}
+
+GroundTruth loadTruth(const Grid& g, const Named& r) {
+  GroundTruth gt;
+  gt.points = eval::loadGroundTruth(r.gt, g.eval.samples, g.eval.seed);
+  if (g.panoptic) gt.panoptic = eval::loadPanopticGroundTruth(r.gt, 400, 2);
+  if (!g.label_classes.empty()) gt.T_I_L = runsLidarImu(g, r);
+  if (g.eval.distance == eval::DistanceMode::Surface) {
+    gt.mesh = eval::loadGroundTruthMesh(r.gt);
+    if (!gt.mesh) throw DataError(r.gt, "eval.distance: surface needs recording '" + r.name + "'s gt to be a mesh (a PLY with faces)");
+  }
+  return gt;
+}
+
+std::string resultFile(const std::string& out, const GridTask& t) { return taskDir(out, t) + "/ablate_result.json"; }
+
+/// A task's last result when it ran with the current configuration (its fingerprint), else
+/// null: a finished run is reused, a failed one is known as failed.
+nlohmann::json currentResult(const Grid& g, const std::string& out, const GridTask& t) {
+  const std::string done = resultFile(out, t);
+  if (!fs::exists(done)) return nullptr;
+  const auto old = nlohmann::json::parse(readWholeFile(done), nullptr, false);
+  if (old.is_discarded() || old.value("fingerprint", "") != fingerprint(g, *t.rec, *t.var)) return nullptr;
+  return old;
+}
+
+/// Runs one task of the grid, unless it finished with this configuration before (then its
+/// result is `reused`), and writes its result beside the run.
+nlohmann::json runTask(const Grid& g, const std::string& out, const GridTask& t, const GroundTruth& gt, const RunContext& c, bool& reused) {
+  const nlohmann::json old = currentResult(g, out, t);
+  reused = !old.is_null() && !old.contains("error");
+  if (reused) return old;
+  nlohmann::json r;
+  try {
+    r = runOne(g, *t.rec, *t.var, taskDir(out, t), gt, c.class_names, c.classes);
+  } catch (const std::exception& e) {
+    r = {{"recording", t.rec->name}, {"variant", t.var->name}, {"error", e.what()}};
+  }
+  r["fingerprint"] = fingerprint(g, *t.rec, *t.var);
+  writeFileAtomically(resultFile(out, t), r.dump(2) + "\n");
+  return r;
+}
+
+void printTaskLine(const Grid& g, const GridTask& t, const nlohmann::json& r, bool reused) {
+  if (reused) std::printf("  %s / %s: up to date\n", t.rec->name.c_str(), t.var->name.c_str());
+  else if (r.contains("error")) std::printf("  %s / %s: FAILED: %s\n", t.rec->name.c_str(), t.var->name.c_str(), r["error"].get<std::string>().c_str());
+  else
+    std::printf("  %s / %s: F1 %.2f %% at %.2f m, %.0f s\n", t.rec->name.c_str(), t.var->name.c_str(),
+                r["mesh"]["at_tau"]["f1_percent"].get<double>(), g.eval.tau, r["wall_s"].get<double>());
+  std::fflush(stdout);
+}
+
 int ablate(const std::string& grid_file, std::string out, int jobs) {
   const Grid g = readGrid(grid_file);
   out = fs::absolute(out).lexically_normal().string();
   fs::create_directories(out);
   if (jobs <= 0) jobs = g.jobs > 0 ? g.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  // Class names from the base pipeline's class table (for the per-class metrics).
-  std::map<std::uint16_t, std::string> class_names;
-  const ClassTable classes = ClassTable::fromSpec(loadPipelineConfig(g.base, {}).classes);
-  for (const ClassInfo& c : classes.all()) class_names[c.id] = c.name;
+  const RunContext context = runContext(g);
   // One display for all pictures (a private Xvfb on a headless machine), set up before
   // the workers start.
   std::unique_ptr<view::Display> display;
   if (g.pictures) display = view::Display::acquire("ablate pictures", true);
   // Ground truths once, shared read-only by the workers.
   std::map<std::string, GroundTruth> gts;
-  for (const Named& r : g.recordings) {
-    GroundTruth& gt = gts[r.name];
-    gt.points = eval::loadGroundTruth(r.gt, g.eval.samples, g.eval.seed);
-    if (g.panoptic) gt.panoptic = eval::loadPanopticGroundTruth(r.gt, 400, 2);
-    if (!g.label_classes.empty()) gt.T_I_L = runsLidarImu(g, r);
-    if (g.eval.distance == eval::DistanceMode::Surface) {
-      gt.mesh = eval::loadGroundTruthMesh(r.gt);
-      if (!gt.mesh) throw DataError(r.gt, "eval.distance: surface needs recording '" + r.name + "'s gt to be a mesh (a PLY with faces)");
-    }
-  }
-  struct Task {
-    const Named* rec;
-    const Named* var;
-  };
-  std::vector<Task> tasks;
-  for (const Named& r : g.recordings)
-    for (const Named& v : g.variants) tasks.push_back({&r, &v});
+  for (const Named& r : g.recordings) gts[r.name] = loadTruth(g, r);
+  const std::vector<GridTask> tasks = gridTasks(g);
   std::vector<nlohmann::json> results(tasks.size());
   std::atomic<std::size_t> next{0};
-  std::atomic<int> reused{0}, ran{0}, failed{0};
+  std::atomic<int> reused_runs{0}, ran{0}, failed{0};
   std::mutex print;
   auto worker = [&] {
     for (std::size_t k = next++; k < tasks.size(); k = next++) {
-      const Task& t = tasks[k];
-      const std::string dir = out + "/" + t.rec->name + "/" + t.var->name;
-      const std::string fp = fingerprint(g, *t.rec, *t.var);
-      const std::string done = dir + "/ablate_result.json";
-      if (fs::exists(done)) {
-        const auto old = nlohmann::json::parse(readWholeFile(done), nullptr, false);
-        if (!old.is_discarded() && old.value("fingerprint", "") == fp && !old.contains("error")) {
-          results[k] = old;
-          ++reused;
-          std::lock_guard<std::mutex> l(print);
-          std::printf("  %s / %s: up to date\n", t.rec->name.c_str(), t.var->name.c_str());
-          continue;
-        }
-      }
-      nlohmann::json r;
-      try {
-        r = runOne(g, *t.rec, *t.var, dir, gts.at(t.rec->name), class_names, classes);
-      } catch (const std::exception& e) {
-        r = {{"recording", t.rec->name}, {"variant", t.var->name}, {"error", e.what()}};
-      }
-      r["fingerprint"] = fp;
-      writeFileAtomically(done, r.dump(2) + "\n");
-      results[k] = r;
-      ++ran;
-      if (r.contains("error")) ++failed;
+      bool reused = false;
+      results[k] = runTask(g, out, tasks[k], gts.at(tasks[k].rec->name), context, reused);
+      ++(reused ? reused_runs : ran);
+      if (results[k].contains("error")) ++failed;
       std::lock_guard<std::mutex> l(print);
-      if (r.contains("error")) std::printf("  %s / %s: FAILED: %s\n", t.rec->name.c_str(), t.var->name.c_str(), r["error"].get<std::string>().c_str());
-      else
-        std::printf("  %s / %s: F1 %.2f %% at %.2f m, %.0f s\n", t.rec->name.c_str(), t.var->name.c_str(),
-                    r["mesh"]["at_tau"]["f1_percent"].get<double>(), g.eval.tau, r["wall_s"].get<double>());
-      std::fflush(stdout);
+      printTaskLine(g, tasks[k], results[k], reused);
     }
   };
   std::printf("semesh ablate: %zu runs (%zu recordings x %zu variants), %d at a time -> %s\n", tasks.size(), g.recordings.size(),
@@ -514,31 +393,176 @@ int ablate(const std::string& grid_file, std::string out, int jobs) {
   for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
   for (auto& th : pool) th.join();
   writeOutputs(g, out, results);
-  std::printf("ran %d, reused %d, failed %d; wrote %s/results.md, results.csv and plots\n", ran.load(), reused.load(), failed.load(), out.c_str());
+  std::printf("ran %d, reused %d, failed %d; wrote %s/results.md, results.csv and plots\n", ran.load(), reused_runs.load(), failed.load(), out.c_str());
   return failed ? kFailed : kOk;
+}
+
+/// One Slurm array task: run `index` of the grid, as a local worker would.
+int ablateTask(const std::string& grid_file, std::string out, std::size_t index) {
+  const Grid g = readGrid(grid_file);
+  out = fs::absolute(out).lexically_normal().string();
+  const std::vector<GridTask> tasks = gridTasks(g);
+  if (index >= tasks.size())
+    throw ConfigError(SourceLocation{"--task", -1, -1, ""}, "the grid has " + std::to_string(tasks.size()) + " runs; there is no run " + std::to_string(index));
+  std::unique_ptr<view::Display> display;
+  if (g.pictures) display = view::Display::acquire("ablate pictures", true);
+  bool reused = false;
+  const nlohmann::json r = runTask(g, out, tasks[index], loadTruth(g, *tasks[index].rec), runContext(g), reused);
+  printTaskLine(g, tasks[index], r, reused);
+  return r.contains("error") ? kFailed : kOk;
+}
+
+/// The tables and plots from the runs' results as they are on disk (Slurm's collect job).
+int ablateCollect(const std::string& grid_file, std::string out) {
+  const Grid g = readGrid(grid_file);
+  out = fs::absolute(out).lexically_normal().string();
+  const std::vector<GridTask> tasks = gridTasks(g);
+  std::vector<nlohmann::json> results;
+  int failed = 0;
+  for (std::size_t k = 0; k < tasks.size(); ++k) {
+    nlohmann::json r = currentResult(g, out, tasks[k]);
+    if (r.is_null())
+      r = {{"recording", tasks[k].rec->name}, {"variant", tasks[k].var->name},
+           {"error", "no result: the run did not finish (its log: " + slurmTaskLog(out, k) + ")"}};
+    failed += r.contains("error");
+    results.push_back(r);
+  }
+  writeOutputs(g, out, results);
+  std::printf("collected %zu runs, %d failed; wrote %s/results.md, results.csv and plots\n", tasks.size(), failed, out.c_str());
+  return failed ? kFailed : kOk;
+}
+
+/// The log that says most about a failed task: the run's own, else the array task's.
+std::string failureLog(const std::string& out, const nlohmann::json& task) {
+  const std::string run_log = task["dir"].get<std::string>() + "/run.log";
+  return fs::exists(run_log) ? run_log : slurmTaskLog(out, task["index"].get<std::size_t>());
+}
+
+/// `--executor slurm`: the runs that are not done go to Slurm as one job array, followed
+/// by a collect job; failed runs only with --resubmit-failed (and then only they).
+int ablateOnSlurm(const std::string& grid_file, std::string out, const SlurmOptions& options, bool resubmit_failed) {
+  const Grid g = readGrid(grid_file);
+  out = fs::absolute(out).lexically_normal().string();
+  fs::create_directories(out);
+  const std::vector<GridTask> tasks = gridTasks(g);
+  const nlohmann::json previous = readSlurmSubmission(out);
+  std::vector<SlurmTask> specs;
+  std::vector<std::size_t> submit;
+  std::size_t done = 0, failed = 0;
+  for (std::size_t k = 0; k < tasks.size(); ++k) {
+    specs.push_back({k, tasks[k].rec->name, tasks[k].var->name, taskDir(out, tasks[k]), fingerprint(g, *tasks[k].rec, *tasks[k].var)});
+    const nlohmann::json r = currentResult(g, out, tasks[k]);
+    const bool is_done = !r.is_null() && !r.contains("error"), is_failed = !r.is_null() && r.contains("error");
+    done += is_done;
+    failed += is_failed;
+    if (is_failed && !resubmit_failed) {
+      std::string job = "?";
+      if (!previous.is_null() && previous["tasks"].size() > k && previous["tasks"][k].contains("job")) job = previous["tasks"][k]["job"];
+      const nlohmann::json where = {{"index", k}, {"dir", taskDir(out, tasks[k])}};
+      std::printf("  %s / %s: failed in job %s: %s\n%s", tasks[k].rec->name.c_str(), tasks[k].var->name.c_str(), job.c_str(),
+                  r["error"].get<std::string>().c_str(), tailOfFile(failureLog(out, where), 5).c_str());
+    }
+    if (resubmit_failed ? is_failed : r.is_null()) submit.push_back(k);
+  }
+  if (failed && !resubmit_failed) std::printf("%zu failed runs are not submitted again; --resubmit-failed submits them\n", failed);
+  if (submit.empty()) {
+    std::printf("nothing to submit: %zu of %zu runs are done%s\n", done, tasks.size(), failed ? "" : "; collecting here");
+    return failed ? kFailed : ablateCollect(grid_file, out);
+  }
+  const std::string self = fs::read_symlink("/proc/self/exe").string();
+  const std::string grid = fs::absolute(grid_file).lexically_normal().string();
+  const std::string common = shellQuote(self) + " ablate " + shellQuote(grid) + " --out " + shellQuote(out);
+  const SlurmSubmission sub =
+      submitToSlurm(out, grid, specs, submit, common + " --task \"$SLURM_ARRAY_TASK_ID\"", common + " --collect", options);
+  if (options.dry_run) return kOk;
+  std::printf("submitted %zu of %zu runs as job array %s (%zu done already), collect job %s after it; scripts and logs in %s/slurm;\n"
+              "  semesh ablate --status %s\n",
+              submit.size(), tasks.size(), sub.array_job.c_str(), done, sub.collect_job.c_str(), out.c_str(), out.c_str());
+  return kOk;
+}
+
+/// `--status DIR`: each run as Slurm and its folder say (pending, running, done, failed).
+int ablateStatus(std::string out) {
+  out = fs::absolute(out).lexically_normal().string();
+  const nlohmann::json sub = readSlurmSubmission(out);
+  if (sub.is_null()) throw DataError(out, "has no slurm/submission.json: nothing was submitted to Slurm for this folder");
+  const std::map<std::size_t, std::string> queued = queuedArrayTasks(sub["array_job"]);
+  std::map<std::string, int> counts;
+  std::printf("%s: job array %s, collect job %s\n", out.c_str(), sub["array_job"].get<std::string>().c_str(),
+              sub["collect_job"].get<std::string>().c_str());
+  for (const auto& t : sub["tasks"]) {
+    const std::size_t k = t["index"];
+    const std::string result_file = t["dir"].get<std::string>() + "/ablate_result.json";
+    const auto r = fs::exists(result_file) ? nlohmann::json::parse(readWholeFile(result_file), nullptr, false) : nlohmann::json();
+    const bool current = r.is_object() && r.value("fingerprint", "") == t["fingerprint"].get<std::string>();
+    std::string state, detail;
+    if (queued.count(k)) state = queued.at(k) == "RUNNING" ? "running" : "pending";
+    else if (current && !r.contains("error")) state = "done";
+    else if (current || t.contains("job")) {
+      state = "failed";
+      detail = (current ? r["error"].get<std::string>() : "no result (the task ended without one)") + "\n" + tailOfFile(failureLog(out, t), 5);
+    } else state = "not submitted";
+    ++counts[state];
+    std::printf("  %-4zu %-12s %s / %s%s%s\n", k, t.value("job", std::string("-")).c_str(), t["recording"].get<std::string>().c_str(),
+                t["variant"].get<std::string>().c_str(), ("  " + state).c_str(), detail.empty() ? "" : (": " + detail).c_str());
+    if (!detail.empty() && detail.back() != '\n') std::printf("\n");
+  }
+  const std::string collect = queuedJobState(sub["collect_job"]);
+  std::printf("runs:");
+  for (const auto& [state, n] : counts) std::printf(" %d %s", n, state.c_str());
+  std::printf("; collect job: %s\n", collect.empty() ? (fs::exists(out + "/results.md") ? "done (results.md written)" : "ended without results.md")
+                                                     : ("waiting (" + collect + ")").c_str());
+  return kOk;
 }
 
 }  // namespace
 
 void addAblateCommand(CLI::App& app, Action& action) {
   struct AblateArgs {
-    std::string grid, out = "ablation_out";
+    std::string grid, out = "ablation_out", executor = "local", status;
     int jobs = 0;
-    bool check = false;
+    bool check = false, collect = false, resubmit_failed = false;
+    long task = -1;
+    SlurmOptions slurm;
   };
   auto a = std::make_shared<AblateArgs>();
   CLI::App* cmd = app.add_subcommand(
       "ablate",
       "run every variant on every recording of the grid (in parallel, each run in its own process and folder\n"
       "DIR/<recording>/<variant>), evaluate the meshes (and trajectories), write DIR/results.csv, DIR/results.md and\n"
-      "PNG plots; runs whose configuration did not change since they finished are reused.");
+      "PNG plots; runs whose configuration did not change since they finished are reused. --executor slurm hands the\n"
+      "runs to Slurm as one job array and the tables to a collect job after it (docs/cluster.md).");
   cmd->footer(kGridHelp);
-  cmd->add_option("grid", a->grid, "the grid file")->required()->type_name("GRID.yaml");
+  cmd->add_option("grid", a->grid, "the grid file")->type_name("GRID.yaml");
   cmd->add_option("--out", a->out, "output folder")->capture_default_str()->type_name("DIR");
-  cmd->add_option("--jobs", a->jobs, "runs at once (0: the grid's jobs, else one per core)")->check(wholeIn(0, 1024))->capture_default_str();
+  cmd->add_option("--jobs", a->jobs, "local: runs at once (0: the grid's jobs, else one per core)")->check(wholeIn(0, 1024))->capture_default_str();
   cmd->add_flag("--check", a->check,
                 "only check every run's pipeline (stages, plugins, parameters, as validate --skip-inputs); run nothing");
-  cmd->callback([&action, a] { action = [a] { return a->check ? checkGrid(a->grid) : ablate(a->grid, a->out, a->jobs); }; });
+  cmd->add_option("--executor", a->executor, "local: this machine; slurm: a job array and a collect job (sbatch)")
+      ->check(CLI::IsMember({"local", "slurm"}))->capture_default_str();
+  cmd->add_option("--partition", a->slurm.partition, "slurm: the partition (default: the cluster's)");
+  cmd->add_option("--time", a->slurm.time, "slurm: time limit of each run, e.g. 1:00:00");
+  cmd->add_option("--cpus-per-task", a->slurm.cpus_per_task, "slurm: cores of each run")->check(wholeIn(1, 1024))->capture_default_str();
+  cmd->add_option("--mem", a->slurm.mem, "slurm: memory of each run, e.g. 8G");
+  cmd->add_option("--sbatch-arg", a->slurm.sbatch_args, "slurm: a further sbatch option for both jobs, e.g. --account=lab (repeatable)")
+      ->allow_extra_args(false);
+  cmd->add_flag("--dry-run", a->slurm.dry_run, "slurm: write the job scripts to DIR/slurm and print them; submit nothing");
+  cmd->add_flag("--resubmit-failed", a->resubmit_failed, "slurm: submit the failed runs again (and only them)");
+  cmd->add_option("--status", a->status, "what Slurm and the output folders say of each run of DIR (pending, running, done, failed)")
+      ->type_name("DIR");
+  cmd->add_option("--task", a->task, "run one run of the grid (what each Slurm array task does)")->group("");
+  cmd->add_flag("--collect", a->collect, "write the tables and plots from the runs on disk (what the collect job does)")->group("");
+  cmd->callback([&action, a] {
+    action = [a] {
+      if (!a->status.empty()) return ablateStatus(a->status);
+      if (a->grid.empty()) throw CLI::RequiredError("grid");
+      if (a->check) return checkGrid(a->grid);
+      if (a->task >= 0) return ablateTask(a->grid, a->out, static_cast<std::size_t>(a->task));
+      if (a->collect) return ablateCollect(a->grid, a->out);
+      if (a->executor == "slurm") return ablateOnSlurm(a->grid, a->out, a->slurm, a->resubmit_failed);
+      return ablate(a->grid, a->out, a->jobs);
+    };
+  });
 }
 
 }  // namespace semesh::cli
