@@ -85,6 +85,28 @@ const TopicSummary* findTopic(const BagSummary& s, const std::string& name) {
   return nullptr;
 }
 
+/// How many of the scan stamps the pipeline's trajectory file covers (trajectory_file
+/// odometry: a scan outside its span has no pose and is skipped); null for other odometry.
+nlohmann::json trajectoryCoverage(const PipelineConfig& cfg, const PluginRegistry& registry, const std::vector<Timestamp>& scans,
+                                  const std::string& scans_name) {
+  if (cfg.stagesOf(StageKind::Odometry).empty() || cfg.stagesOf(StageKind::Odometry).front()->plugin != "trajectory_file") return nullptr;
+  const ParamSet odo = stageParams(cfg, StageKind::Odometry, registry);
+  const std::string format = odo.getString("format");
+  std::string times = odo.getPath("times");
+  const auto beside = boost::filesystem::path(odo.getPath("path")).parent_path() / "times.txt";
+  if (times.empty() && boost::filesystem::is_regular_file(beside)) times = beside.string();  // as trajectory_file does
+  const auto poses = readTrajectory(odo.getPath("path"),
+                                    format == "kitti" ? TrajectoryFormat::Kitti : format == "tum" ? TrajectoryFormat::Tum : TrajectoryFormat::Auto,
+                                    times, "odometry.times");
+  const Timestamp offset = static_cast<Timestamp>(odo.getDouble("time_offset") * kNsPerSecond);
+  const Timestamp first = poses.front().stamp + offset, last = poses.back().stamp + offset;
+  std::size_t covered = 0;
+  for (const Timestamp t : scans) covered += t >= first && t <= last;
+  std::cout << "  trajectory " << odo.getPath("path") << ": " << poses.size() << " poses, " << fixed(seconds(first), 3) << " to "
+            << fixed(seconds(last), 3) << " s; covers " << covered << " of " << scans.size() << " scans of " << scans_name << "\n";
+  return {{"poses", poses.size()}, {"first_s", seconds(first)}, {"last_s", seconds(last)}, {"scans_covered", covered}, {"scans", scans.size()}};
+}
+
 /// What the pipeline's rosbag source, trajectory file and calibration make of the bag.
 nlohmann::json pipelineView(const std::string& pipeline, const PipelineConfig& cfg, const BagSummary& s) {
   PluginRegistry registry;
@@ -122,30 +144,9 @@ nlohmann::json pipelineView(const std::string& pipeline, const PipelineConfig& c
       j["cameras_calibrated"][cameras[i]] = name;
     }
   }
-  // Scans the trajectory file covers (trajectory_file odometry: a scan outside its span
-  // has no pose and is skipped).
-  if (!cfg.stagesOf(StageKind::Odometry).empty() && cfg.stagesOf(StageKind::Odometry).front()->plugin == "trajectory_file" && !lidars.empty()) {
-    const ParamSet odo = stageParams(cfg, StageKind::Odometry, registry);
-    const std::string format = odo.getString("format");
-    std::string times = odo.getPath("times");
-    const auto beside = boost::filesystem::path(odo.getPath("path")).parent_path() / "times.txt";
-    if (times.empty() && boost::filesystem::is_regular_file(beside)) times = beside.string();  // as trajectory_file does
-    const auto poses = readTrajectory(odo.getPath("path"),
-                                      format == "kitti" ? TrajectoryFormat::Kitti : format == "tum" ? TrajectoryFormat::Tum : TrajectoryFormat::Auto,
-                                      times, "odometry.times");
-    if (!poses.empty()) {
-      const Timestamp offset = static_cast<Timestamp>(odo.getDouble("time_offset") * kNsPerSecond);
-      const Timestamp first = poses.front().stamp + offset, last = poses.back().stamp + offset;
-      std::size_t covered = 0, total = 0;
-      for (const Timestamp t : rosio::messageTimes(s.path, lidars.front())) {
-        ++total;
-        covered += t >= first && t <= last;
-      }
-      std::cout << "  trajectory " << odo.getPath("path") << ": " << poses.size() << " poses, " << fixed(seconds(first), 3) << " to "
-                << fixed(seconds(last), 3) << " s; covers " << covered << " of " << total << " scans of " << lidars.front() << "\n";
-      j["trajectory"] = {{"poses", poses.size()}, {"first_s", seconds(first)}, {"last_s", seconds(last)}, {"scans_covered", covered},
-                         {"scans", total}};
-    }
+  if (!lidars.empty()) {
+    const nlohmann::json coverage = trajectoryCoverage(cfg, registry, rosio::messageTimes(s.path, lidars.front()), lidars.front());
+    if (!coverage.is_null()) j["trajectory"] = coverage;
   }
   return j;
 }
@@ -157,7 +158,14 @@ int info(const std::string& recording, const std::string& pipeline, const std::s
   if (boost::filesystem::is_directory(recording)) {
     nlohmann::json j = folderInfo(recording);
     j["path"] = recording;
-    if (cfg) std::cout << "(--pipeline is read against bags only; for a folder, `semesh validate` checks what it reads)\n";
+    if (cfg) {
+      PluginRegistry registry;
+      std::cout << "with " << pipeline << ":\n";
+      j["pipeline"] = {{"pipeline", pipeline}};
+      const nlohmann::json coverage = trajectoryCoverage(*cfg, registry, folderScanStamps(recording), recording);
+      if (coverage.is_null()) std::cout << "  its odometry is not a trajectory file: nothing more to say\n";
+      else j["pipeline"]["trajectory"] = coverage;
+    }
     if (!json_out.empty()) {
       std::ofstream out(json_out);
       if (!(out << j.dump(2) << "\n")) throw DataError(json_out, "cannot be written");

@@ -168,4 +168,22 @@ nlohmann::json folderInfo(const std::string& folder) {
   return plainFolderInfo(folder);
 }
 
+std::vector<Timestamp> folderScanStamps(const std::string& folder) {
+  const fs::path root(folder);
+  const bool kitti = !fs::is_directory(root / "lidar") && KittiSequence::detect(folder);
+  const fs::path dir = root / (kitti ? "velodyne" : "lidar");
+  const fs::path stamps = dir / "timestamps.txt";
+  std::vector<Timestamp> out;
+  if (fs::exists(stamps)) {
+    std::ifstream in(stamps.string());
+    for (std::string line; std::getline(in, line);)
+      if (const auto t = StampedFiles::parseStamp(line.substr(0, line.find_last_not_of(" \t\r") + 1))) out.push_back(*t);
+    return out;
+  }
+  if (kitti) return fs::exists(root / "times.txt") ? readKittiTimes((root / "times.txt").string()) : out;
+  for (const auto& f : filesWith(dir, {".pcd", ".ply", ".bin"}))
+    if (const auto t = StampedFiles::parseStamp(f.stem().string())) out.push_back(*t);
+  return out;
+}
+
 }  // namespace semesh::cli

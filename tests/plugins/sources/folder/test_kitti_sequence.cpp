@@ -188,6 +188,10 @@ TEST(KittiSequence, InfoSaysWhatTheSequenceHolds) {
   EXPECT_NE(r.output.find("times.txt  12, 0.050 to 1.150 s, 10.0 Hz times"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("poses.txt  12 poses"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("with Tr"), std::string::npos) << r.output;
+  writeFile(d.file("kitti.yaml"), "source: {plugin: folder, path: 00}\nodometry: {plugin: trajectory_file, path: 00/poses.txt}\n");
+  const auto with = runCommand(std::string("'") + SEMESH_CLI + "' info " + d.file("00") + " --pipeline " + d.file("kitti.yaml"));
+  ASSERT_EQ(with.exit_code, 0) << with.output;
+  EXPECT_NE(with.output.find("12 poses, 0.050 to 1.150 s; covers 12 of 12 scans"), std::string::npos) << with.output;
   const auto bad = runCommand(std::string("'") + SEMESH_CLI + "' info " + d.file("00/velodyne"));
   EXPECT_NE(bad.exit_code, 0);
   EXPECT_NE(bad.output.find("is neither a recording folder"), std::string::npos) << bad.output;
