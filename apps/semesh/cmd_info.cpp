@@ -20,6 +20,7 @@
 #include "semesh/host/config.hpp"
 #include "semesh/host/plugin_registry.hpp"
 #include "semesh/io/rosbag/bag_summary.hpp"
+#include "semesh/util/kitti_sequence.hpp"
 #include "semesh/util/trajectory.hpp"
 
 namespace semesh::cli {
@@ -93,8 +94,7 @@ nlohmann::json trajectoryCoverage(const PipelineConfig& cfg, const PluginRegistr
   const ParamSet odo = stageParams(cfg, StageKind::Odometry, registry);
   const std::string format = odo.getString("format");
   std::string times = odo.getPath("times");
-  const auto beside = boost::filesystem::path(odo.getPath("path")).parent_path() / "times.txt";
-  if (times.empty() && boost::filesystem::is_regular_file(beside)) times = beside.string();  // as trajectory_file does
+  if (times.empty()) times = kittiFileBeside(odo.getPath("path"), "times.txt");  // as trajectory_file does
   const auto poses = readTrajectory(odo.getPath("path"),
                                     format == "kitti" ? TrajectoryFormat::Kitti : format == "tum" ? TrajectoryFormat::Tum : TrajectoryFormat::Auto,
                                     times, "odometry.times");

@@ -28,6 +28,11 @@ std::optional<KittiSequence> KittiSequence::detect(const std::string& folder) {
   return s;
 }
 
+std::string kittiFileBeside(const std::string& poses_path, const std::string& name) {
+  const fs::path beside = fs::path(poses_path).parent_path() / name;
+  return fs::is_regular_file(beside) ? beside.string() : std::string();
+}
+
 Eigen::Isometry3d kittiRigid(const Eigen::Matrix<double, 3, 4>& m, const std::string& where) {
   const Eigen::Matrix3d R = m.leftCols<3>();
   if ((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-4 || R.determinant() < 0)

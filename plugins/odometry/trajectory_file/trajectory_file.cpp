@@ -87,11 +87,10 @@ class TrajectoryFileOdometry : public Odometry {
     if (format_ == TrajectoryFormat::Tum) return readTumTrajectory(path);
     std::string times = p.getPath("times");
     if (times.empty()) {
-      const auto beside = boost::filesystem::path(path).parent_path() / "times.txt";
-      if (!boost::filesystem::is_regular_file(beside))
+      times = kittiFileBeside(path, "times.txt");
+      if (times.empty())
         throw p.error("times", "'" + path + "' holds KITTI poses, which carry no time stamps, and there is no times.txt beside it: "
                                "give times: (a file of one time in seconds per pose)");
-      times = beside.string();
     }
     return readKittiTrajectory(path, times);
   }
@@ -99,8 +98,7 @@ class TrajectoryFileOdometry : public Odometry {
   /// The KITTI calib.txt that goes with the poses: `calib`, else one beside them.
   static std::string kittiCalib(const ParamSet& p, const std::string& path) {
     if (!p.getPath("calib").empty()) return p.getPath("calib");
-    const auto beside = boost::filesystem::path(path).parent_path() / "calib.txt";
-    return boost::filesystem::is_regular_file(beside) ? beside.string() : std::string();
+    return kittiFileBeside(path, "calib.txt");
   }
 
   TrajectoryFormat format_ = TrajectoryFormat::Tum;

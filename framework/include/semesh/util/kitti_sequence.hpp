@@ -35,6 +35,11 @@ struct SEMESH_API KittiSequence {
 /// DataError at `where` (file:line) when R is not a rotation to 1e-4.
 SEMESH_API Eigen::Isometry3d kittiRigid(const Eigen::Matrix<double, 3, 4>& m, const std::string& where);
 
+/// A file named `name` (times.txt, calib.txt) in the folder of `poses_path`, where a KITTI
+/// sequence keeps it beside poses.txt; "" when there is none. The trajectory file odometry
+/// and `semesh info` take their defaults from here, so both read the same files.
+SEMESH_API std::string kittiFileBeside(const std::string& poses_path, const std::string& name);
+
 /// KITTI's times.txt: one time in seconds a line. Throws DataError naming file and line.
 SEMESH_API std::vector<Timestamp> readKittiTimes(const std::string& path);
 
