@@ -55,8 +55,9 @@ add_dependencies(test_framework semesh_plugin_test_source semesh_plugin_test_odo
 
 semesh_add_test(test_calibration framework/test_calibration.cpp LIBS opencv_core)
 
-semesh_add_test(test_cli apps/semesh/test_cli.cpp apps/semesh/test_bench_commands.cpp)
-add_dependencies(test_cli semesh_cli semesh_plugin_semantic_tsdf semesh_plugin_marching_cubes semesh_plugin_ply semesh_plugin_usd)
+semesh_add_test(test_cli apps/semesh/test_cli.cpp apps/semesh/test_bench_commands.cpp apps/semesh/test_batch.cpp)
+add_dependencies(test_cli semesh_cli semesh_plugin_semantic_tsdf semesh_plugin_marching_cubes semesh_plugin_ply semesh_plugin_usd
+  semesh_plugin_rosbag semesh_plugin_trajectory_file)
 
 # The layering of docs/architecture.md on the source tree (which folder may include which,
 # plugins in plugins/<stage>/<name>/).
@@ -69,10 +70,10 @@ set_tests_properties(out_of_tree_plugin PROPERTIES TIMEOUT 900)
 # The README's install section: configs, models and plugins from an install prefix.
 add_test(NAME install_works COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(install_works PROPERTIES TIMEOUT 900)
-# semesh ablate through a real single-node Slurm started by the test (skipped, exit 77, only
+# semesh ablate and batch through a real single-node Slurm started by the test (skipped, exit 77, only
 # where Slurm cannot start; the test says why).
-add_test(NAME slurm_ablate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_ablate.sh ${CMAKE_BINARY_DIR})
-set_tests_properties(slurm_ablate PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+add_test(NAME slurm_executor COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_executor.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(slurm_executor PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 
 # Readers (rosbag, folder, masks, point layouts) and the simulator.
 semesh_add_test(test_io framework/test_point_fields.cpp plugins/sources/rosbag/test_rosbag_source.cpp

@@ -13,7 +13,10 @@ add_executable(semesh_cli
   cmd_eval_mesh.cpp
   cmd_ablate.cpp
   ablate_grid.cpp
-  ablate_slurm.cpp
+  slurm_jobs.cpp
+  child_run.cpp
+  batch_list.cpp
+  cmd_batch.cpp
   cmd_view.cpp
   cmd_remesh.cpp
   cmd_info.cpp

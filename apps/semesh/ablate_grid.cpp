@@ -3,10 +3,10 @@
 #include <cstdio>
 #include <sstream>
 
-#include <boost/crc.hpp>
 #include <boost/filesystem.hpp>
 #include <yaml-cpp/yaml.h>
 
+#include "child_run.hpp"
 #include "commands.hpp"
 #include "semesh/errors.hpp"
 
@@ -118,12 +118,7 @@ Grid readGrid(const std::string& file) {
 }
 
 std::string fingerprint(const Grid& g, const Named& rec, const Named& var) {
-  std::string text = readWholeFile(g.base);
-  const YAML::Node b = YAML::LoadFile(g.base);
-  if (b["base"]) {
-    const fs::path inner(b["base"].as<std::string>());
-    text += readWholeFile((inner.is_absolute() ? inner : fs::path(g.base).parent_path() / inner).string());
-  }
+  std::string text = pipelineFilesText(g.base);
   for (const auto& s : rec.set) text += "\nR " + s;
   for (const auto& s : var.set) text += "\nV " + s;
   std::ostringstream e;
@@ -134,11 +129,7 @@ std::string fingerprint(const Grid& g, const Named& rec, const Named& var) {
   if (g.panoptic) e << " panoptic";
   for (const auto& c : g.label_classes) e << " labels " << c;
   text += "\nE " + e.str() + "\n" + rec.gt + "\n" + rec.gt_labels + "\n" + SEMESH_VERSION_STRING;
-  boost::crc_32_type crc;
-  crc.process_bytes(text.data(), text.size());
-  char hex[16];
-  std::snprintf(hex, sizeof hex, "%08x", crc.checksum());
-  return hex;
+  return crcHex(text);
 }
 
 

@@ -15,8 +15,9 @@
 #include <yaml-cpp/yaml.h>
 
 #include "ablate_grid.hpp"
-#include "ablate_slurm.hpp"
+#include "slurm_jobs.hpp"
 #include "ablation_plots.hpp"
+#include "child_run.hpp"
 #include "commands.hpp"
 #include "semesh/util/atomic_file.hpp"
 #include "semesh/viewer/display.hpp"
@@ -64,19 +65,13 @@ nlohmann::json labelFigures(const eval::LabelMetrics& m, const ClassTable& class
 
 nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const std::string& out_dir, const GroundTruth& gt,
                       const std::map<std::uint16_t, std::string>& class_names, const ClassTable& classes) {
-  const std::string self = fs::read_symlink("/proc/self/exe").string();
-  std::string cmd = "cd " + shellQuote(g.dir) + " && " + shellQuote(self) + " run " + shellQuote(g.base) + " --quiet --out " + shellQuote(out_dir);
-  for (const auto& s : rec.set) cmd += " --set " + shellQuote(s);
-  for (const auto& s : var.set) cmd += " --set " + shellQuote(s);
-  if (!g.label_classes.empty()) cmd += " --set transfer.write_labelled=true";
-  cmd += " > " + shellQuote(out_dir + "/run.log") + " 2>&1";
-  fs::create_directories(out_dir);
-  const auto t0 = std::chrono::steady_clock::now();
-  const int rc = std::system(cmd.c_str());
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  nlohmann::json r = {{"recording", rec.name}, {"variant", var.name}, {"wall_s", wall}};
-  if (rc != 0) {
-    r["error"] = "semesh run failed (exit " + std::to_string(WIFEXITED(rc) ? WEXITSTATUS(rc) : rc) + "), see " + out_dir + "/run.log";
+  std::vector<std::string> sets = rec.set;
+  sets.insert(sets.end(), var.set.begin(), var.set.end());
+  if (!g.label_classes.empty()) sets.push_back("transfer.write_labelled=true");
+  const ChildRun run = runPipelineChild(g.dir, g.base, out_dir, sets);
+  nlohmann::json r = {{"recording", rec.name}, {"variant", var.name}, {"wall_s", run.wall_s}};
+  if (run.exit_code != 0) {
+    r["error"] = "semesh run failed (exit " + std::to_string(run.exit_code) + "), see " + out_dir + "/run.log";
     return r;
   }
   const nlohmann::json report = nlohmann::json::parse(readWholeFile(out_dir + "/report.json"));
@@ -377,8 +372,9 @@ int ablate(const std::string& grid_file, std::string out, int jobs) {
   std::atomic<std::size_t> next{0};
   std::atomic<int> reused_runs{0}, ran{0}, failed{0};
   std::mutex print;
+  const InterruptForwarding forwarding;  // Ctrl-C: the runs under way write what they built; no more start
   auto worker = [&] {
-    for (std::size_t k = next++; k < tasks.size(); k = next++) {
+    for (std::size_t k = next++; k < tasks.size() && !InterruptForwarding::requested(); k = next++) {
       bool reused = false;
       results[k] = runTask(g, out, tasks[k], gts.at(tasks[k].rec->name), context, reused);
       ++(reused ? reused_runs : ran);
@@ -392,8 +388,18 @@ int ablate(const std::string& grid_file, std::string out, int jobs) {
   std::vector<std::thread> pool;
   for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
   for (auto& th : pool) th.join();
+  std::size_t not_run = 0;
+  for (std::size_t k = 0; k < tasks.size(); ++k)
+    if (results[k].is_null()) {
+      ++not_run;
+      results[k] = {{"recording", tasks[k].rec->name}, {"variant", tasks[k].var->name}, {"error", "not run (the ablation was interrupted)"}};
+    }
   writeOutputs(g, out, results);
   std::printf("ran %d, reused %d, failed %d; wrote %s/results.md, results.csv and plots\n", ran.load(), reused_runs.load(), failed.load(), out.c_str());
+  if (InterruptForwarding::requested()) {
+    std::printf("interrupted: %zu runs not started; the next ablate runs them and the stopped ones\n", not_run);
+    return kInterrupted;
+  }
   return failed ? kFailed : kOk;
 }
 
@@ -432,12 +438,6 @@ int ablateCollect(const std::string& grid_file, std::string out) {
   return failed ? kFailed : kOk;
 }
 
-/// The log that says most about a failed task: the run's own, else the array task's.
-std::string failureLog(const std::string& out, const nlohmann::json& task) {
-  const std::string run_log = task["dir"].get<std::string>() + "/run.log";
-  return fs::exists(run_log) ? run_log : slurmTaskLog(out, task["index"].get<std::size_t>());
-}
-
 /// `--executor slurm`: the runs that are not done go to Slurm as one job array, followed
 /// by a collect job; failed runs only with --resubmit-failed (and then only they).
 int ablateOnSlurm(const std::string& grid_file, std::string out, const SlurmOptions& options, bool resubmit_failed) {
@@ -450,17 +450,15 @@ int ablateOnSlurm(const std::string& grid_file, std::string out, const SlurmOpti
   std::vector<std::size_t> submit;
   std::size_t done = 0, failed = 0;
   for (std::size_t k = 0; k < tasks.size(); ++k) {
-    specs.push_back({k, tasks[k].rec->name, tasks[k].var->name, taskDir(out, tasks[k]), fingerprint(g, *tasks[k].rec, *tasks[k].var)});
+    specs.push_back({k, tasks[k].rec->name, tasks[k].var->name, taskDir(out, tasks[k]), resultFile(out, tasks[k]),
+                     fingerprint(g, *tasks[k].rec, *tasks[k].var)});
     const nlohmann::json r = currentResult(g, out, tasks[k]);
     const bool is_done = !r.is_null() && !r.contains("error"), is_failed = !r.is_null() && r.contains("error");
     done += is_done;
     failed += is_failed;
     if (is_failed && !resubmit_failed) {
-      std::string job = "?";
-      if (!previous.is_null() && previous["tasks"].size() > k && previous["tasks"][k].contains("job")) job = previous["tasks"][k]["job"];
-      const nlohmann::json where = {{"index", k}, {"dir", taskDir(out, tasks[k])}};
-      std::printf("  %s / %s: failed in job %s: %s\n%s", tasks[k].rec->name.c_str(), tasks[k].var->name.c_str(), job.c_str(),
-                  r["error"].get<std::string>().c_str(), tailOfFile(failureLog(out, where), 5).c_str());
+      std::printf("  %s / %s: failed in job %s: %s\n%s", tasks[k].rec->name.c_str(), tasks[k].var->name.c_str(),
+                  submittedJob(previous, k).c_str(), r["error"].get<std::string>().c_str(), tailOfFile(failureLog(out, specs.back()), 5).c_str());
     }
     if (resubmit_failed ? is_failed : r.is_null()) submit.push_back(k);
   }
@@ -473,45 +471,11 @@ int ablateOnSlurm(const std::string& grid_file, std::string out, const SlurmOpti
   const std::string grid = fs::absolute(grid_file).lexically_normal().string();
   const std::string common = shellQuote(self) + " ablate " + shellQuote(grid) + " --out " + shellQuote(out);
   const SlurmSubmission sub =
-      submitToSlurm(out, grid, specs, submit, common + " --task \"$SLURM_ARRAY_TASK_ID\"", common + " --collect", options);
+      submitToSlurm(out, {"ablate", grid}, specs, submit, common + " --task \"$SLURM_ARRAY_TASK_ID\"", common + " --collect", options);
   if (options.dry_run) return kOk;
   std::printf("submitted %zu of %zu runs as job array %s (%zu done already), collect job %s after it; scripts and logs in %s/slurm;\n"
               "  semesh ablate --status %s\n",
               submit.size(), tasks.size(), sub.array_job.c_str(), done, sub.collect_job.c_str(), out.c_str(), out.c_str());
-  return kOk;
-}
-
-/// `--status DIR`: each run as Slurm and its folder say (pending, running, done, failed).
-int ablateStatus(std::string out) {
-  out = fs::absolute(out).lexically_normal().string();
-  const nlohmann::json sub = readSlurmSubmission(out);
-  if (sub.is_null()) throw DataError(out, "has no slurm/submission.json: nothing was submitted to Slurm for this folder");
-  const std::map<std::size_t, std::string> queued = queuedArrayTasks(sub["array_job"]);
-  std::map<std::string, int> counts;
-  std::printf("%s: job array %s, collect job %s\n", out.c_str(), sub["array_job"].get<std::string>().c_str(),
-              sub["collect_job"].get<std::string>().c_str());
-  for (const auto& t : sub["tasks"]) {
-    const std::size_t k = t["index"];
-    const std::string result_file = t["dir"].get<std::string>() + "/ablate_result.json";
-    const auto r = fs::exists(result_file) ? nlohmann::json::parse(readWholeFile(result_file), nullptr, false) : nlohmann::json();
-    const bool current = r.is_object() && r.value("fingerprint", "") == t["fingerprint"].get<std::string>();
-    std::string state, detail;
-    if (queued.count(k)) state = queued.at(k) == "RUNNING" ? "running" : "pending";
-    else if (current && !r.contains("error")) state = "done";
-    else if (current || t.contains("job")) {
-      state = "failed";
-      detail = (current ? r["error"].get<std::string>() : "no result (the task ended without one)") + "\n" + tailOfFile(failureLog(out, t), 5);
-    } else state = "not submitted";
-    ++counts[state];
-    std::printf("  %-4zu %-12s %s / %s%s%s\n", k, t.value("job", std::string("-")).c_str(), t["recording"].get<std::string>().c_str(),
-                t["variant"].get<std::string>().c_str(), ("  " + state).c_str(), detail.empty() ? "" : (": " + detail).c_str());
-    if (!detail.empty() && detail.back() != '\n') std::printf("\n");
-  }
-  const std::string collect = queuedJobState(sub["collect_job"]);
-  std::printf("runs:");
-  for (const auto& [state, n] : counts) std::printf(" %d %s", n, state.c_str());
-  std::printf("; collect job: %s\n", collect.empty() ? (fs::exists(out + "/results.md") ? "done (results.md written)" : "ended without results.md")
-                                                     : ("waiting (" + collect + ")").c_str());
   return kOk;
 }
 
@@ -554,7 +518,7 @@ void addAblateCommand(CLI::App& app, Action& action) {
   cmd->add_flag("--collect", a->collect, "write the tables and plots from the runs on disk (what the collect job does)")->group("");
   cmd->callback([&action, a] {
     action = [a] {
-      if (!a->status.empty()) return ablateStatus(a->status);
+      if (!a->status.empty()) return printSlurmStatus(fs::absolute(a->status).lexically_normal().string(), "results.md");
       if (a->grid.empty()) throw CLI::RequiredError("grid");
       if (a->check) return checkGrid(a->grid);
       if (a->task >= 0) return ablateTask(a->grid, a->out, static_cast<std::size_t>(a->task));

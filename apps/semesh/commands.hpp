@@ -49,6 +49,7 @@ void addEvalPanopticCommand(CLI::App& eval, Action& action);
 void addBenchCommands(CLI::App& app, Action& action);  // bench integrate|mesh|uncertainty|pipeline|export
 void addBenchPipelineCommands(CLI::App& bench, Action& action);  // bench pipeline|export
 void addAblateCommand(CLI::App& app, Action& action);
+void addBatchCommand(CLI::App& app, Action& action);
 void addViewCommand(CLI::App& app, Action& action);
 void addRemeshCommand(CLI::App& app, Action& action);
 void addInfoCommand(CLI::App& app, Action& action);

@@ -32,8 +32,10 @@ const char* kUsageText =
     "                        panoptic quality (PQ, SQ, RQ) per class, things and stuff; whole objects\n"
     "  eval uncertainty --mesh M.ply --gt-mesh G.ply [...]\n"
     "                        where uncertainty flags land against creases and class boundaries\n"
-    "  ablate GRID.yaml [--out DIR] [--jobs N]\n"
+    "  ablate GRID.yaml [--out DIR] [--jobs N] [--executor local|slurm]\n"
     "                        every variant of a pipeline on every recording, evaluated; table, CSV, plots\n"
+    "  batch LIST [--pipeline PIPELINE.yaml] [--out DIR] [--jobs N] [--executor local|slurm]\n"
+    "                        one pipeline on every recording of a list, each in DIR/<name>; a table of the runs\n"
     "  remesh MAP.smap [--set mesher.key=value]... [--out DIR]\n"
     "                        mesh and export a map saved by run --save-map again, without the recording\n"
     "  view FILE... [--color MODE] [--screenshot PNG] [--camera top|iso|fit]\n"
@@ -69,6 +71,7 @@ int main(int argc, char** argv) {
   addEvalCommands(app, action);
   addBenchCommands(app, action);
   addAblateCommand(app, action);
+  addBatchCommand(app, action);
   addViewCommand(app, action);
   addRemeshCommand(app, action);
   addInfoCommand(app, action);

@@ -79,13 +79,13 @@ TEST(Cli, TheTopLevelHelpNamesEveryCommandAndSubcommand) {
   const auto help = runCommand(cli("--help"));
   ASSERT_EQ(help.exit_code, 0);
   for (const char* c : {"run PIPELINE", "validate PIPELINE", "plugins [NAME]", "sim [", "eval traj", "eval labels", "eval mesh",
-                        "eval uncertainty", "eval panoptic", "ablate GRID", "remesh MAP", "view FILE", "bench integrate|mesh|uncertainty|pipeline|export"})
+                        "eval uncertainty", "eval panoptic", "ablate GRID", "batch LIST", "remesh MAP", "view FILE", "bench integrate|mesh|uncertainty|pipeline|export"})
     EXPECT_NE(help.output.find(c), std::string::npos) << c << "\n" << help.output;
 }
 
 TEST(Cli, EverySubcommandHasHelp) {
   for (const char* c : {"run", "validate", "plugins", "sim", "eval", "eval traj", "eval labels", "eval mesh", "eval uncertainty", "eval panoptic", "ablate",
-                        "remesh", "view", "bench", "bench integrate", "bench mesh", "bench uncertainty", "bench pipeline",
+                        "batch", "remesh", "view", "bench", "bench integrate", "bench mesh", "bench uncertainty", "bench pipeline",
                         "bench export"}) {
     const auto r = runCommand(cli(std::string(c) + " --help"));
     EXPECT_EQ(r.exit_code, 0) << c << ": " << r.output;

@@ -1,4 +1,4 @@
-#include "ablate_slurm.hpp"
+#include "slurm_jobs.hpp"
 
 #include <cstdio>
 #include <cstdlib>
@@ -77,18 +77,18 @@ std::string slurmTaskLog(const std::string& out, std::size_t index) {
   return out + "/slurm/logs/task_" + std::to_string(index) + ".log";
 }
 
-SlurmSubmission submitToSlurm(const std::string& out, const std::string& grid_file, const std::vector<SlurmTask>& tasks,
+SlurmSubmission submitToSlurm(const std::string& out, const SlurmJobs& jobs, const std::vector<SlurmTask>& tasks,
                               const std::vector<std::size_t>& submit_indices, const std::string& task_command,
                               const std::string& collect_command, const SlurmOptions& o) {
   const std::string dir = out + "/slurm";
   fs::create_directories(dir + "/logs");
   const std::string tasks_script = dir + "/tasks.sbatch", collect_script = dir + "/collect.sbatch";
-  const std::string array = arrayList(submit_indices);
-  writeFileAtomically(tasks_script, header("semesh-ablate", dir + "/logs/task_%a.log", o, o.cpus_per_task) +
-                                        "# one array task per run of the grid; submitted as\n#   sbatch --array=" + array + " " +
+  const std::string array = arrayList(submit_indices), name = "semesh-" + jobs.command;
+  writeFileAtomically(tasks_script, header(name, dir + "/logs/task_%a.log", o, o.cpus_per_task) +
+                                        "# one array task per run of " + jobs.file + "; submitted as\n#   sbatch --array=" + array + " " +
                                         tasks_script + "\nexec " + task_command + "\n");
-  writeFileAtomically(collect_script, header("semesh-ablate-collect", dir + "/logs/collect.log", o, 1) +
-                                          "# results.md, results.csv and the plots, once the array has ended; submitted as\n"
+  writeFileAtomically(collect_script, header(name + "-collect", dir + "/logs/collect.log", o, 1) +
+                                          "# the tables of all runs, once the array has ended; submitted as\n"
                                           "#   sbatch --dependency=afterany:ARRAY_JOB " + collect_script + "\nexec " + collect_command + "\n");
   SlurmSubmission sub;
   if (o.dry_run) {
@@ -106,10 +106,11 @@ SlurmSubmission submitToSlurm(const std::string& out, const std::string& grid_fi
     for (const auto& t : previous["tasks"])
       if (t.contains("job")) job_of[t["index"].get<std::size_t>()] = t["job"].get<std::string>();
   for (std::size_t i : submit_indices) job_of[i] = sub.array_job + "_" + std::to_string(i);
-  nlohmann::json j = {{"grid", grid_file}, {"out", out}, {"array_job", sub.array_job}, {"collect_job", sub.collect_job},
-                      {"submitted", submit_indices}, {"tasks", nlohmann::json::array()}};
+  nlohmann::json j = {{"command", jobs.command}, {"file", jobs.file}, {"out", out}, {"array_job", sub.array_job},
+                      {"collect_job", sub.collect_job}, {"submitted", submit_indices}, {"tasks", nlohmann::json::array()}};
   for (const SlurmTask& t : tasks) {
-    nlohmann::json e = {{"index", t.index}, {"recording", t.recording}, {"variant", t.variant}, {"dir", t.dir}, {"fingerprint", t.fingerprint}};
+    nlohmann::json e = {{"index", t.index}, {"recording", t.recording}, {"variant", t.variant}, {"dir", t.dir},
+                        {"result_file", t.result_file}, {"fingerprint", t.fingerprint}};
     if (job_of.count(t.index)) e["job"] = job_of[t.index];
     j["tasks"].push_back(e);
   }
@@ -158,6 +159,52 @@ std::string tailOfFile(const std::string& path, int lines) {
   std::string s;
   for (const auto& l : last) s += "      " + l + "\n";
   return s;
+}
+
+std::string failureLog(const std::string& out, const SlurmTask& task) {
+  const std::string run_log = task.dir + "/run.log";
+  return fs::exists(run_log) ? run_log : slurmTaskLog(out, task.index);
+}
+
+std::string submittedJob(const nlohmann::json& submission, std::size_t index) {
+  if (submission.is_null() || submission["tasks"].size() <= index || !submission["tasks"][index].contains("job")) return "?";
+  return submission["tasks"][index]["job"];
+}
+
+int printSlurmStatus(const std::string& out, const std::string& summary) {
+  const nlohmann::json sub = readSlurmSubmission(out);
+  if (sub.is_null()) throw DataError(out, "has no slurm/submission.json: nothing was submitted to Slurm for this folder");
+  const std::map<std::size_t, std::string> queued = queuedArrayTasks(sub["array_job"]);
+  std::map<std::string, int> counts;
+  std::printf("%s: job array %s, collect job %s\n", out.c_str(), sub["array_job"].get<std::string>().c_str(),
+              sub["collect_job"].get<std::string>().c_str());
+  for (const auto& t : sub["tasks"]) {
+    SlurmTask task;
+    task.index = t["index"];
+    task.dir = t["dir"];
+    // Submissions of before the record named the result file were all ablations'.
+    task.result_file = t.value("result_file", task.dir + "/ablate_result.json");
+    const std::string variant = t.value("variant", "");
+    const auto r = fs::exists(task.result_file) ? nlohmann::json::parse(readWholeFile(task.result_file), nullptr, false) : nlohmann::json();
+    const bool current = r.is_object() && r.value("fingerprint", "") == t["fingerprint"].get<std::string>();
+    std::string state, detail;
+    if (queued.count(task.index)) state = queued.at(task.index) == "RUNNING" ? "running" : "pending";
+    else if (current && !r.contains("error")) state = "done";
+    else if (current || t.contains("job")) {
+      state = "failed";
+      detail = (current ? r["error"].get<std::string>() : "no result (the task ended without one)") + "\n" + tailOfFile(failureLog(out, task), 5);
+    } else state = "not submitted";
+    ++counts[state];
+    std::printf("  %-4zu %-12s %s%s%s%s%s\n", task.index, t.value("job", std::string("-")).c_str(), t["recording"].get<std::string>().c_str(),
+                variant.empty() ? "" : " / ", variant.c_str(), ("  " + state).c_str(), detail.empty() ? "" : (": " + detail).c_str());
+    if (!detail.empty() && detail.back() != '\n') std::printf("\n");
+  }
+  const std::string collect = queuedJobState(sub["collect_job"]);
+  std::printf("runs:");
+  for (const auto& [state, n] : counts) std::printf(" %d %s", n, state.c_str());
+  std::printf("; collect job: %s\n", collect.empty() ? (fs::exists(out + "/" + summary) ? "done (" + summary + " written)" : "ended without " + summary).c_str()
+                                                     : ("waiting (" + collect + ")").c_str());
+  return kOk;
 }
 
 }  // namespace semesh::cli

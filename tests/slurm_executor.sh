@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
-# `semesh ablate --executor slurm` through a real single-node Slurm started here (munged,
-# slurmctld and slurmd of Debian's munge and slurm-wlm, everything under a temporary
-# folder), on a 2 x 2 grid of short simulated recordings: its results.md equals the local
-# executor's (but for the timing columns), --status reads back each run, a second call
-# submits nothing, and a failing run is reported with its job id and log, not resubmitted
-# unless --resubmit-failed. Exits 77 (skipped) only where Slurm cannot start, saying why.
+# `--executor slurm` through a real single-node Slurm started here (munged, slurmctld and
+# slurmd of Debian's munge and slurm-wlm, everything under a temporary folder).
+# `semesh ablate` on a 2 x 2 grid of short simulated recordings: its results.md equals the
+# local executor's (but for the timing columns), --status reads back each run, a second
+# call submits nothing, and a failing run is reported with its job id and log, not
+# resubmitted unless --resubmit-failed. `semesh batch` on a list of the same recordings:
+# the meshes and batch.md equal the local executor's (but for the timing columns), a
+# missing recording's run is reported failed with its job id and resubmitted only on
+# request. Exits 77 (skipped) only where Slurm cannot start, saying why.
 set -euo pipefail
 build_dir=$(cd "$1" && pwd)
 semesh="$build_dir/bin/semesh"
@@ -141,4 +144,67 @@ grep -q "2 failed runs are not submitted again" failing_again.log || { echo "fai
 "$semesh" ablate failing.yaml --out failing --executor slurm --resubmit-failed --cpus-per-task 1 > resubmit.log
 grep -q "submitted 2 of 4 runs" resubmit.log || { echo "--resubmit-failed did not submit just the failed runs"; cat resubmit.log; exit 1; }
 wait_for_collect failing
-echo "slurm executor: results.md as the local executor's; status, reuse and resubmission as documented"
+echo "ablate on slurm: results.md as the local executor's; status, reuse and resubmission as documented"
+
+# semesh batch: one pipeline over a text list of the recordings; the threads fixed, so that
+# the meshes of both executors are comparable byte for byte.
+cat > batch_pipeline.yaml <<'YAML'
+vars: {recording: nowhere}
+calibration: {lidar_imu: ${recording}/lidar_imu.yaml}
+source: {plugin: rosbag, path: ${recording}/recording.bag, topics: {lidar: /os_cloud_node/points}, lidar_only: true}
+odometry: {plugin: trajectory_file, path: ${recording}/gt_trajectory.tum}
+map: {voxel_size: 0.2}
+integrator: {plugin: semantic_tsdf, threads: 2}
+mesher: {plugin: marching_cubes, threads: 2}
+exporters: [{plugin: ply}]
+YAML
+printf 'rec3\nrec4\n' > season.txt
+"$semesh" batch season.txt --pipeline batch_pipeline.yaml --out batch_local > batch_local.log
+"$semesh" batch season.txt --pipeline batch_pipeline.yaml --out batch_cluster --executor slurm --cpus-per-task 1 | tee batch_submit.log
+grep -q "submitted 2 of 2 runs as job array" batch_submit.log
+wait_for_batch() {
+  for _ in $(seq 300); do
+    "$semesh" batch --status "$1" > status.log
+    grep -q "collect job: done\|collect job: ended without" status.log && return 0
+    sleep 1
+  done
+  echo "the batch's collect job did not finish in 300 s"; cat status.log; return 1
+}
+wait_for_batch batch_cluster
+cat status.log
+grep -q "runs: 2 done; collect job: done (batch.md written)" status.log || { echo "batch --status does not report 2 done runs"; exit 1; }
+for r in rec3 rec4; do
+  cmp batch_local/$r/mesh.ply batch_cluster/$r/mesh.ply || { echo "the Slurm run of $r made another mesh than the local one"; exit 1; }
+done
+# batch.md without the columns that time the runs (Wall s, Real time, Peak RSS MiB) and the totals line.
+batch_table() { python3 - "$1" <<'PY'
+import sys
+for line in open(sys.argv[1]):
+    cells = line.rstrip("\n").split("|")
+    if line.startswith("|") and len(cells) > 8:
+        print("|".join(cells[:5] + cells[7:8] + cells[9:]))
+    elif "runs done" in line:
+        print(line.split(";")[0])
+    else:
+        print(line.rstrip("\n"))
+PY
+}
+diff <(batch_table batch_local/batch.md) <(batch_table batch_cluster/batch.md) || { echo "batch.md differs from the local executor's"; exit 1; }
+"$semesh" batch season.txt --pipeline batch_pipeline.yaml --out batch_cluster --executor slurm > batch_again.log
+grep -q "nothing to submit: 2 of 2 runs are done" batch_again.log || { echo "a finished batch was submitted again"; cat batch_again.log; exit 1; }
+
+# A recording that cannot be read: its run fails on Slurm, is named with its job id, and is
+# resubmitted only with --resubmit-failed.
+mkdir -p hollow
+printf 'rec3\nhollow\n' > with_hollow.txt
+"$semesh" batch with_hollow.txt --pipeline batch_pipeline.yaml --out batch_failing --executor slurm --cpus-per-task 1 > /dev/null
+wait_for_batch batch_failing
+grep -q "hollow  failed: semesh run failed" status.log || { echo "batch --status does not report the failed run"; cat status.log; exit 1; }
+grep -q "lidar_imu.yaml" status.log || { echo "batch --status does not show the failed run's log"; cat status.log; exit 1; }
+"$semesh" batch with_hollow.txt --pipeline batch_pipeline.yaml --out batch_failing --executor slurm > batch_failing_again.log || true
+grep -q "hollow: failed in job [0-9]*_1" batch_failing_again.log || { echo "the failed run is not named with its job id"; cat batch_failing_again.log; exit 1; }
+"$semesh" batch with_hollow.txt --pipeline batch_pipeline.yaml --out batch_failing --executor slurm --resubmit-failed --cpus-per-task 1 > batch_resubmit.log
+grep -q "submitted 1 of 2 runs" batch_resubmit.log || { echo "--resubmit-failed did not submit just the failed run"; cat batch_resubmit.log; exit 1; }
+wait_for_batch batch_failing
+grep -q "| hollow | failed" batch_failing/batch.md || { echo "batch.md does not list the failed run"; cat batch_failing/batch.md; exit 1; }
+echo "batch on slurm: meshes and batch.md as the local executor's; status, reuse and resubmission as documented"
