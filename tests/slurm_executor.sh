@@ -160,6 +160,11 @@ exporters: [{plugin: ply}]
 YAML
 printf 'rec3\nrec4\n' > season.txt
 "$semesh" batch season.txt --pipeline batch_pipeline.yaml --out batch_local > batch_local.log
+"$semesh" batch season.txt --pipeline batch_pipeline.yaml --out batch_dry --executor slurm --dry-run > batch_dry.log
+grep -q "#SBATCH --job-name=semesh-batch" batch_dry.log && grep -q "dry run: nothing submitted" batch_dry.log \
+  || { echo "batch --dry-run did not print the scripts"; cat batch_dry.log; exit 1; }
+grep -q -- "--pipeline '$work/batch_pipeline.yaml'" batch_dry/slurm/tasks.sbatch || { echo "the task script does not pass --pipeline on"; cat batch_dry/slurm/tasks.sbatch; exit 1; }
+[ -z "$(squeue -h)" ] || { echo "batch --dry-run submitted a job"; squeue; exit 1; }
 "$semesh" batch season.txt --pipeline batch_pipeline.yaml --out batch_cluster --executor slurm --cpus-per-task 1 | tee batch_submit.log
 grep -q "submitted 2 of 2 runs as job array" batch_submit.log
 wait_for_batch() {

@@ -483,11 +483,10 @@ int ablateOnSlurm(const std::string& grid_file, std::string out, const SlurmOpti
 
 void addAblateCommand(CLI::App& app, Action& action) {
   struct AblateArgs {
-    std::string grid, out = "ablation_out", executor = "local", status;
+    std::string grid, out = "ablation_out";
     int jobs = 0;
-    bool check = false, collect = false, resubmit_failed = false;
-    long task = -1;
-    SlurmOptions slurm;
+    bool check = false;
+    ExecutorArgs run;
   };
   auto a = std::make_shared<AblateArgs>();
   CLI::App* cmd = app.add_subcommand(
@@ -502,28 +501,15 @@ void addAblateCommand(CLI::App& app, Action& action) {
   cmd->add_option("--jobs", a->jobs, "local: runs at once (0: the grid's jobs, else one per core)")->check(wholeIn(0, 1024))->capture_default_str();
   cmd->add_flag("--check", a->check,
                 "only check every run's pipeline (stages, plugins, parameters, as validate --skip-inputs); run nothing");
-  cmd->add_option("--executor", a->executor, "local: this machine; slurm: a job array and a collect job (sbatch)")
-      ->check(CLI::IsMember({"local", "slurm"}))->capture_default_str();
-  cmd->add_option("--partition", a->slurm.partition, "slurm: the partition (default: the cluster's)");
-  cmd->add_option("--time", a->slurm.time, "slurm: time limit of each run, e.g. 1:00:00");
-  cmd->add_option("--cpus-per-task", a->slurm.cpus_per_task, "slurm: cores of each run")->check(wholeIn(1, 1024))->capture_default_str();
-  cmd->add_option("--mem", a->slurm.mem, "slurm: memory of each run, e.g. 8G");
-  cmd->add_option("--sbatch-arg", a->slurm.sbatch_args, "slurm: a further sbatch option for both jobs, e.g. --account=lab (repeatable)")
-      ->allow_extra_args(false);
-  cmd->add_flag("--dry-run", a->slurm.dry_run, "slurm: write the job scripts to DIR/slurm and print them; submit nothing");
-  cmd->add_flag("--resubmit-failed", a->resubmit_failed, "slurm: submit the failed runs again (and only them)");
-  cmd->add_option("--status", a->status, "what Slurm and the output folders say of each run of DIR (pending, running, done, failed)")
-      ->type_name("DIR");
-  cmd->add_option("--task", a->task, "run one run of the grid (what each Slurm array task does)")->group("");
-  cmd->add_flag("--collect", a->collect, "write the tables and plots from the runs on disk (what the collect job does)")->group("");
+  addExecutorOptions(*cmd, a->run, "the grid");
   cmd->callback([&action, a] {
     action = [a] {
-      if (!a->status.empty()) return printSlurmStatus(fs::absolute(a->status).lexically_normal().string(), "results.md");
+      if (!a->run.status.empty()) return printSlurmStatus(fs::absolute(a->run.status).lexically_normal().string(), "results.md");
       if (a->grid.empty()) throw CLI::RequiredError("grid");
       if (a->check) return checkGrid(a->grid);
-      if (a->task >= 0) return ablateTask(a->grid, a->out, static_cast<std::size_t>(a->task));
-      if (a->collect) return ablateCollect(a->grid, a->out);
-      if (a->executor == "slurm") return ablateOnSlurm(a->grid, a->out, a->slurm, a->resubmit_failed);
+      if (a->run.task >= 0) return ablateTask(a->grid, a->out, static_cast<std::size_t>(a->run.task));
+      if (a->run.collect) return ablateCollect(a->grid, a->out);
+      if (a->run.executor == "slurm") return ablateOnSlurm(a->grid, a->out, a->run.slurm, a->run.resubmit_failed);
       return ablate(a->grid, a->out, a->jobs);
     };
   });

@@ -237,12 +237,11 @@ int batchCollect(const BatchList& l, const std::string& out) {
 }
 
 struct BatchArgs {
-  std::string list, out = "batch_out", executor = "local", status;
+  std::string list, out = "batch_out";
   BatchCommandLine given;
   int jobs = 0;
-  bool check = false, collect = false, resubmit_failed = false;
-  long task = -1;
-  SlurmOptions slurm;
+  bool check = false;
+  ExecutorArgs run;
 };
 
 /// The task and collect jobs' command: this list with the same command-line additions.
@@ -267,20 +266,20 @@ int batchOnSlurm(const BatchArgs& a, const BatchList& l, const std::string& out)
     const bool is_done = !r.is_null() && !r.contains("error"), is_failed = !r.is_null() && r.contains("error");
     done += is_done;
     failed += is_failed;
-    if (is_failed && !a.resubmit_failed)
+    if (is_failed && !a.run.resubmit_failed)
       std::printf("  %s: failed in job %s: %s\n%s", run.name.c_str(), submittedJob(previous, k).c_str(), r["error"].get<std::string>().c_str(),
                   tailOfFile(failureLog(out, specs.back()), 5).c_str());
-    if (a.resubmit_failed ? is_failed : r.is_null()) submit.push_back(k);
+    if (a.run.resubmit_failed ? is_failed : r.is_null()) submit.push_back(k);
   }
-  if (failed && !a.resubmit_failed) std::printf("%zu failed runs are not submitted again; --resubmit-failed submits them\n", failed);
+  if (failed && !a.run.resubmit_failed) std::printf("%zu failed runs are not submitted again; --resubmit-failed submits them\n", failed);
   if (submit.empty()) {
     std::printf("nothing to submit: %zu of %zu runs are done%s\n", done, l.runs.size(), failed ? "" : "; collecting here");
     return failed ? kFailed : batchCollect(l, out);
   }
   const std::string common = batchCommand(a, out);
   const SlurmSubmission sub = submitToSlurm(out, {"batch", fs::absolute(a.list).lexically_normal().string()}, specs, submit,
-                                            common + " --task \"$SLURM_ARRAY_TASK_ID\"", common + " --collect", a.slurm);
-  if (a.slurm.dry_run) return kOk;
+                                            common + " --task \"$SLURM_ARRAY_TASK_ID\"", common + " --collect", a.run.slurm);
+  if (a.run.slurm.dry_run) return kOk;
   std::printf("submitted %zu of %zu runs as job array %s (%zu done already), collect job %s after it; scripts and logs in %s/slurm;\n"
               "  semesh batch --status %s\n",
               submit.size(), l.runs.size(), sub.array_job.c_str(), done, sub.collect_job.c_str(), out.c_str(), out.c_str());
@@ -288,19 +287,19 @@ int batchOnSlurm(const BatchArgs& a, const BatchList& l, const std::string& out)
 }
 
 int batch(const BatchArgs& a) {
-  if (!a.status.empty()) return printSlurmStatus(fs::absolute(a.status).lexically_normal().string(), "batch.md");
+  if (!a.run.status.empty()) return printSlurmStatus(fs::absolute(a.run.status).lexically_normal().string(), "batch.md");
   if (a.list.empty()) throw CLI::RequiredError("list");
   const BatchList l = readBatchList(a.list, a.given);
   const std::string out = fs::absolute(a.out).lexically_normal().string();
-  if (a.task >= 0) return batchTask(l, out, static_cast<std::size_t>(a.task));
-  if (a.collect) return batchCollect(l, out);
+  if (a.run.task >= 0) return batchTask(l, out, static_cast<std::size_t>(a.run.task));
+  if (a.run.collect) return batchCollect(l, out);
   checkRuns(l);
   if (a.check) {
     std::printf("%s: ok (%zu runs of %s; the recordings' contents were not read)\n", a.list.c_str(), l.runs.size(), l.pipeline.c_str());
     return kOk;
   }
   fs::create_directories(out);
-  if (a.executor == "slurm") return batchOnSlurm(a, l, out);
+  if (a.run.executor == "slurm") return batchOnSlurm(a, l, out);
   return batchLocal(l, out, a.jobs);
 }
 
@@ -324,20 +323,7 @@ void addBatchCommand(CLI::App& app, Action& action) {
   cmd->add_option("--jobs", a->jobs, "local: runs at once (0: the list's jobs, else 1: each run uses every core)")->check(wholeIn(0, 1024))
       ->capture_default_str();
   cmd->add_flag("--check", a->check, "only check every run's pipeline and that each recording exists; run nothing");
-  cmd->add_option("--executor", a->executor, "local: this machine; slurm: a job array and a collect job (sbatch)")
-      ->check(CLI::IsMember({"local", "slurm"}))->capture_default_str();
-  cmd->add_option("--partition", a->slurm.partition, "slurm: the partition (default: the cluster's)");
-  cmd->add_option("--time", a->slurm.time, "slurm: time limit of each run, e.g. 1:00:00");
-  cmd->add_option("--cpus-per-task", a->slurm.cpus_per_task, "slurm: cores of each run")->check(wholeIn(1, 1024))->capture_default_str();
-  cmd->add_option("--mem", a->slurm.mem, "slurm: memory of each run, e.g. 8G");
-  cmd->add_option("--sbatch-arg", a->slurm.sbatch_args, "slurm: a further sbatch option for both jobs, e.g. --account=lab (repeatable)")
-      ->allow_extra_args(false);
-  cmd->add_flag("--dry-run", a->slurm.dry_run, "slurm: write the job scripts to DIR/slurm and print them; submit nothing");
-  cmd->add_flag("--resubmit-failed", a->resubmit_failed, "slurm: submit the failed runs again (and only them)");
-  cmd->add_option("--status", a->status, "what Slurm and the output folders say of each run of DIR (pending, running, done, failed)")
-      ->type_name("DIR");
-  cmd->add_option("--task", a->task, "run one run of the list (what each Slurm array task does)")->group("");
-  cmd->add_flag("--collect", a->collect, "write the table from the runs on disk (what the collect job does)")->group("");
+  addExecutorOptions(*cmd, a->run, "the list");
   cmd->callback([&action, a] { action = [a] { return batch(*a); }; });
 }
 

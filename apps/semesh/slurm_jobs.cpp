@@ -161,6 +161,23 @@ std::string tailOfFile(const std::string& path, int lines) {
   return s;
 }
 
+void addExecutorOptions(CLI::App& cmd, ExecutorArgs& a, const std::string& runs_of) {
+  cmd.add_option("--executor", a.executor, "local: this machine; slurm: a job array and a collect job (sbatch)")
+      ->check(CLI::IsMember({"local", "slurm"}))->capture_default_str();
+  cmd.add_option("--partition", a.slurm.partition, "slurm: the partition (default: the cluster's)");
+  cmd.add_option("--time", a.slurm.time, "slurm: time limit of each run, e.g. 1:00:00");
+  cmd.add_option("--cpus-per-task", a.slurm.cpus_per_task, "slurm: cores of each run")->check(wholeIn(1, 1024))->capture_default_str();
+  cmd.add_option("--mem", a.slurm.mem, "slurm: memory of each run, e.g. 8G");
+  cmd.add_option("--sbatch-arg", a.slurm.sbatch_args, "slurm: a further sbatch option for both jobs, e.g. --account=lab (repeatable)")
+      ->allow_extra_args(false);
+  cmd.add_flag("--dry-run", a.slurm.dry_run, "slurm: write the job scripts to DIR/slurm and print them; submit nothing");
+  cmd.add_flag("--resubmit-failed", a.resubmit_failed, "slurm: submit the failed runs again (and only them)");
+  cmd.add_option("--status", a.status, "what Slurm and the output folders say of each run of DIR (pending, running, done, failed)")
+      ->type_name("DIR");
+  cmd.add_option("--task", a.task, "run one run of " + runs_of + " (what each Slurm array task does)")->group("");
+  cmd.add_flag("--collect", a.collect, "write the tables from the runs on disk (what the collect job does)")->group("");
+}
+
 std::string failureLog(const std::string& out, const SlurmTask& task) {
   const std::string run_log = task.dir + "/run.log";
   return fs::exists(run_log) ? run_log : slurmTaskLog(out, task.index);

@@ -11,6 +11,10 @@
 
 #include <nlohmann/json.hpp>
 
+namespace CLI {
+class App;
+}
+
 namespace semesh::cli {
 
 struct SlurmOptions {
@@ -19,6 +23,20 @@ struct SlurmOptions {
   std::vector<std::string> sbatch_args;  ///< passed on as further #SBATCH lines
   bool dry_run = false;                  ///< write and print the scripts, submit nothing
 };
+
+/// What the options of the executors set (shared by `ablate` and `batch`).
+struct ExecutorArgs {
+  std::string executor = "local";
+  std::string status;      ///< --status DIR
+  bool resubmit_failed = false;
+  long task = -1;          ///< --task N: one run, as an array task does
+  bool collect = false;    ///< --collect: the tables from the runs on disk, as the collect job does
+  SlurmOptions slurm;
+};
+
+/// --executor, the Slurm options, --status, and the hidden --task / --collect the job
+/// scripts call; `runs_of` says whose runs they are ("the grid", "the list").
+void addExecutorOptions(CLI::App& cmd, ExecutorArgs& args, const std::string& runs_of);
 
 /// One run as the scripts and the status know it.
 struct SlurmTask {

@@ -137,11 +137,11 @@ TEST(Batch, BadListsAreNamedWithFileAndLine) {
 
 TEST(Batch, CtrlCStopsTheRunUnderWayWhichWritesWhatItBuilt) {
   TempDir d;
-  // A slow test source (40 scans, 50 ms each) on two "recordings" the pipeline only names.
+  // A slow test source (100 scans, 50 ms each) on two "recordings" the pipeline only names.
   writeFile(d.file("slow.yaml"),
             "vars: {recording: nowhere}\n"
             "description: ${recording}\n"
-            "source: {plugin: test_source, scans: 40, sleep_ms: 50}\n"
+            "source: {plugin: test_source, scans: 100, sleep_ms: 50}\n"
             "odometry: {plugin: test_odometry}\n"
             "exporters: [{plugin: test_exporter}]\n");
   for (const char* r : {"r1", "r2"}) boost::filesystem::create_directories(d.file(r));
@@ -159,7 +159,9 @@ TEST(Batch, CtrlCStopsTheRunUnderWayWhichWritesWhatItBuilt) {
     execv(SEMESH_CLI, argv.data());
     _exit(127);
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  // Once the first run is under way (its folder exists) and has had time to start.
+  for (int k = 0; k < 300 && !boost::filesystem::exists(d.file("out/r1")); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
   kill(pid, SIGINT);  // to the batch alone, as a terminal's Ctrl-C reaches it: it passes it on
   int status = 0;
   waitpid(pid, &status, 0);
@@ -167,7 +169,7 @@ TEST(Batch, CtrlCStopsTheRunUnderWayWhichWritesWhatItBuilt) {
   EXPECT_EQ(WEXITSTATUS(status), 130);
   const std::string exported = readFile(d.file("out/r1/test_export.txt"));
   EXPECT_EQ(exported.rfind("poses ", 0), 0u) << exported;
-  EXPECT_NE(exported, "poses 40\n") << "the run was not stopped";
+  EXPECT_NE(exported, "poses 100\n") << "the run was not stopped";
   EXPECT_NE(readFile(d.file("out/r1/report.json")).find("\"interrupted\": true"), std::string::npos);
   EXPECT_FALSE(boost::filesystem::exists(d.file("out/r2"))) << "a run started after Ctrl-C";
   const std::string md = readFile(d.file("out/batch.md"));
@@ -177,5 +179,5 @@ TEST(Batch, CtrlCStopsTheRunUnderWayWhichWritesWhatItBuilt) {
   const auto resumed = runCommand(cli("batch " + d.file("list.txt") + " --pipeline " + d.file("slow.yaml") + " --out " + d.file("out")));
   EXPECT_EQ(resumed.exit_code, 0) << resumed.output;
   EXPECT_NE(resumed.output.find("ran 2, reused 0, failed 0"), std::string::npos) << resumed.output;
-  EXPECT_EQ(readFile(d.file("out/r1/test_export.txt")), "poses 40\n");
+  EXPECT_EQ(readFile(d.file("out/r1/test_export.txt")), "poses 100\n");
 }
