@@ -67,6 +67,7 @@ add_subdirectory(libs/viewer)
 add_subdirectory(plugins)
 add_subdirectory(bench)
 add_subdirectory(apps/semesh)
+add_subdirectory(apps/python)
 add_subdirectory(fuzz)
 
 if(SEMESH_BUILD_TESTS)

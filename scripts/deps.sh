@@ -20,6 +20,7 @@ packages=(
   libmeshoptimizer-dev libopen3d-dev
   xvfb libgl1-mesa-dri
   slurm-wlm munge
+  pybind11-dev python3-dev
   clang libclang-rt-14-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
@@ -30,8 +31,9 @@ done
 # Node.js + npm run the USD test's independent reader (three.js); any Node >= 18 will do,
 # so an existing one (e.g. from NodeSource) is kept.
 command -v node > /dev/null && command -v npm > /dev/null || missing+=(nodejs npm)
-# python3-open3d and python3-numpy are the PLY and distance tests' independent references.
-python_packages=(python3-open3d python3-numpy)
+# python3-open3d and python3-numpy are the PLY and distance tests' independent references;
+# python3-pytest runs the Python API's tests, python3-matplotlib its example's plot.
+python_packages=(python3-open3d python3-numpy python3-pytest python3-matplotlib)
 [ "$training" -eq 0 ] || python_packages+=(python3-torch python3-opencv python3-onnx)
 for p in "${python_packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -68,12 +68,31 @@ add_test(NAME out_of_tree_plugin
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree_plugin.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR}/examples/custom_plugin)
 set_tests_properties(out_of_tree_plugin PROPERTIES TIMEOUT 900)
 # The README's install section: configs, models and plugins from an install prefix.
-add_test(NAME install_works COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install.sh ${CMAKE_BINARY_DIR})
+add_test(NAME install_works COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install.sh ${CMAKE_BINARY_DIR} ${SEMESH_PYTHON_EXECUTABLE})
 set_tests_properties(install_works PROPERTIES TIMEOUT 900)
 # semesh ablate and batch through a real single-node Slurm started by the test (skipped, exit 77, only
 # where Slurm cannot start; the test says why).
 add_test(NAME slurm_executor COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_executor.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(slurm_executor PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+
+# The Python API (apps/python), tested in Python with Debian's pytest against the command
+# line beside it (tests/python).
+set(python_env "PYTHONPATH=${CMAKE_BINARY_DIR}/python" "SEMESH_CLI=$<TARGET_FILE:semesh_cli>" "SEMESH_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
+    "SEMESH_PLUGIN_PATH=${SEMESH_TEST_PLUGIN_DIR}")
+if(SEMESH_SANITIZE)
+  # Python itself is not instrumented: the sanitizer runtimes must be loaded before it, and
+  # the interpreter's own allocations at exit are not this project's leaks (the C++ tests
+  # check ours).
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE asan_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libubsan.so OUTPUT_VARIABLE ubsan_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
+  list(APPEND python_env "LD_PRELOAD=${asan_runtime}:${ubsan_runtime}" "ASAN_OPTIONS=detect_leaks=0")
+endif()
+if(SEMESH_SANITIZE)
+  # The install test ends with the installed Python package.
+  set_tests_properties(install_works PROPERTIES ENVIRONMENT "LD_PRELOAD=${asan_runtime}:${ubsan_runtime};ASAN_OPTIONS=detect_leaks=0")
+endif()
+add_test(NAME python_api COMMAND ${SEMESH_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+set_tests_properties(python_api PROPERTIES TIMEOUT 900 ENVIRONMENT "${python_env}")
 
 # Readers (rosbag, folder, masks, point layouts) and the simulator.
 semesh_add_test(test_io framework/test_point_fields.cpp plugins/sources/rosbag/test_rosbag_source.cpp

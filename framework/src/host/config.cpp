@@ -88,9 +88,11 @@ class ConfigReader {
   /// checked against it).
   /// `vars`: variable overrides, the last of a name winning (a variant's `set:` entries,
   /// then the command line's).
-  explicit ConfigReader(std::string file, std::vector<std::string> chain = {}, std::vector<detail::VarOverride> vars = {})
+  /// `base_dir`: where the file's relative paths resolve ("" = the file's folder).
+  explicit ConfigReader(std::string file, std::vector<std::string> chain = {}, std::vector<detail::VarOverride> vars = {},
+                        const std::string& base_dir = "")
       : file_(std::move(file)), chain_(std::move(chain)), vars_(std::move(vars)) {
-    base_dir_ = fs::absolute(fs::path(file_)).parent_path().string();
+    base_dir_ = base_dir.empty() ? fs::absolute(fs::path(file_)).parent_path().string() : fs::absolute(base_dir).string();
     chain_.push_back(fs::weakly_canonical(fs::absolute(fs::path(file_))).string());
   }
 
@@ -520,6 +522,10 @@ void addDefaultExporters(PipelineConfig& cfg, const std::string& file) {
 }  // namespace
 
 PipelineConfig loadPipelineConfig(const std::string& file, const std::vector<std::string>& overrides) {
+  return loadPipelineConfigAt(file, "", overrides);
+}
+
+PipelineConfig loadPipelineConfigAt(const std::string& file, const std::string& base_dir, const std::vector<std::string>& overrides) {
   // Variables shape the file's text, so they are taken before it is read.
   std::vector<detail::VarOverride> vars;
   std::vector<std::string> rest;
@@ -528,7 +534,7 @@ PipelineConfig loadPipelineConfig(const std::string& file, const std::vector<std
     if (detail::parseVarOverride(o, SourceLocation{"command line", -1, -1, "--set " + o}, fs::current_path().string(), v)) vars.push_back(v);
     else rest.push_back(o);
   }
-  PipelineConfig cfg = ConfigReader(file, {}, vars).read();
+  PipelineConfig cfg = ConfigReader(file, {}, vars, base_dir).read();
   addDefaultExporters(cfg, file);  // before overrides, so that --set can address them
   for (const auto& o : rest)
     applyOverride(detail::expandVarsInOverride(o, cfg.vars, SourceLocation{"command line", -1, -1, "--set " + o}), cfg);

@@ -79,6 +79,12 @@ struct PipelineConfig {
 SEMESH_API PipelineConfig loadPipelineConfig(const std::string& file,
                                              const std::vector<std::string>& overrides = {});
 
+/// The same, with the file's relative paths resolved against `base_dir` rather than the
+/// file's folder ("" = the file's): a pipeline given as a Python dict is written to a
+/// temporary file, and its paths are meant from the caller's working directory.
+SEMESH_API PipelineConfig loadPipelineConfigAt(const std::string& file, const std::string& base_dir,
+                                               const std::vector<std::string>& overrides = {});
+
 /// `integrator.voxel_size`, the deprecated name of `map.voxel_size`: removes it from an
 /// integrator's parameters and returns its value (checked like map.voxel_size), or
 /// nullopt when the parameters do not name it. Warns once per call that finds it.

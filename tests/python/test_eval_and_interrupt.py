@@ -1,0 +1,73 @@
+"""semesh.eval against the command line's `semesh eval ... --json`, and Ctrl-C in semesh.run."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pytest
+
+import semesh
+from conftest import SOURCE_DIR, cli, demo_overrides
+
+
+@pytest.fixture(scope="module")
+def demo_run(recording, tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo")
+    demo = os.path.join(SOURCE_DIR, "configs", "demo.yaml")
+    # Its own odometry (lio), so that the trajectory and the alignment have something to say.
+    overrides = [s for s in demo_overrides(recording) if not s.startswith("odometry.")]
+    return semesh.run(demo, out=out, set=overrides), out
+
+
+def test_eval_traj_and_mesh_and_panoptic_are_the_command_lines(demo_run, recording, tmp_path):
+    result, out = demo_run
+    gt_traj = recording / "gt_trajectory.tum"
+    cli("eval", "traj", "--est", out / "trajectory.tum", "--gt", gt_traj, "--json", tmp_path / "t.json")
+    t = semesh.eval.traj(out / "trajectory.tum", gt_traj)
+    assert t == json.loads((tmp_path / "t.json").read_text())
+    cli("eval", "mesh", "--mesh", out / "mesh.ply", "--gt", recording / "gt_points.ply", "--samples", 50000, "--align", tmp_path / "t.json",
+        "--json", tmp_path / "m.json")
+    # The mesh handed over as arrays scores as the file does; the alignment as eval traj's dict.
+    m = semesh.eval.mesh(result.mesh, recording / "gt_points.ply", samples=50000, align=t)
+    assert m == json.loads((tmp_path / "m.json").read_text())
+    assert m["at_tau"]["f1_percent"] > 50
+    cli("eval", "panoptic", "--mesh", out / "mesh.ply", "--gt", recording / "gt_mesh.ply", "--align", tmp_path / "t.json",
+        "--json", tmp_path / "p.json")
+    p = semesh.eval.panoptic(out / "mesh.ply", recording / "gt_mesh.ply", align=np.array(t["T_gt_est"]).reshape(4, 4))
+    assert p == json.loads((tmp_path / "p.json").read_text())
+    with pytest.raises(semesh.DataError, match="nowhere.tum"):
+        semesh.eval.traj(tmp_path / "nowhere.tum", gt_traj)
+
+
+def test_ctrl_c_finishes_the_scan_writes_what_was_built_and_raises(tmp_path):
+    # A slow test source (200 scans, 50 ms each) in a child Python, stopped after 1.5 s.
+    script = textwrap.dedent(f"""
+        import semesh, sys
+        pipeline = {{"source": {{"plugin": "test_source", "scans": 200, "sleep_ms": 50}}, "odometry": {{"plugin": "test_odometry"}},
+                    "exporters": [{{"plugin": "test_exporter"}}]}}
+        print("started", flush=True)
+        try:
+            semesh.run(pipeline, out={str(tmp_path / "out")!r})
+        except KeyboardInterrupt as e:
+            print("interrupted:", e, flush=True)
+            sys.exit(130)
+        sys.exit(0)
+        """)
+    child = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    assert child.stdout.readline().strip() == "started"
+    for _ in range(300):  # the run is under way once its output folder exists
+        if (tmp_path / "out").exists():
+            break
+        time.sleep(0.1)
+    time.sleep(1.5)
+    child.send_signal(signal.SIGINT)
+    output, _ = child.communicate(timeout=60)
+    assert child.returncode == 130, output
+    assert "interrupted after" in output and str(tmp_path / "out") in output, output
+    exported = (tmp_path / "out" / "test_export.txt").read_text()
+    assert exported.startswith("poses ") and exported != "poses 200\n"
+    assert json.loads((tmp_path / "out" / "report.json").read_text())["interrupted"] is True
