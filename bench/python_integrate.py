@@ -1,12 +1,13 @@
 #!/usr/bin/env python3
-"""Map.integrate from NumPy against the pipeline's own integration of the same scans.
+"""Map.integrate from NumPy against the C++ integration of the same scans.
 
 A simulated recording runs through a pipeline with ground-truth poses, masks and label
-transfer that writes each scan as it reached the integrator (transfer.write_labelled),
-with the stages one after another (run.overlap_stages: false, so nothing shares the cores
-with the integrator); then the same scans, labels and poses go into a semesh.Map from
-NumPy. Prints the median milliseconds per scan of both (the pipeline's from its
-report.json), their ratio, and the peak memory of this process.
+transfer that writes each scan as it reached the integrator (transfer.write_labelled);
+then the same scans, labels and poses go into a semesh.Map from NumPy. Prints, per scan
+(median) and in all: the whole Map.integrate call as Python sees it, the integrator's own
+C++ time inside it (Map.integrator_seconds), their ratio (the cost of coming from NumPy),
+and for context the integrator's time inside the pipeline run (its report.json; there
+the bag reader and mask decoder share the cores), and this process's peak memory.
 
     PYTHONPATH=build/python python3 bench/python_integrate.py [--duration 20] [--beams 32] [--voxel 0.1]
 """
@@ -63,17 +64,19 @@ def main():
             s = semesh.read_pcd(f)
             scans.append((np.stack([s["x"], s["y"], s["z"]], axis=1), T @ T_I_L, s["label"], s["instance"], s["confidence"]))
         volume = semesh.Map(voxel_size=a.voxel)
-        times = []
+        python_ms, cpp_ms = [], []
         for points, pose, labels, instances, scores in scans:
+            inside = volume.integrator_seconds
             t0 = time.perf_counter()
             volume.integrate(points, pose, labels=labels, instances=instances, scores=scores)
-            times.append(1000 * (time.perf_counter() - t0))
-        python_ms = statistics.median(times)
+            python_ms.append(1000 * (time.perf_counter() - t0))
+            cpp_ms.append(1000 * (volume.integrator_seconds - inside))
         points = statistics.median(len(s[0]) for s in scans)
         print(f"{len(scans)} scans of {a.beams} x 1024 ({points:.0f} points median), voxel {a.voxel} m")
-        print(f"  pipeline integrator (C++):   {pipeline_ms:7.2f} ms/scan median")
-        print(f"  Map.integrate (from NumPy):  {python_ms:7.2f} ms/scan median, {sum(times) / 1000:.2f} s in all")
-        print(f"  ratio Python / C++:          {python_ms / pipeline_ms:7.3f}")
+        print(f"  Map.integrate from NumPy:       {statistics.median(python_ms):7.2f} ms/scan median, {sum(python_ms) / 1000:6.2f} s in all")
+        print(f"  its integrator (C++) alone:     {statistics.median(cpp_ms):7.2f} ms/scan median, {sum(cpp_ms) / 1000:6.2f} s in all")
+        print(f"  ratio (whole call / C++):       {sum(python_ms) / sum(cpp_ms):7.3f}")
+        print(f"  the pipeline run's integrator:  {pipeline_ms:7.2f} ms/scan median (beside the reader thread)")
         print(f"  map: {volume.blocks} blocks, {volume.bytes / 2**20:.0f} MiB; peak RSS of this process "
               f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB")
     finally:

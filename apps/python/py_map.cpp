@@ -108,7 +108,7 @@ void Map::integrate(const Column<float>& points, const Eigen::Matrix4d& pose, co
   const auto score = optionalColumn<float>(scores, n, "scores");
   // The fields the pipeline's label transfer fills; without labels, what it hands on for a
   // geometry-only scan (no class, no confidence, seen by no camera).
-  LabelledCloud cloud;
+  LabelledCloud& cloud = cloud_;
   cloud.resize(n);
   const float* xyz = points.data();
   for (std::size_t i = 0; i < n; ++i) {
@@ -128,7 +128,9 @@ void Map::integrate(const Column<float>& points, const Eigen::Matrix4d& pose, co
   }
   pyb::gil_scoped_release unlocked;  // other Python threads run while the scan is fused
   BlockIndexSet changed;
+  const auto t0 = std::chrono::steady_clock::now();
   stages_.integrator->integrate(cloud, T_W_L, map_, changed);
+  integrator_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ++scans_;
   unsettled_ = true;
 }
@@ -190,7 +192,9 @@ void addMap(pyb::module_& m) {
       .def_property_readonly("blocks", &Map::blocks)
       .def_property_readonly("bytes", &Map::bytes)
       .def_property_readonly("scans", &Map::scans)
-      .def_property_readonly("counters", &Map::counters);
+      .def_property_readonly("counters", &Map::counters)
+      .def_property_readonly("integrator_seconds", &Map::integratorSeconds,
+                             "seconds spent in the integrator itself over all scans (integrate's time without the conversion from NumPy)");
 }
 
 }  // namespace semesh::py

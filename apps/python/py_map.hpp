@@ -2,6 +2,7 @@
 // semesh.Map: the label-aware TSDF as a Python object, fed from NumPy arrays (points in the
 // sensor frame, a 4x4 pose), meshed on request, saved and loaded as the command line's
 // .smap files. Its stages are the pipeline's own plugins.
+#include <chrono>
 #include <cstddef>
 #include <memory>
 #include <optional>
@@ -12,6 +13,7 @@
 #include "bindings.hpp"
 #include "semesh/host/config.hpp"
 #include "semesh/host/pipeline.hpp"
+#include "semesh/point_types.hpp"
 #include "semesh/report.hpp"
 #include "semesh/voxel_block_map.hpp"
 
@@ -39,6 +41,9 @@ class Map {
   std::size_t blocks() const { return map_.blockCount(); }
   std::size_t bytes() const { return map_.blockCount() * map_.bytesPerBlock(); }
   std::size_t scans() const { return scans_; }
+  /// Seconds spent inside the integrator's own integrate(), over all scans: what the same
+  /// scans cost in C++, without the conversion from NumPy (for bench/python_integrate.py).
+  double integratorSeconds() const { return integrator_s_; }
   pyb::object counters() const;
 
  private:
@@ -51,6 +56,8 @@ class Map {
   RunReport report_;
   std::size_t scans_ = 0;
   bool unsettled_ = false;  ///< scans came since the integrator last settled the map
+  double integrator_s_ = 0;
+  LabelledCloud cloud_;  ///< the scan being fused; kept, so that its memory is reused scan after scan
 };
 
 }  // namespace semesh::py
