@@ -22,7 +22,10 @@ usd_reader build
 [ "$fast" -eq 1 ] && exit 0
 
 echo "== the same suite under AddressSanitizer + UndefinedBehaviorSanitizer (build_asan/)"
-cmake -S . -B build_asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSEMESH_SANITIZE=ON > /dev/null
+# -O1 -g1: half the compile time of RelWithDebInfo's -O2 -g under the sanitizers (the
+# build was most of CI's time), and -g1's line tables are all a sanitizer report needs.
+cmake -S . -B build_asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSEMESH_SANITIZE=ON \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" > /dev/null
 cmake --build build_asan -j "$(nproc)"
 usd_reader build_asan
 # Leaks are checked; the suppressions name only third-party libraries (Mesa's OpenGL, X,

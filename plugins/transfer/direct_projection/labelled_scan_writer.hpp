@@ -3,16 +3,16 @@
 // of 32 x 1024 points are 217 MB, and writing them on the pipeline's main thread put the
 // copies and system calls on its critical path. Each file is still written whole or not
 // at all (temporary file, then rename); a failed write is rethrown by the next write() or
-// by finish(), naming the file.
+// by finish(), naming the file. The file's bytes are PCL's binary PCD, packed in memory
+// and written in one call (semesh/util/pcd_binary.hpp says why not PCL's own writer).
 #include <exception>
 #include <mutex>
 #include <string>
 #include <thread>
 
-#include <pcl/io/pcd_io.h>
-
 #include "semesh/errors.hpp"
 #include "semesh/util/bounded_queue.hpp"
+#include "semesh/util/pcd_binary.hpp"
 #include "semesh/point_types.hpp"
 #include "semesh/util/atomic_file.hpp"
 
@@ -53,12 +53,13 @@ class LabelledScanWriter {
       if (failed()) continue;  // the run stops at the next write(); drain without writing
       std::exception_ptr failure;
       try {
-        const std::string tmp = AtomicFile::temporaryFor(job->path);
-        if (pcl::PCDWriter().writeBinary(tmp, job->cloud) != 0) throw DataError(job->path, "cannot be written (disk full?)");
-        AtomicFile::commitWritten(tmp, job->path);
+        packPcdBinary(job->cloud, bytes_);
+        AtomicFile file(job->path);
+        file.stream().write(bytes_.data(), static_cast<std::streamsize>(bytes_.size()));
+        file.commit();  // checks the write: a full disk is a DataError naming the file
       } catch (const Error&) {
         failure = std::current_exception();
-      } catch (const std::exception& e) {  // PCL's IOException says "Error during open!" without the file
+      } catch (const std::exception& e) {
         failure = std::make_exception_ptr(DataError(job->path, std::string("cannot be written: ") + e.what()));
       }
       if (failure) {
@@ -80,6 +81,7 @@ class LabelledScanWriter {
     if (f) std::rethrow_exception(f);
   }
 
+  std::string bytes_;  ///< the file being written, kept between scans (no page faults per scan)
   BoundedQueue<Job> queue_;
   std::mutex mutex_;
   std::exception_ptr failure_;
