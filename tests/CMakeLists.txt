@@ -99,7 +99,7 @@ semesh_add_test(test_io framework/test_point_fields.cpp plugins/sources/rosbag/t
   plugins/sources/folder/test_folder_source.cpp plugins/sources/folder/test_kitti_sequence.cpp plugins/masks/test_masks.cpp plugins/masks/onnx_segmenter/test_onnx_segmenter.cpp LIBS semesh_sim opencv_imgcodecs)
 add_dependencies(test_io semesh_plugin_rosbag semesh_plugin_folder semesh_plugin_coco_panoptic semesh_plugin_label_image
   semesh_plugin_onnx_segmenter semesh_cli semesh_plugin_trajectory_file semesh_plugin_semantic_tsdf semesh_plugin_marching_cubes
-  semesh_plugin_ply)
+  semesh_plugin_ply semesh_plugin_direct_projection semesh_plugin_test_observer)
 semesh_add_test(test_sim libs/sim/test_simulator.cpp LIBS semesh_sim semesh_eval)
 
 # End to end: the semesh command on simulated recordings.

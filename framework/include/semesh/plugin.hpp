@@ -16,7 +16,7 @@
 namespace semesh {
 
 /// Bumped whenever a stage interface or the descriptor changes layout.
-constexpr int kPluginAbiVersion = 10;  // 10: ClassInfo::facing; 7: Integrator::flush; 8: ClassInfo::thin, PlyWriter writes through AtomicFile; 9: DataSource::streams, Odometry::needsImu, LabelTransfer::needsCameras
+constexpr int kPluginAbiVersion = 11;  // 11: readsImagePixels, DataSource::setImagePixelsNeeded; 10: ClassInfo::facing; 7: Integrator::flush; 8: ClassInfo::thin, PlyWriter writes through AtomicFile; 9: DataSource::streams, Odometry::needsImu, LabelTransfer::needsCameras
 
 struct PluginDescriptor {
   int abi_version;

@@ -82,6 +82,18 @@ class SEMESH_API DataSource : public Stage {
     std::optional<std::size_t> cameras;
   };
   virtual Streams streams() const { return {}; }
+  /// The host says, before start(), whether any stage of the pipeline reads the pixels of
+  /// camera frames (MaskSource / LabelTransfer / Observer::readsImagePixels()). When none
+  /// does, a source should deliver frames with their stamp and camera but an empty image,
+  /// and skip decoding: a JPEG per frame is a tenth of a run's CPU time when the masks come
+  /// from disk.
+  void setImagePixelsNeeded(bool needed) { image_pixels_needed_ = needed; }
+
+ protected:
+  bool imagePixelsNeeded() const { return image_pixels_needed_; }
+
+ private:
+  bool image_pixels_needed_ = true;
 };
 
 /// A scan after odometry: deskewed to its end time, with the IMU pose at that time.
@@ -109,6 +121,9 @@ class SEMESH_API MaskSource : public Stage {
   ~MaskSource() override;
   /// The panoptic mask of a frame, or nullptr when the frame has none (geometry-only).
   virtual std::shared_ptr<const PanopticMask> maskFor(const CameraFrame& frame) = 0;
+  /// False when maskFor() reads only the frame's stamp and camera (masks from files), so
+  /// that the source need not decode the image.
+  virtual bool readsImagePixels() const { return true; }
 };
 
 /// LiDAR points projected into one camera, for the filter chain.
@@ -143,6 +158,8 @@ class SEMESH_API LabelTransfer : public Stage {
   virtual void transfer(const TransferInput& in, LabelledCloud& out) = 0;
   /// True when it labels points from camera frames (so that it can do nothing without).
   virtual bool needsCameras() const { return false; }
+  /// False when it reads the frames' masks, stamps and cameras but not their pixels.
+  virtual bool readsImagePixels() const { return true; }
 };
 
 class SEMESH_API Integrator : public Stage {
@@ -236,6 +253,8 @@ class SEMESH_API Observer : public Stage {
   /// Called last, after the exporters and report.json have been written: a viewer may
   /// keep its window open here until the user closes it. `stop_requested` as in ScanUpdate.
   virtual void runEnded(const std::atomic<bool>* /*stop_requested*/) {}
+  /// False when it never looks at ScanUpdate::frames' images.
+  virtual bool readsImagePixels() const { return true; }
 };
 
 }  // namespace semesh

@@ -99,10 +99,20 @@ nlohmann::json checkPipelineConfig(const PipelineConfig& config, const PluginReg
   return d;
 }
 
+/// Whether a stage of `p` reads camera pixels; the source skips decoding them when none does.
+bool readsImagePixels(const Pipeline& p) {
+  if (p.masks && p.masks->readsImagePixels()) return true;
+  if (p.transfer && p.transfer->readsImagePixels()) return true;
+  for (const auto& o : p.observers)
+    if (o->readsImagePixels()) return true;
+  return false;
+}
+
 Pipeline buildPipeline(const PipelineConfig& config, const PluginRegistry& registry, const std::string& out_dir) {
   checkStructure(config);
   Pipeline p = buildStages(config, registry, out_dir, allStageKinds());
   refuseWhatCannotWork(p, config);
+  p.source->setImagePixelsNeeded(readsImagePixels(p));
   return p;
 }
 

@@ -33,6 +33,8 @@ class CocoPanopticMasks : public MaskSource {
     checkCategories(init.params, root);
   }
 
+  bool readsImagePixels() const override { return false; }  // the mask is read by the frame's stamp
+
   std::shared_ptr<const PanopticMask> maskFor(const CameraFrame& frame) override {
     if (frame.camera_index < 0 || frame.camera_index >= static_cast<int>(index_.size())) return nullptr;
     const auto png = index_[static_cast<std::size_t>(frame.camera_index)].nearest(frame.stamp, tolerance_);

@@ -30,6 +30,8 @@ class LabelImageMasks : public MaskSource {
     if (total == 0) throw init.params.error("path", "no <stamp>.png label images in '" + root + "'");
   }
 
+  bool readsImagePixels() const override { return false; }  // the labels are read by the frame's stamp
+
   std::shared_ptr<const PanopticMask> maskFor(const CameraFrame& frame) override {
     const auto cam = static_cast<std::size_t>(frame.camera_index);
     if (frame.camera_index < 0 || cam >= labels_.size()) return nullptr;

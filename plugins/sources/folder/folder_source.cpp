@@ -96,8 +96,10 @@ class FolderSource : public DataSource {
       CameraFrame f;
       f.stamp = it.stamp;
       f.camera_index = it.camera;
-      f.image = cv::imread(images_[it.index], cv::IMREAD_COLOR);
-      if (f.image.empty()) throw DataError(images_[it.index], "cannot read the image");
+      if (imagePixelsNeeded()) {  // else the file's stamp and camera are all a stage reads
+        f.image = cv::imread(images_[it.index], cv::IMREAD_COLOR);
+        if (f.image.empty()) throw DataError(images_[it.index], "cannot read the image");
+      }
       e = std::move(f);
     }
     return true;

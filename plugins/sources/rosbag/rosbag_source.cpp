@@ -155,16 +155,18 @@ class RosbagSource : public DataSource {
       case Kind::Camera: {
         CameraFrame f;
         f.camera_index = role.index;
+        // Without a stage that reads pixels, only the header is of use (imagePixelsNeeded()).
         if (m.getDataType() == kCompressed) {
           const auto msg = m.instantiate<sensor_msgs::CompressedImage>();
           if (!msg) return false;
           f.stamp = toStamp(msg->header.stamp);
-          f.image = decodeCompressedImage(m.getTopic(), msg->data.data(), msg->data.size());
+          if (imagePixelsNeeded()) f.image = decodeCompressedImage(m.getTopic(), msg->data.data(), msg->data.size());
         } else {
           const auto msg = m.instantiate<sensor_msgs::Image>();
           if (!msg) return false;
           f.stamp = toStamp(msg->header.stamp);
-          f.image = decodeRawImage(m.getTopic(), msg->encoding, msg->width, msg->height, msg->step, msg->data.data(), msg->data.size());
+          if (imagePixelsNeeded())
+            f.image = decodeRawImage(m.getTopic(), msg->encoding, msg->width, msg->height, msg->step, msg->data.data(), msg->data.size());
         }
         // Kalibr: t_imu = t_cam + timeshift_cam_imu.
         if (role.index < static_cast<int>(calib_.cameras.size()))

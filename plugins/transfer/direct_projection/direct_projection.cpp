@@ -40,6 +40,7 @@ class DirectProjection : public LabelTransfer {
   }
 
   bool needsCameras() const override { return true; }
+  bool readsImagePixels() const override { return false; }  // masks, stamps and cameras only
 
   void transfer(const TransferInput& in, LabelledCloud& out) override {
     const LidarCloud& scan = *in.scan.deskewed;

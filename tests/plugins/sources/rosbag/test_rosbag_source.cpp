@@ -8,6 +8,8 @@
 
 #include "semesh/io/rosbag/bag_messages.hpp"
 #include "semesh/calibration.hpp"
+#include "semesh/host/config.hpp"
+#include "semesh/host/pipeline.hpp"
 #include "sim_recording.hpp"
 #include "stage_factory.hpp"
 
@@ -177,4 +179,33 @@ TEST(RosbagSource, UnknownImageEncodingNamesTopicAndEncoding) {
   } catch (const DataError& ex) {
     EXPECT_NE(std::string(ex.what()).find("/cam/image: error: unsupported image encoding 'yuv422'"), std::string::npos) << ex.what();
   }
+}
+
+TEST(RosbagSource, DecodesCameraImagesOnlyWhenAStageReadsTheirPixels) {
+  // Masks from disk and direct projection read a frame's stamp and camera, not its pixels:
+  // the pipeline then tells the source to leave the images undecoded. An observer (a
+  // viewer) or a model that segments images needs them, and gets them.
+  const auto& rec = smallRecording();
+  TempDir d;
+  const std::string base = "calibration: {camchain: " + rec.file("camchain.yaml") + ", lidar_imu: " + rec.file("lidar_imu.yaml") + "}\n"
+                           "source: {plugin: rosbag, path: " + rec.file("recording.bag") +
+                           ", topics: {lidar: /os_cloud_node/points, imu: /imu/data, cameras: [/cam0/image_raw]}}\n"
+                           "odometry: {plugin: trajectory_file, path: " + rec.file("gt_trajectory.tum") + "}\n"
+                           "masks: {plugin: coco_panoptic, path: " + rec.file("masks") + "}\n"
+                           "transfer: {plugin: direct_projection}\n";
+  auto firstImage = [&](const std::string& extra) {
+    writeFile(d.file("p.yaml"), base + extra);
+    Pipeline p = buildPipeline(loadPipelineConfig(d.file("p.yaml")), builtRegistry(), d.file("out"));
+    RunReport report;
+    p.source->start(report);
+    SensorEvent e;
+    while (p.source->next(e))
+      if (const auto* f = std::get_if<CameraFrame>(&e)) return f->image;
+    ADD_FAILURE() << "no camera frame";
+    return cv::Mat();
+  };
+  EXPECT_TRUE(firstImage("").empty());
+  const cv::Mat watched = firstImage("observers: [{plugin: test_observer, file: " + d.file("seen.txt") + "}]\n");
+  EXPECT_EQ(watched.cols, rec.options.camera.width);
+  EXPECT_EQ(watched.rows, rec.options.camera.height);
 }
