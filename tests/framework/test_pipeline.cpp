@@ -198,3 +198,17 @@ TEST(Pipeline, ReaderFailureStillExportsAndIsReported) {
   EXPECT_TRUE(r.report["failed"].get<bool>());
   EXPECT_TRUE(r.report["partial"].get<bool>());  // the outputs hold scans 0-2 only
 }
+
+TEST(Pipeline, AFailedExporterCostsNeitherTheOthersNorTheTrajectory) {
+  // The exporters write side by side (or one after another without run.overlap_stages):
+  // the first one failing must not keep the second from writing, nor the trajectory.
+  for (const char* overlap : {"true", "false"}) {
+    PipelineRun r;
+    r.go("", {"exporters.0.fail=true", "exporters+={plugin: test_exporter, file: second.txt}", std::string("run.overlap_stages=") + overlap});
+    EXPECT_NE(r.error.find("simulated failed export"), std::string::npos) << overlap << ": " << r.error;
+    EXPECT_EQ(readFile(r.out + "/second.txt"), "poses 6\n") << overlap;
+    const std::string traj = readFile(r.out + "/trajectory.tum");
+    EXPECT_EQ(std::count(traj.begin(), traj.end(), '\n'), 7) << overlap;
+    EXPECT_TRUE(r.report["failed"].get<bool>()) << overlap;
+  }
+}

@@ -8,6 +8,7 @@
 #include <limits>
 #include <queue>
 #include <sstream>
+#include <thread>
 
 #include <boost/filesystem.hpp>
 #include <Eigen/Geometry>
@@ -239,11 +240,29 @@ void exportOutputs(Pipeline& p, const detail::ScanProcessor& proc, const std::st
   in.map = proc.map();
   in.trajectory = &proc.trajectory();
   in.out_dir = out_dir;
-  {
-    StageTimer t(report, "exporters");
-    for (auto& e : p.exporters) e->write(in);
+  // Each exporter writes its own files from the same finished mesh, so with
+  // run.overlap_stages they run side by side (the end of a run is otherwise one busy core).
+  // Every exporter finishes before the first failure is rethrown: one exporter's failure
+  // does not cost the others' files.
+  StageTimer t(report, "exporters");
+  std::vector<std::exception_ptr> failures(p.exporters.size());
+  auto write = [&](std::size_t i) {
+    try {
+      p.exporters[i]->write(in);
+    } catch (...) {
+      failures[i] = std::current_exception();
+    }
+  };
+  std::vector<std::thread> beside;
+  for (std::size_t i = 1; i < p.exporters.size(); ++i) {
+    if (p.config.run.overlap_stages) beside.emplace_back(write, i);
+    else write(i);
   }
-  writeTumTrajectory((fs::path(out_dir) / "trajectory.tum").string(), proc.trajectory());
+  if (!p.exporters.empty()) write(0);
+  for (auto& th : beside) th.join();
+  writeTumTrajectory((fs::path(out_dir) / "trajectory.tum").string(), proc.trajectory());  // a failed export keeps it too
+  for (const auto& f : failures)
+    if (f) std::rethrow_exception(f);
 }
 
 void finishStages(Pipeline& p, RunReport& report) {
