@@ -1,5 +1,8 @@
 // The semesh command: one CLI11 application with a subcommand per command.
+#include <malloc.h>
+
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <string>
 
@@ -46,10 +49,24 @@ const char* kUsageText =
     "\n"
     "exit codes: 0 ok, 1 run failed (bad data, I/O), 2 bad command line or config, 130 interrupted\n";
 
+/// A run allocates and frees the same large buffers scan after scan (clouds, masks, the
+/// integrator's per-scan lists). glibc's defaults give blocks above 128 kB back to the
+/// kernel on free and trim the heap top past 128 kB, so each scan faults the same pages in
+/// again; on a virtual machine those page faults were a tenth of a run's CPU time. Freed
+/// memory is kept for reuse instead (peak memory is the same: it is what the run holds at
+/// once). A user's own MALLOC_* or GLIBC_TUNABLES settings are left alone.
+void keepFreedMemoryForReuse() {
+  for (const char* own : {"MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_", "MALLOC_TOP_PAD_", "GLIBC_TUNABLES"})
+    if (std::getenv(own)) return;
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest: blocks below it come from the heap
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace semesh::cli;
+  keepFreedMemoryForReuse();
   if (argc < 2) {
     std::fputs(kUsageText, stderr);
     return kUsage;
