@@ -78,15 +78,13 @@ TEST(PcdBinary, GivesPclsOwnBytesForOtherLayouts) {
   TempDir dir;
   // An organised cloud of another point type (height > 1), and an empty one.
   LidarCloud organised;
-  organised.width = 3;
-  organised.height = 2;
   organised.resize(6);
   for (std::size_t i = 0; i < 6; ++i) {
     organised[i].x = static_cast<float>(i);
     organised[i].t_ns = static_cast<std::int32_t>(1000 * i);
     organised[i].ring = static_cast<std::uint16_t>(i % 2);
   }
-  organised.width = 3;
+  organised.width = 3;  // after resize(), which makes the cloud one row
   organised.height = 2;
   std::string packed;
   packPcdBinary(organised, packed);
