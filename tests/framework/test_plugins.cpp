@@ -62,6 +62,33 @@ TEST(Plugins, EarlierFolderWinsAndBrokenFilesAreReported) {
   EXPECT_NE(r.loadFailures()[0].first.find("libsemesh_plugin_broken.so"), std::string::npos);
 }
 
+TEST(Plugins, FindingAPluginLoadsOnlyItsOwnFile) {
+  PluginRegistry r({SEMESH_TEST_PLUGIN_DIR});
+  EXPECT_EQ(r.loadedFileCount(), 0u);  // making the registry lists files, loads none
+  ASSERT_NE(r.find("test_source"), nullptr);
+  EXPECT_EQ(r.loadedFileCount(), 1u);
+  ASSERT_NE(r.find("test_odometry"), nullptr);
+  EXPECT_EQ(r.loadedFileCount(), 2u);
+  const std::size_t files = r.all().size();  // listing them all loads every file
+  EXPECT_GT(files, 2u);
+  EXPECT_GT(r.loadedFileCount(), 2u);
+}
+
+TEST(Plugins, APluginInAFileNamedOtherwiseIsStillFound) {
+  test::TempDir dir;
+  fs::copy_file(fs::path(SEMESH_TEST_PLUGIN_DIR) / "libsemesh_plugin_test_source.so", dir.file("libsemesh_plugin_renamed.so"));
+  PluginRegistry r({dir.str()});
+  const PluginInfo* p = r.find("test_source");  // no file of that name: every file is read
+  ASSERT_NE(p, nullptr);
+  EXPECT_EQ(fs::path(p->file).filename(), "libsemesh_plugin_renamed.so");
+  EXPECT_EQ(r.find("renamed"), nullptr);  // the file's name is not the plugin's
+  // The same answers when the file named after the plugin is the one read first.
+  PluginRegistry s({dir.str()});
+  EXPECT_EQ(s.find("renamed"), nullptr);
+  ASSERT_NE(s.find("test_source"), nullptr);
+  EXPECT_EQ(s.find("test_source")->file, p->file);
+}
+
 TEST(Plugins, SearchPathIsBuildTreeThenInstallThenEnvironment) {
   setenv("SEMESH_PLUGIN_PATH", "/nonexistent/a:/nonexistent/b", 1);
   const auto path = PluginRegistry::defaultSearchPath();

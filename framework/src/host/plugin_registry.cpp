@@ -65,44 +65,45 @@ std::vector<std::string> PluginRegistry::defaultSearchPath() {
 }
 
 PluginRegistry::PluginRegistry(std::vector<std::string> search_path) : search_path_(std::move(search_path)) {
-  for (const auto& folder : search_path_) scanFolder(folder);
+  // Listing the folders is cheap; loading a library is not (see the header).
+  for (const auto& folder : search_path_) {
+    boost::system::error_code ec;
+    if (!fs::is_directory(folder, ec)) continue;
+    std::vector<fs::path> files;
+    for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec))
+      if (looksLikePlugin(it->path())) files.push_back(it->path());
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) candidates_.push_back(Candidate{f.string(), false, nullptr, ""});
+  }
 }
 
-void PluginRegistry::scanFolder(const std::string& folder) {
-  boost::system::error_code ec;
-  if (!fs::is_directory(folder, ec)) return;
-  std::vector<fs::path> files;
-  for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec))
-    if (looksLikePlugin(it->path())) files.push_back(it->path());
-  std::sort(files.begin(), files.end());
-  for (const auto& f : files) addLibrary(f.string());
-}
-
-void PluginRegistry::addLibrary(const std::string& file) {
+void PluginRegistry::load(Candidate& c) const {
+  if (c.tried) return;
+  c.tried = true;
   const PluginDescriptor* d = nullptr;
   try {
     std::lock_guard<std::mutex> lock(g_load_mutex);
-    boost::dll::shared_library lib(file, boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local);
+    boost::dll::shared_library lib(c.file, boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local);
     if (!lib.has(SEMESH_PLUGIN_SYMBOL)) {
-      failures_.emplace_back(file, "no '" SEMESH_PLUGIN_SYMBOL "' symbol (not built with SEMESH_PLUGIN)");
+      c.failure = "no '" SEMESH_PLUGIN_SYMBOL "' symbol (not built with SEMESH_PLUGIN)";
       return;
     }
     auto& describe = lib.get_alias<const PluginDescriptor*()>(SEMESH_PLUGIN_SYMBOL);
     d = describe();
     loadedLibraries().push_back(lib);
   } catch (const std::exception& e) {
-    failures_.emplace_back(file, std::string("cannot load: ") + e.what());
+    c.failure = std::string("cannot load: ") + e.what();
     return;
   }
   if (!d) {
-    failures_.emplace_back(file, "its descriptor is null");
+    c.failure = "its descriptor is null";
     return;
   }
   auto info = std::make_unique<PluginInfo>();
-  info->file = file;
+  info->file = c.file;
   info->abi_version = d->abi_version;  // the first field: readable whatever the ABI
   if (d->abi_version != kPluginAbiVersion) {
-    info->name = fs::path(file).stem().string().substr(std::string("libsemesh_plugin_").size());
+    info->name = fs::path(c.file).stem().string().substr(std::string("libsemesh_plugin_").size());
     info->rejected_because = "built for plugin ABI " + std::to_string(d->abi_version) + ", this semesh has ABI " +
                              std::to_string(kPluginAbiVersion) + ": rebuild it against this semesh";
   } else {
@@ -112,17 +113,38 @@ void PluginRegistry::addLibrary(const std::string& file) {
     info->schema = d->schema ? d->schema() : std::vector<ParamSpec>{};
     info->descriptor = d;
   }
-  for (auto& existing : plugins_)
-    if (existing->name == info->name) {
-      existing->shadowed_files.push_back(file);  // earlier on the search path wins
-      return;
-    }
-  plugins_.push_back(std::move(info));
+  c.info = std::move(info);
+}
+
+void PluginRegistry::loadEveryFile() const {
+  if (every_file_loaded_) return;
+  every_file_loaded_ = true;
+  for (auto& c : candidates_) load(c);
+  // Earlier on the search path wins; the later files declaring the same name are listed.
+  for (auto& c : candidates_)
+    if (c.info) c.info->shadowed_files.clear();
+  for (auto& c : candidates_) {
+    if (!c.info) continue;
+    const PluginInfo* first = firstLoaded(c.info->name);
+    if (first != c.info.get()) const_cast<PluginInfo*>(first)->shadowed_files.push_back(c.file);
+  }
+  failures_.clear();
+  for (const auto& c : candidates_)
+    if (!c.failure.empty()) failures_.emplace_back(c.file, c.failure);
+}
+
+const PluginInfo* PluginRegistry::firstLoaded(const std::string& name) const {
+  for (const auto& c : candidates_)
+    if (c.info && c.info->name == name) return c.info.get();
+  return nullptr;
 }
 
 std::vector<const PluginInfo*> PluginRegistry::all() const {
+  std::lock_guard<std::recursive_mutex> lock(mutex_);
+  loadEveryFile();
   std::vector<const PluginInfo*> out;
-  for (const auto& p : plugins_) out.push_back(p.get());
+  for (const auto& c : candidates_)
+    if (c.info && firstLoaded(c.info->name) == c.info.get()) out.push_back(c.info.get());
   std::sort(out.begin(), out.end(), [](const PluginInfo* a, const PluginInfo* b) {
     if (a->kind != b->kind) return static_cast<int>(a->kind) < static_cast<int>(b->kind);
     return a->name < b->name;
@@ -131,9 +153,37 @@ std::vector<const PluginInfo*> PluginRegistry::all() const {
 }
 
 const PluginInfo* PluginRegistry::find(const std::string& name) const {
-  for (const auto& p : plugins_)
-    if (p->name == name) return p.get();
-  return nullptr;
+  std::lock_guard<std::recursive_mutex> lock(mutex_);
+  return findLocked(name);
+}
+
+const PluginInfo* PluginRegistry::findLocked(const std::string& name) const {
+  if (every_file_loaded_) return firstLoaded(name);
+  const std::string file_name = "libsemesh_plugin_" + name + ".so";
+  for (std::size_t i = 0; i < candidates_.size(); ++i) {
+    if (fs::path(candidates_[i].file).filename() != file_name) continue;
+    load(candidates_[i]);
+    PluginInfo* info = candidates_[i].info.get();
+    if (!info || info->name != name) break;  // not what its file name says: look at every file
+    info->shadowed_files.clear();
+    for (std::size_t j = i + 1; j < candidates_.size(); ++j)
+      if (fs::path(candidates_[j].file).filename() == file_name) info->shadowed_files.push_back(candidates_[j].file);
+    return info;
+  }
+  loadEveryFile();
+  return firstLoaded(name);
+}
+
+const std::vector<std::pair<std::string, std::string>>& PluginRegistry::loadFailures() const {
+  std::lock_guard<std::recursive_mutex> lock(mutex_);
+  loadEveryFile();
+  return failures_;
+}
+
+std::size_t PluginRegistry::loadedFileCount() const {
+  std::lock_guard<std::recursive_mutex> lock(mutex_);
+  return static_cast<std::size_t>(
+      std::count_if(candidates_.begin(), candidates_.end(), [](const Candidate& c) { return c.tried; }));
 }
 
 const PluginInfo& PluginRegistry::require(const std::string& name, StageKind kind, const SourceLocation& where) const {
