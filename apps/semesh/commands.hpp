@@ -20,6 +20,19 @@ enum ExitCode : int {
 /// What the parsed command line runs; the chosen subcommand's callback sets it.
 using Action = std::function<int()>;
 
+/// Adds one or more subcommands to the application.
+using AddCommands = void (*)(CLI::App& app, Action& action);
+
+/// Parses `argv` against the given commands and runs the chosen one; the exit code (usage
+/// errors name the option, errors from the command are caught and printed).
+int runCommandLine(int argc, char** argv, const std::vector<AddCommands>& commands);
+
+/// The usage text `semesh --help` prints.
+const char* usageText();
+
+/// The tools module's entry point (tools_main.cpp): runCommandLine with the tool commands.
+#define SEMESH_TOOLS_ENTRY "semesh_tools_main"
+
 /// The check of a numeric option: a finite number in [lo, hi]. CLI11's own Range lets NaN
 /// through (every comparison with NaN is false); this one names the option's range.
 CLI::Validator finiteIn(double lo, double hi);
@@ -29,6 +42,9 @@ CLI::Validator wholeIn(double lo, double hi);
 
 /// Like finiteIn, for a comma-separated list of numbers ("0.05,0.1").
 CLI::Validator finiteListIn(double lo, double hi);
+
+/// Splits "a,b,c" (empty items dropped).
+std::vector<std::string> splitList(const std::string& s);
 
 /// The bytes of `path` ("" when it cannot be read: callers check the file first).
 std::string readWholeFile(const std::string& path);

@@ -40,7 +40,4 @@ inline double secondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-/// Splits "a,b,c".
-std::vector<std::string> splitList(const std::string& s);
-
 }  // namespace semesh::cli
