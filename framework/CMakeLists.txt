@@ -7,6 +7,7 @@ add_library(semesh SHARED
   src/util/atomic_file.cpp
   src/util/deskew.cpp
   src/util/grouped_points.cpp
+  src/util/image_codec.cpp
   src/util/kitti_sequence.cpp
   src/util/local_map.cpp
   src/util/memory.cpp
@@ -43,7 +44,7 @@ target_include_directories(semesh SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_link_libraries(semesh
   PUBLIC Eigen3::Eigen yaml-cpp Boost::filesystem opencv_core nlohmann_json::nlohmann_json
          ${PCL_COMMON_LIBRARIES} Threads::Threads
-  PRIVATE ${CMAKE_DL_LIBS})
+  PRIVATE ${CMAKE_DL_LIBS} PNG::PNG JPEG::JPEG)
 target_compile_definitions(semesh PRIVATE
   SEMESH_INSTALL_PLUGIN_DIR="${CMAKE_INSTALL_PREFIX}/${SEMESH_PLUGIN_SUBDIR}"
   SEMESH_LIBRARY_VERSION="${PROJECT_VERSION}")

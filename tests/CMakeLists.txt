@@ -53,7 +53,7 @@ semesh_add_test(test_framework
 add_dependencies(test_framework semesh_plugin_test_source semesh_plugin_test_odometry
   semesh_plugin_test_exporter semesh_plugin_test_observer semesh_plugin_test_liar semesh_plugin_test_wrong_abi)
 
-semesh_add_test(test_calibration framework/test_calibration.cpp LIBS opencv_core)
+semesh_add_test(test_calibration framework/test_calibration.cpp framework/test_image_codec.cpp LIBS opencv_core opencv_imgcodecs PNG::PNG)
 
 semesh_add_test(test_cli apps/semesh/test_cli.cpp apps/semesh/test_bench_commands.cpp apps/semesh/test_batch.cpp)
 add_dependencies(test_cli semesh_cli semesh_plugin_semantic_tsdf semesh_plugin_marching_cubes semesh_plugin_ply semesh_plugin_usd

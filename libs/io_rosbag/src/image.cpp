@@ -1,9 +1,9 @@
 #include "semesh/io/rosbag/image.hpp"
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "semesh/errors.hpp"
+#include "semesh/util/image_codec.hpp"
 
 namespace semesh::rosio {
 
@@ -38,9 +38,7 @@ cv::Mat decodeRawImage(const std::string& topic, const std::string& encoding, st
 
 cv::Mat decodeCompressedImage(const std::string& topic, const std::uint8_t* data, std::size_t size) {
   if (size == 0) throw DataError(topic, "compressed image is empty");
-  const cv::Mat buf(1, static_cast<int>(size), CV_8UC1, const_cast<std::uint8_t*>(data));
-  cv::Mat img = cv::imdecode(buf, cv::IMREAD_UNCHANGED);
-  if (img.empty()) throw DataError(topic, "compressed image could not be decoded (not JPEG/PNG, or corrupt)");
+  cv::Mat img = decodeImage(data, size, ImageChannels::AsStored, topic);
   if (img.channels() == 4) cv::cvtColor(img, img, cv::COLOR_BGRA2BGR);
   if (img.depth() == CV_16U) img.convertTo(img, CV_8U, 1.0 / 256.0);
   return img;

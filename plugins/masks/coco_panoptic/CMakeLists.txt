@@ -1,1 +1,1 @@
-semesh_add_plugin(coco_panoptic SOURCES coco_panoptic.cpp LIBRARIES opencv_imgcodecs)
+semesh_add_plugin(coco_panoptic SOURCES coco_panoptic.cpp LIBRARIES opencv_core)

@@ -6,9 +6,9 @@
 
 #include <boost/filesystem.hpp>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include "semesh/plugin.hpp"
+#include "semesh/util/image_codec.hpp"
 #include "semesh/util/stamped_files.hpp"
 
 namespace {
@@ -42,8 +42,7 @@ class CocoPanopticMasks : public MaskSource {
     auto mask = std::make_shared<PanopticMask>();
     mask->stamp = frame.stamp;
     mask->camera_index = frame.camera_index;
-    const cv::Mat rgb = cv::imread(*png, cv::IMREAD_COLOR);
-    if (rgb.empty()) throw DataError(*png, "cannot read the mask PNG");
+    const cv::Mat rgb = readImageFile(*png, ImageChannels::Color);
     if (frame.camera_index < static_cast<int>(sizes_.size())) {
       const auto& sz = sizes_[static_cast<std::size_t>(frame.camera_index)];
       if (rgb.cols != sz.first || rgb.rows != sz.second)

@@ -2,9 +2,9 @@
 // optional instance-id PNG beside it. Segments are the (class, instance) pairs present.
 #include <map>
 
-#include <opencv2/imgcodecs.hpp>
 
 #include "semesh/plugin.hpp"
+#include "semesh/util/image_codec.hpp"
 #include "semesh/util/stamped_files.hpp"
 
 namespace {
@@ -37,8 +37,7 @@ class LabelImageMasks : public MaskSource {
     if (frame.camera_index < 0 || cam >= labels_.size()) return nullptr;
     const auto file = labels_[cam].nearest(frame.stamp, tolerance_);
     if (!file) return nullptr;
-    const cv::Mat labels = cv::imread(*file, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
-    if (labels.empty()) throw DataError(*file, "cannot read the label image");
+    const cv::Mat labels = readImageFile(*file, ImageChannels::Gray);
     if (labels.channels() != 1) throw DataError(*file, "a label image has one channel");
     if (cam < sizes_.size() && (labels.cols != sizes_[cam].first || labels.rows != sizes_[cam].second))
       throw DataError(*file, "label image is " + std::to_string(labels.cols) + "x" + std::to_string(labels.rows) + " but camera " +
@@ -46,8 +45,8 @@ class LabelImageMasks : public MaskSource {
     cv::Mat inst;
     if (cam < instances_.size()) {
       if (const auto ifile = instances_[cam].nearest(frame.stamp, tolerance_)) {
-        inst = cv::imread(*ifile, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
-        if (inst.empty() || inst.size() != labels.size()) throw DataError(*ifile, "instance image is missing, unreadable or of another size than " + *file);
+        inst = readImageFile(*ifile, ImageChannels::Gray);
+        if (inst.size() != labels.size()) throw DataError(*ifile, "instance image is missing, unreadable or of another size than " + *file);
       }
     }
     auto mask = std::make_shared<PanopticMask>();

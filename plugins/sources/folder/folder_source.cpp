@@ -9,12 +9,12 @@
 #include <sstream>
 
 #include <boost/filesystem.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
 
 #include "semesh/log.hpp"
 #include "semesh/plugin.hpp"
+#include "semesh/util/image_codec.hpp"
 #include "semesh/util/kitti_sequence.hpp"
 #include "semesh/util/pcd_check.hpp"
 #include "semesh/util/point_fields.hpp"
@@ -97,8 +97,7 @@ class FolderSource : public DataSource {
       f.stamp = it.stamp;
       f.camera_index = it.camera;
       if (imagePixelsNeeded()) {  // else the file's stamp and camera are all a stage reads
-        f.image = cv::imread(images_[it.index], cv::IMREAD_COLOR);
-        if (f.image.empty()) throw DataError(images_[it.index], "cannot read the image");
+        f.image = readImageFile(images_[it.index], ImageChannels::Color);
       }
       e = std::move(f);
     }
