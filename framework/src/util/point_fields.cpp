@@ -35,22 +35,32 @@ std::string fieldList(const PointCloud2View& c) {
   return joinNames(names);
 }
 
-/// Reads one field of one point as double, honouring the cloud's byte order.
-double readAs(const std::uint8_t* p, const FieldDesc& f, bool swap) {
-  std::uint8_t b[8];
-  const std::size_t n = fieldTypeSize(f.datatype);
-  std::memcpy(b, p + f.offset, n);
+/// One value of type T at `p`, its bytes reversed when the cloud's byte order is not ours.
+/// The size is a constant, so the copy is a plain load: a scan decodes a few hundred
+/// thousand fields, and a memcpy call per field was a tenth of the decoding.
+template <class T>
+inline T load(const std::uint8_t* p, bool swap) {
+  std::uint8_t b[sizeof(T)];
+  std::memcpy(b, p, sizeof(T));
   if (swap)
-    for (std::size_t i = 0; i < n / 2; ++i) std::swap(b[i], b[n - 1 - i]);
+    for (std::size_t i = 0; i < sizeof(T) / 2; ++i) std::swap(b[i], b[sizeof(T) - 1 - i]);
+  T v;
+  std::memcpy(&v, b, sizeof(T));
+  return v;
+}
+
+/// Reads one field of one point as double, honouring the cloud's byte order.
+inline double readAs(const std::uint8_t* p, const FieldDesc& f, bool swap) {
+  const std::uint8_t* q = p + f.offset;
   switch (f.datatype) {
-    case INT8: return static_cast<std::int8_t>(b[0]);
-    case UINT8: return b[0];
-    case INT16: { std::int16_t v; std::memcpy(&v, b, 2); return v; }
-    case UINT16: { std::uint16_t v; std::memcpy(&v, b, 2); return v; }
-    case INT32: { std::int32_t v; std::memcpy(&v, b, 4); return v; }
-    case UINT32: { std::uint32_t v; std::memcpy(&v, b, 4); return v; }
-    case FLOAT32: { float v; std::memcpy(&v, b, 4); return v; }
-    default: { double v; std::memcpy(&v, b, 8); return v; }
+    case INT8: return static_cast<std::int8_t>(*q);
+    case UINT8: return *q;
+    case INT16: return load<std::int16_t>(q, swap);
+    case UINT16: return load<std::uint16_t>(q, swap);
+    case INT32: return load<std::int32_t>(q, swap);
+    case UINT32: return load<std::uint32_t>(q, swap);
+    case FLOAT32: return load<float>(q, swap);
+    default: return load<double>(q, swap);
   }
 }
 
