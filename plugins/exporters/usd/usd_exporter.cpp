@@ -1,6 +1,7 @@
 // Exporter `usd`: the mesh as a USD layer (.usda text, optionally packaged as .usdz), one
 // UsdGeom.Mesh per object under /World/Semantics/<class>/ (a stuff class is one mesh), for
 // USD viewers and engines (usdview, Omniverse, Blender, three.js).
+#include <array>
 #include <charconv>
 #include <cstdio>
 #include <fstream>
@@ -30,6 +31,29 @@ void appendInt(std::string& out, std::uint32_t v) {
   char buf[16];
   const auto r = std::to_chars(buf, buf + sizeof buf, v);
   out.append(buf, r.ptr);
+}
+
+/// The text of each 8-bit colour channel as a display colour, c / 255 at %.4g: 256 values,
+/// formatted once instead of three times per vertex.
+const std::array<std::string, 256>& channelTexts() {
+  static const std::array<std::string, 256> texts = [] {
+    std::array<std::string, 256> t;
+    for (int c = 0; c < 256; ++c) appendG(t[c], c / 255.0, 4);
+    return t;
+  }();
+  return texts;
+}
+
+/// "(r, g, b)" of an 8-bit colour, preceded by ", " unless it is the array's first (k == 0).
+void appendColour(std::string& out, std::size_t k, const std::array<std::uint8_t, 3>& c) {
+  const auto& texts = channelTexts();
+  out += k ? ", (" : "(";
+  out += texts[c[0]];
+  out += ", ";
+  out += texts[c[1]];
+  out += ", ";
+  out += texts[c[2]];
+  out += ')';
 }
 
 /// "(a, b, c)", preceded by ", " unless it is the array's first (k == 0).
@@ -193,7 +217,7 @@ class UsdExporter : public Exporter {
     for (std::size_t k = 0; k < p.vertices.size(); ++k) {
       const MeshVertex& v = m.vertices[p.vertices[k]];
       const std::array<std::uint8_t, 3> c = colour_ == "instance" ? instance_rgb : std::array<std::uint8_t, 3>{{v.r, v.g, v.b}};
-      appendTuple(t, k, c[0] / 255.0, c[1] / 255.0, c[2] / 255.0, 4);
+      appendColour(t, k, c);
     }
     t += "] (\n" + in + "        interpolation = \"vertex\"\n" + in + "    )\n";
     t += in + "    float[] primvars:s_sem = [";
