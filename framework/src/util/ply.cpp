@@ -183,7 +183,14 @@ void PlyWriter::beginData() {
   header_ += "end_header\n";
   out_ << header_;
 }
-void PlyWriter::close() { file_.commit(); }
+void PlyWriter::flushBuffer() {
+  out_.write(buffer_.data(), static_cast<std::streamsize>(used_));
+  used_ = 0;
+}
+void PlyWriter::close() {
+  flushBuffer();
+  file_.commit();
+}
 
 void writeSemanticMeshPly(const std::string& path, const SemanticMesh& mesh) {
   using T = PlyWriter::Type;

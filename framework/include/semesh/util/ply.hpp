@@ -3,6 +3,7 @@
 // (either endianness) and ASCII files with any elements and properties, as written by
 // Open3D, MeshLab, CloudCompare, Blender and semesh itself.
 #include <cstdint>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <string>
@@ -49,16 +50,24 @@ class SEMESH_API PlyWriter {
   void beginData();
   template <typename T>
   void put(T v) {
-    out_.write(reinterpret_cast<const char*>(&v), sizeof(T));
+    // Gathered in a buffer and written a megabyte at a time: a stream write per value was
+    // most of a mesh export's time.
+    if (buffer_.size() - used_ < sizeof(T)) flushBuffer();
+    std::memcpy(buffer_.data() + used_, &v, sizeof(T));
+    used_ += sizeof(T);
   }
   /// Flushes, checks and puts the file in place (AtomicFile); throws DataError on a failed
   /// write, and the previous file stays. Without close() nothing replaces it.
   void close();
 
  private:
+  void flushBuffer();
+
   AtomicFile file_;
   std::ostream& out_;
   std::string header_;
+  std::vector<char> buffer_ = std::vector<char>(1 << 20);
+  std::size_t used_ = 0;
 };
 
 
