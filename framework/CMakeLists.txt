@@ -22,6 +22,7 @@ add_library(semesh SHARED
   src/host/run_summary.cpp
   src/util/ply.cpp
   src/util/mesh_export.cpp
+  src/util/number_text.cpp
   src/util/point_fields.cpp
   src/host/plugin_registry.cpp
   src/host/progress.cpp

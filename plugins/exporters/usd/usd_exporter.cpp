@@ -15,17 +15,14 @@
 #include "semesh/errors.hpp"
 #include "semesh/util/mesh_export.hpp"
 #include "semesh/util/atomic_file.hpp"
+#include "semesh/util/number_text.hpp"
 #include "semesh/plugin.hpp"
 #include "usdz_package.hpp"
 
 namespace {
 
-/// printf's %.{precision}g of `v` appended to `out` (to_chars is specified to match it).
-void appendG(std::string& out, double v, int precision) {
-  char buf[40];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, precision);
-  out.append(buf, r.ptr);
-}
+/// printf's %.{precision}g of `v` appended to `out`.
+void appendG(std::string& out, double v, int precision) { semesh::appendGeneral(out, v, precision); }
 
 void appendInt(std::string& out, std::uint32_t v) {
   char buf[16];
@@ -186,8 +183,8 @@ class UsdExporter : public Exporter {
     std::snprintf(buf, sizeof buf, "float3[] extent = [(%.6g, %.6g, %.6g), (%.6g, %.6g, %.6g)]\n", lo.x(), lo.y(), lo.z(), hi.x(), hi.y(),
                   hi.z());
     o << in << "    " << buf;
-    // The arrays are most of the file: written with to_chars (the same text as printf's
-    // %.Ng, without its format parsing and locale) into one string.
+    // The arrays are most of the file: written as printf's %.Ng would (appendGeneral, the
+    // same text without its format parsing, locale and exact-rounding cost) into one string.
     std::string t;
     t.reserve(p.faces.size() * 40 + p.vertices.size() * 120);
     t += in + "    int[] faceVertexCounts = [";
