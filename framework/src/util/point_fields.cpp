@@ -173,7 +173,7 @@ LidarScan decodePointCloud2(const PointCloud2View& c, const DecodeOptions& opt, 
       // would also be undefined behaviour (found by fuzzing).
       auto relative = [&](double ns) {
         if (!(std::abs(ns) < 2e9)) throw fail("per-point time " + std::to_string(ns * 1e-9) + " s from the stamp (field '" + ft->name + "') is not a time within this scan");
-        return static_cast<std::int32_t>(std::llround(ns));
+        return static_cast<std::int32_t>(roundHalfAway(ns));
       };
       switch (tk) {
         case TimeKind::RelNs: lp.t_ns = relative(readAs(p, *ft, swap)); break;
@@ -206,7 +206,7 @@ LidarScan decodePointCloud2(const PointCloud2View& c, const DecodeOptions& opt, 
     for (std::size_t i = 0; i < abs_times.size(); ++i) {
       const double dt = (abs_times[i] - sec) * 1e9 - static_cast<double>(stamp - static_cast<Timestamp>(sec) * kNsPerSecond);
       if (!(std::abs(dt) < 2e9)) throw fail("per-point time " + std::to_string(abs_times[i]) + " s is more than 2 s from the scan's first point");
-      (*scan.cloud)[i].t_ns = static_cast<std::int32_t>(std::llround(dt));
+      (*scan.cloud)[i].t_ns = static_cast<std::int32_t>(roundHalfAway(dt));
     }
   }
   switch (tk) {

@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "semesh/plugin.hpp"
+#include "semesh/util/numeric.hpp"
 
 namespace {
 
@@ -31,7 +32,7 @@ class BoundaryDistance : public ProjectionFilter {
     std::int64_t rejected = 0;
     for (std::size_t k = 0; k < pts.indices.size(); ++k) {
       if (!pts.keep[k]) continue;
-      const int u = static_cast<int>(std::lround(pts.pixels[k].x)), v = static_cast<int>(std::lround(pts.pixels[k].y));
+      const int u = static_cast<int>(roundHalfAway(pts.pixels[k].x)), v = static_cast<int>(roundHalfAway(pts.pixels[k].y));
       if (near.at<std::uint8_t>(v, u)) {
         pts.keep[k] = 0;
         ++rejected;

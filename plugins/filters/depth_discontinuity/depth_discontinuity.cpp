@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "semesh/plugin.hpp"
+#include "semesh/util/numeric.hpp"
 
 namespace {
 
@@ -70,7 +71,7 @@ class DepthDiscontinuity : public ProjectionFilter {
       const auto [cx, cy] = cellOf(k);
       point_cell_[k] = static_cast<std::uint32_t>(cy * gw + cx);
       ++cell_start_[point_cell_[k] + 1];
-      const int u = static_cast<int>(std::lround(pts.pixels[k].x)), v = static_cast<int>(std::lround(pts.pixels[k].y));
+      const int u = static_cast<int>(roundHalfAway(pts.pixels[k].x)), v = static_cast<int>(roundHalfAway(pts.pixels[k].y));
       segment_[k] = mask.segment_ids.at<std::int32_t>(v, u);
     }
     thin_segment_.clear();

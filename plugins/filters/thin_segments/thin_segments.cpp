@@ -27,6 +27,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "semesh/plugin.hpp"
+#include "semesh/util/numeric.hpp"
 
 namespace {
 
@@ -67,7 +68,7 @@ class ThinSegments : public ProjectionFilter {
     total_.assign(thin_ids.size(), 0);
     for (std::size_t k = 0; k < pts.indices.size(); ++k) {
       if (!pts.keep[k]) continue;
-      const int u = static_cast<int>(std::lround(pts.pixels[k].x)), v = static_cast<int>(std::lround(pts.pixels[k].y));
+      const int u = static_cast<int>(roundHalfAway(pts.pixels[k].x)), v = static_cast<int>(roundHalfAway(pts.pixels[k].y));
       if (!on_thin.at<std::uint8_t>(v, u)) continue;
       const auto seg = static_cast<std::size_t>(std::find(thin_ids.begin(), thin_ids.end(), static_cast<std::uint32_t>(ids.at<std::int32_t>(v, u))) -
                                                 thin_ids.begin());
@@ -110,7 +111,7 @@ class ThinSegments : public ProjectionFilter {
     std::int64_t rejected = 0;
     for (std::size_t k = 0; k < pts.indices.size(); ++k) {
       if (!pts.keep[k]) continue;
-      const int u = static_cast<int>(std::lround(pts.pixels[k].x)), v = static_cast<int>(std::lround(pts.pixels[k].y));
+      const int u = static_cast<int>(roundHalfAway(pts.pixels[k].x)), v = static_cast<int>(roundHalfAway(pts.pixels[k].y));
       const auto id = static_cast<std::uint32_t>(mask.segment_ids.at<std::int32_t>(v, u));
       if (std::find(unsure.begin(), unsure.end(), id) == unsure.end()) continue;
       pts.keep[k] = 0;

@@ -12,6 +12,7 @@
 #include "labelled_scan_writer.hpp"
 #include "semesh/camera_model.hpp"
 #include "semesh/plugin.hpp"
+#include "semesh/util/numeric.hpp"
 
 namespace {
 
@@ -111,7 +112,7 @@ class DirectProjection : public LabelTransfer {
     std::size_t kept = 0;
     for (std::size_t k = 0; k < pts.indices.size(); ++k) {
       if (!pts.keep[k]) continue;
-      const int u = static_cast<int>(std::lround(pts.pixels[k].x)), v = static_cast<int>(std::lround(pts.pixels[k].y));
+      const int u = static_cast<int>(roundHalfAway(pts.pixels[k].x)), v = static_cast<int>(roundHalfAway(pts.pixels[k].y));
       const std::int32_t id = mask.segment_ids.at<std::int32_t>(v, u);
       if (id == 0) continue;
       const PanopticSegment* seg = mask.find(static_cast<std::uint32_t>(id));
