@@ -1,5 +1,6 @@
 // The runner: timestamp order, camera buffering, bad points, interrupts, failures.
 #include <atomic>
+#include <functional>
 #include <chrono>
 #include <thread>
 #include <sstream>
@@ -24,6 +25,9 @@ struct PipelineRun {
   std::string error;
   nlohmann::json report;
 
+  /// Called on the built pipeline before it runs: stages made here, not by plugins.
+  std::function<void(Pipeline&)> adjust;
+
   void go(const std::string& extra_yaml, const std::vector<std::string>& overrides = {},
           const std::atomic<bool>* interrupt = nullptr) {
     const std::string file = dir.file("p.yaml");
@@ -36,6 +40,7 @@ struct PipelineRun {
     out = dir.file("out");
     static const PluginRegistry registry({SEMESH_TEST_PLUGIN_DIR});
     Pipeline p = buildPipeline(loadPipelineConfig(file, overrides), registry, out);
+    if (adjust) adjust(p);
     RunOptions opt;
     opt.out_dir = out;
     opt.progress_on_terminal = false;
@@ -74,6 +79,73 @@ TEST(Pipeline, RunsEveryScanAndWritesReportAndTrajectory) {
   EXPECT_EQ(readFile(r.out + "/test_export.txt"), "poses 6\n");
   const std::string traj = readFile(r.out + "/trajectory.tum");
   EXPECT_EQ(std::count(traj.begin(), traj.end(), '\n'), 7);  // header + one line per scan
+}
+
+// A filter that rewrites masks (erosion) works on the reader's copy: a mask source that
+// keeps its mask finds it unchanged, and a mask handed over whole is not copied.
+namespace {
+
+struct MaskLog {
+  std::vector<int> first_pixel_seen;        ///< by the filter, before it clears it
+  std::vector<const void*> pixels_made;     ///< by the mask source
+  std::vector<const void*> pixels_filtered;  ///< by the filter
+};
+
+class ListedMasks : public MaskSource {
+ public:
+  ListedMasks(MaskLog& log, bool keep) : log_(log), keep_(keep) {}
+  std::shared_ptr<const PanopticMask> maskFor(const CameraFrame&) override {
+    if (keep_ && kept_) return kept_;
+    auto m = std::make_shared<PanopticMask>();
+    m->segment_ids = cv::Mat(4, 4, CV_32S, cv::Scalar(7));
+    m->segments = {{7, 0, false, 1.0f}};
+    log_.pixels_made.push_back(m->segment_ids.data);
+    if (keep_) kept_ = m;
+    return m;
+  }
+
+ private:
+  MaskLog& log_;
+  bool keep_;
+  std::shared_ptr<const PanopticMask> kept_;
+};
+
+class ClearingFilter : public ProjectionFilter {
+ public:
+  explicit ClearingFilter(MaskLog& log) : log_(log) {}
+  void prepareMask(PanopticMask& mask) override {
+    log_.first_pixel_seen.push_back(mask.segment_ids.at<std::int32_t>(0, 0));
+    log_.pixels_filtered.push_back(mask.segment_ids.data);
+    mask.segment_ids.at<std::int32_t>(0, 0) = 0;
+  }
+  void filter(const PanopticMask&, ProjectedPoints&) override {}
+
+ private:
+  MaskLog& log_;
+};
+
+}  // namespace
+
+TEST(Pipeline, FiltersRewriteACopyOfAMaskTheSourceKeeps) {
+  for (bool keep : {true, false}) {
+    MaskLog log;
+    PipelineRun r;
+    r.adjust = [&](Pipeline& p) {
+      p.masks = std::make_unique<ListedMasks>(log, keep);
+      p.filters.clear();
+      p.filters.push_back(std::make_unique<ClearingFilter>(log));
+    };
+    r.go("");
+    EXPECT_EQ(r.error, "");
+    ASSERT_GE(log.first_pixel_seen.size(), 6u) << keep;
+    for (int v : log.first_pixel_seen) EXPECT_EQ(v, 7) << "keep " << keep;  // never a mask a filter already changed
+    if (keep) {
+      ASSERT_EQ(log.pixels_made.size(), 1u);
+      for (const void* p : log.pixels_filtered) EXPECT_NE(p, log.pixels_made.front());
+    } else {
+      EXPECT_EQ(log.pixels_filtered, log.pixels_made);  // handed over, not copied
+    }
+  }
 }
 
 TEST(Pipeline, BuffersCameraFramesUntilTheScansAroundThemAreProcessed) {

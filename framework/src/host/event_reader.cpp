@@ -3,6 +3,13 @@
 #include "thread_clock.hpp"
 
 namespace semesh::detail {
+namespace {
+
+/// Whether `image` is the only header of pixels it allocated (cv::Mat counts its headers;
+/// pixels wrapped from elsewhere have no count and are never owned).
+bool holdsPixelsAlone(const cv::Mat& image) { return image.u != nullptr && image.u->refcount == 1 && image.u->origdata != nullptr; }
+
+}  // namespace
 
 EventReader::EventReader(Pipeline& pipeline, RunReport& report, std::size_t queue_depth)
     : pipeline_(pipeline), report_(report), queue_(queue_depth) {}
@@ -37,9 +44,12 @@ std::shared_ptr<const PanopticMask> EventReader::maskFor(const CameraFrame& fram
   }
   bool any_prepares = !pipeline_.filters.empty();
   if (!any_prepares) return mask;
-  // Filters that rewrite the mask (erosion) do so here, off the integration thread.
+  // Filters that rewrite the mask (erosion) do so here, off the integration thread, on a
+  // copy: the source may keep its mask. The pixels are copied only when something else
+  // still holds them (a mask source decoding a new mask per frame hands them over).
   auto prepared = std::make_shared<PanopticMask>(*mask);
-  prepared->segment_ids = mask->segment_ids.clone();
+  mask.reset();
+  if (!holdsPixelsAlone(prepared->segment_ids)) prepared->segment_ids = prepared->segment_ids.clone();
   StageTimer t(report_, "filters.prepare");
   for (auto& f : pipeline_.filters) f->prepareMask(*prepared);
   return prepared;

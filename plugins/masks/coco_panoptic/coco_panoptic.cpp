@@ -42,6 +42,10 @@ class CocoPanopticMasks : public MaskSource {
     auto mask = std::make_shared<PanopticMask>();
     mask->stamp = frame.stamp;
     mask->camera_index = frame.camera_index;
+    // The segments first: the pixels are decoded in one pass that also voids the ids the
+    // JSON does not list.
+    const std::string json_path = fs::path(*png).replace_extension(".json").string();
+    readSegments(json_path, *mask);
     const cv::Mat rgb = readImageFile(*png, ImageChannels::Color);
     if (frame.camera_index < static_cast<int>(sizes_.size())) {
       const auto& sz = sizes_[static_cast<std::size_t>(frame.camera_index)];
@@ -49,13 +53,7 @@ class CocoPanopticMasks : public MaskSource {
         throw DataError(*png, "mask is " + std::to_string(rgb.cols) + "x" + std::to_string(rgb.rows) + " but camera " +
                                   std::to_string(frame.camera_index) + " is " + std::to_string(sz.first) + "x" + std::to_string(sz.second));
     }
-    mask->segment_ids.create(rgb.rows, rgb.cols, CV_32S);
-    for (int v = 0; v < rgb.rows; ++v) {
-      const cv::Vec3b* src = rgb.ptr<cv::Vec3b>(v);
-      std::int32_t* dst = mask->segment_ids.ptr<std::int32_t>(v);
-      for (int u = 0; u < rgb.cols; ++u) dst[u] = src[u][2] + 256 * src[u][1] + 65536 * src[u][0];  // OpenCV: B, G, R
-    }
-    readSegments(fs::path(*png).replace_extension(".json").string(), *mask);
+    decodeSegmentIds(rgb, json_path, *mask);
     return mask;
   }
 
@@ -88,23 +86,31 @@ class CocoPanopticMasks : public MaskSource {
       seg.score = s.contains("score") && s["score"].is_number() ? s["score"].get<float>() : 1.0f;
       mask.segments.push_back(seg);
     }
-    // Pixels whose id the JSON does not list are void, and counted.
+  }
+
+  /// Segment ids from the PNG's colours (id = R + 256 G + 256^2 B); a pixel whose id the
+  /// JSON does not list is void, and counted.
+  void decodeSegmentIds(const cv::Mat& rgb, const std::string& json_path, PanopticMask& mask) {
+    mask.segment_ids.create(rgb.rows, rgb.cols, CV_32S);
     std::size_t unknown = 0;
-    for (int v = 0; v < mask.segment_ids.rows; ++v) {
-      std::int32_t* row = mask.segment_ids.ptr<std::int32_t>(v);
-      for (int u = 0; u < mask.segment_ids.cols; ++u) {
-        if (row[u] == 0) continue;
-        if (row[u] != last_id_) {
-          last_id_ = row[u];
-          last_known_ = mask.find(static_cast<std::uint32_t>(row[u])) != nullptr;
+    std::int32_t last_id = 0;
+    bool last_known = true;  // id 0 (void) is always "known"
+    for (int v = 0; v < rgb.rows; ++v) {
+      const cv::Vec3b* src = rgb.ptr<cv::Vec3b>(v);
+      std::int32_t* dst = mask.segment_ids.ptr<std::int32_t>(v);
+      for (int u = 0; u < rgb.cols; ++u) {
+        std::int32_t id = src[u][2] + 256 * src[u][1] + 65536 * src[u][0];  // OpenCV: B, G, R
+        if (id != last_id) {
+          last_id = id;
+          last_known = id == 0 || mask.find(static_cast<std::uint32_t>(id)) != nullptr;
         }
-        if (!last_known_) {
-          row[u] = 0;
+        if (!last_known) {
+          id = 0;
           ++unknown;
         }
+        dst[u] = id;
       }
     }
-    last_id_ = -1;
     if (unknown && report_) {
       report_->count("masks.pixels_with_unlisted_segment", static_cast<std::int64_t>(unknown));
       report_->warnOnce("coco.unlisted", "mask pixels whose segment id is not in the JSON were treated as void (e.g. " + json_path + ")");
@@ -138,8 +144,6 @@ class CocoPanopticMasks : public MaskSource {
   Timestamp tolerance_;
   std::vector<StampedFiles> index_;
   std::vector<std::pair<int, int>> sizes_;
-  std::int32_t last_id_ = -1;
-  bool last_known_ = false;
 };
 
 std::vector<ParamSpec> schema() {
