@@ -120,7 +120,7 @@ add_dependencies(test_odometry semesh_plugin_lio semesh_plugin_lidar_odometry se
 # Label transfer: camera models against OpenCV, direct projection and its filters.
 semesh_add_test(test_transfer framework/test_camera_model.cpp plugins/transfer/direct_projection/test_direct_projection.cpp
   plugins/transfer/direct_projection/test_real_frames.cpp framework/test_pcd_binary.cpp
-  LIBS opencv_calib3d opencv_imgcodecs opencv_imgproc ${PCL_IO_LIBRARIES})
+  LIBS opencv_calib3d opencv_imgcodecs ${PCL_IO_LIBRARIES})
 add_dependencies(test_transfer semesh_plugin_direct_projection semesh_plugin_mask_erosion semesh_plugin_boundary_distance
   semesh_plugin_depth_discontinuity semesh_plugin_thin_segments)
 
