@@ -67,10 +67,13 @@ const std::vector<StageKind>& allStageKinds() {
 
 
 void toUnlabelled(const LidarCloud& in, LabelledCloud& out) {
-  out.resize(in.size());
+  // Appended one by one into reserved room: resize() would first zero every point (a run's
+  // scans are hundreds of megabytes of them), and each is written whole here anyway.
+  out.points.clear();
+  out.points.reserve(in.size());
   for (std::size_t i = 0; i < in.size(); ++i) {
     const LidarPoint& s = in[i];
-    LabelledPoint& d = out[i];
+    LabelledPoint d;
     d.x = s.x;
     d.y = s.y;
     d.z = s.z;
@@ -83,6 +86,11 @@ void toUnlabelled(const LidarCloud& in, LabelledCloud& out) {
     d.confidence = 0.0f;
     d.index = static_cast<std::uint32_t>(i);
     d.views = 0;
+    out.points.push_back(d);
+  }
+  if (static_cast<std::size_t>(out.width) * out.height != in.size()) {  // as resize() sets them
+    out.width = static_cast<std::uint32_t>(in.size());
+    out.height = 1;
   }
 }
 

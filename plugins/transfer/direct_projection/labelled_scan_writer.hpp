@@ -3,8 +3,9 @@
 // of 32 x 1024 points are 217 MB, and writing them on the pipeline's main thread put the
 // copies and system calls on its critical path. Each file is still written whole or not
 // at all (temporary file, then rename); a failed write is rethrown by the next write() or
-// by finish(), naming the file. The file's bytes are PCL's binary PCD, packed in memory
-// and written in one call (semesh/util/pcd_binary.hpp says why not PCL's own writer).
+// by finish(), naming the file. The file's bytes are PCL's binary PCD, packed in memory by
+// the caller and written in one call (semesh/util/pcd_binary.hpp says why not PCL's own
+// writer).
 #include <exception>
 #include <mutex>
 #include <string>
@@ -28,10 +29,14 @@ class LabelledScanWriter {
   LabelledScanWriter(const LabelledScanWriter&) = delete;
   LabelledScanWriter& operator=(const LabelledScanWriter&) = delete;
 
-  /// Queues a copy of `cloud` for `path` (waits while kQueued scans are still unwritten).
+  /// Queues the file of `cloud` for `path` (waits while kQueued scans are still unwritten).
+  /// The bytes are packed here: that costs about what copying the cloud for the thread
+  /// would, and the copy is saved.
   void write(const std::string& path, const LabelledCloud& cloud) {
     rethrowIfFailed();
-    queue_.push(Job{path, cloud});
+    Job job{path, {}};
+    packPcdBinary(cloud, job.bytes);
+    queue_.push(std::move(job));
   }
 
   /// Writes what is queued, then rethrows the first failure, if any.
@@ -45,7 +50,7 @@ class LabelledScanWriter {
   static constexpr std::size_t kQueued = 4;
   struct Job {
     std::string path;
-    LabelledCloud cloud;
+    std::string bytes;  ///< the whole file
   };
 
   void loop() {
@@ -53,9 +58,8 @@ class LabelledScanWriter {
       if (failed()) continue;  // the run stops at the next write(); drain without writing
       std::exception_ptr failure;
       try {
-        packPcdBinary(job->cloud, bytes_);
         AtomicFile file(job->path);
-        file.stream().write(bytes_.data(), static_cast<std::streamsize>(bytes_.size()));
+        file.stream().write(job->bytes.data(), static_cast<std::streamsize>(job->bytes.size()));
         file.commit();  // checks the write: a full disk is a DataError naming the file
       } catch (const Error&) {
         failure = std::current_exception();
@@ -81,7 +85,6 @@ class LabelledScanWriter {
     if (f) std::rethrow_exception(f);
   }
 
-  std::string bytes_;  ///< the file being written, kept between scans (no page faults per scan)
   BoundedQueue<Job> queue_;
   std::mutex mutex_;
   std::exception_ptr failure_;

@@ -17,36 +17,46 @@ namespace semesh {
 /// point's fields packed in declaration order (padding left out), as PCL writes them.
 template <typename PointT>
 void packPcdBinary(const pcl::PointCloud<PointT>& cloud, std::string& out) {
-  struct Field {
+  // Fields next to each other in the point are one run of bytes: a labelled point's eleven
+  // fields are two runs (x..z, intensity..views).
+  struct Run {
     std::size_t offset, size;
   };
-  std::vector<Field> fields;
+  std::vector<Run> runs;
   std::size_t record = 0;
   for (const auto& f : pcl::getFields<PointT>()) {
     if (f.name == "_") continue;  // padding, as PCL skips it
     const std::size_t size = static_cast<std::size_t>(f.count) * pcl::getFieldSize(f.datatype);
-    fields.push_back(Field{f.offset, size});
+    if (!runs.empty() && runs.back().offset + runs.back().size == f.offset)
+      runs.back().size += size;
+    else
+      runs.push_back(Run{f.offset, size});
     record += size;
   }
-  out = pcl::PCDWriter::generateHeader<PointT>(cloud);
+  // A run is copied in whole 8-byte words where those stay inside the point: the last word
+  // may carry bytes past the run (padding, the next field), which the next run, the next
+  // point or the final trim overwrites or drops.
+  constexpr std::size_t kWord = 8;
+  bool by_words = true;
+  for (const Run& r : runs) by_words = by_words && r.offset + (r.size + kWord - 1) / kWord * kWord <= sizeof(PointT);
+
+  out.assign(pcl::PCDWriter::generateHeader<PointT>(cloud));  // keeps the capacity of a reused string
   out += "DATA binary\n";
   const std::size_t header = out.size();
-  out.resize(header + cloud.size() * record);
+  out.resize(header + cloud.size() * record + kWord);
   char* dst = out.data() + header;
   for (const PointT& p : cloud.points) {
     const char* src = reinterpret_cast<const char*>(&p);
-    for (const Field& f : fields) {
-      // Fixed-size copies, which the compiler turns into plain moves.
-      switch (f.size) {
-        case 1: std::memcpy(dst, src + f.offset, 1); break;
-        case 2: std::memcpy(dst, src + f.offset, 2); break;
-        case 4: std::memcpy(dst, src + f.offset, 4); break;
-        case 8: std::memcpy(dst, src + f.offset, 8); break;
-        default: std::memcpy(dst, src + f.offset, f.size); break;
+    for (const Run& r : runs) {
+      if (by_words) {
+        for (std::size_t w = 0; w < r.size; w += kWord) std::memcpy(dst + w, src + r.offset + w, kWord);
+      } else {
+        std::memcpy(dst, src + r.offset, r.size);
       }
-      dst += f.size;
+      dst += r.size;
     }
   }
+  out.resize(header + cloud.size() * record);
 }
 
 }  // namespace semesh
