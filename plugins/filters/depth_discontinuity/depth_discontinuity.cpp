@@ -78,21 +78,26 @@ class DepthDiscontinuity : public ProjectionFilter {
     for (const PanopticSegment& s : mask.segments)
       if (std::find(thin_.begin(), thin_.end(), s.category_id) != thin_.end()) thin_segment_.push_back(static_cast<std::int32_t>(s.id));
     for (std::size_t c = 1; c < cell_start_.size(); ++c) cell_start_[c] += cell_start_[c - 1];
+    // Each cell's points as (segment, depth) side by side: the neighbourhood scan below
+    // reads them in order instead of through the point indices.
     by_cell_.resize(n);
     fill_ = cell_start_;
-    for (std::size_t k = 0; k < n; ++k) by_cell_[fill_[point_cell_[k]]++] = static_cast<std::uint32_t>(k);
+    for (std::size_t k = 0; k < n; ++k) by_cell_[fill_[point_cell_[k]]++] = CellPoint{segment_[k], pts.depths[k]};
     std::int64_t rejected = 0;
     for (std::size_t k = 0; k < n; ++k) {
       if (!pts.keep[k] || segment_[k] == 0) continue;
       if (std::find(thin_segment_.begin(), thin_segment_.end(), segment_[k]) != thin_segment_.end()) continue;
-      const auto [cx, cy] = cellOf(k);
+      const std::int32_t own = segment_[k];
+      const int cx = static_cast<int>(point_cell_[k] % static_cast<std::uint32_t>(gw)), cy = static_cast<int>(point_cell_[k] / static_cast<std::uint32_t>(gw));
       float farthest = 0;
-      for (int y = std::max(0, cy - 1); y <= std::min(gh - 1, cy + 1); ++y)
-        for (int x = std::max(0, cx - 1); x <= std::min(gw - 1, cx + 1); ++x) {
-          const std::size_t c = static_cast<std::size_t>(y) * gw + x;
-          for (std::uint32_t e = cell_start_[c]; e < cell_start_[c + 1]; ++e)
-            if (segment_[by_cell_[e]] == segment_[k]) farthest = std::max(farthest, pts.depths[by_cell_[e]]);
-        }
+      for (int y = std::max(0, cy - 1); y <= std::min(gh - 1, cy + 1); ++y) {
+        // The row's three cells are consecutive: one range of points.
+        const std::size_t row = static_cast<std::size_t>(y) * gw;
+        const std::uint32_t first = cell_start_[row + static_cast<std::size_t>(std::max(0, cx - 1))];
+        const std::uint32_t last = cell_start_[row + static_cast<std::size_t>(std::min(gw - 1, cx + 1)) + 1];
+        for (std::uint32_t e = first; e < last; ++e)
+          if (by_cell_[e].segment == own) farthest = std::max(farthest, by_cell_[e].depth);
+      }
       if (farthest - pts.depths[k] > std::max(gap_, ratio_ * pts.depths[k])) {
         pts.keep[k] = 0;
         ++rejected;
@@ -105,7 +110,12 @@ class DepthDiscontinuity : public ProjectionFilter {
   float ratio_, gap_;
   bool bleed_check_;
   std::vector<float> zbuf_;
-  std::vector<std::uint32_t> cell_start_, fill_, point_cell_, by_cell_;
+  struct CellPoint {
+    std::int32_t segment;
+    float depth;
+  };
+  std::vector<std::uint32_t> cell_start_, fill_, point_cell_;
+  std::vector<CellPoint> by_cell_;
   std::vector<std::int32_t> segment_, thin_segment_;
   std::vector<std::uint16_t> thin_;  ///< class ids whose segments the bleed check leaves alone
 };
