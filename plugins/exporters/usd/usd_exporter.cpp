@@ -7,7 +7,6 @@
 #include <fstream>
 #include <limits>
 #include <map>
-#include <sstream>
 
 #include <boost/filesystem.hpp>
 
@@ -104,7 +103,7 @@ class UsdExporter : public Exporter {
       report_->warnOnce("usd.empty", "the mesh is empty (no surface was observed): " + path_ + " has no meshes");
     const std::string text = layer(*in.mesh);
     AtomicFile f(path_);
-    f.stream() << text;
+    f.stream().write(text.data(), static_cast<std::streamsize>(text.size()));
     f.commit();
     if (usdz_) usd::writeUsdz(usdz_path_, {{boost::filesystem::path(path_).filename().string(), text}});
     if (report_) report_->set("exported.usd", path_);
@@ -137,23 +136,26 @@ class UsdExporter : public Exporter {
     return splitMeshParts(by_object, true);
   }
 
+  /// The whole layer as one string, appended to in place: the arrays are most of it, and
+  /// a string stream would hold them twice more (its buffer's growth, then str()).
   std::string layer(const SemanticMesh& m) const {
     const std::vector<MeshPart> parts = objectParts(m);
     std::vector<std::string> class_names;
     for (const MeshPart& p : parts) class_names.push_back(className(p.label));
     const auto class_ids = uniqueIdentifiers(class_names);
-    std::ostringstream o;
-    o << "#usda 1.0\n(\n    defaultPrim = \"World\"\n    metersPerUnit = 1\n    upAxis = \"Z\"\n"
-      << "    doc = \"semesh semantic mesh: one Mesh per object under /World/Semantics/<class>\"\n)\n\n";
-    o << "def Xform \"World\"\n{\n    def Scope \"Semantics\"\n    {\n";
+    std::string o;
+    o.reserve(4096 + m.faces.size() * 40 + m.vertices.size() * 130);  // about what the arrays take
+    o += "#usda 1.0\n(\n    defaultPrim = \"World\"\n    metersPerUnit = 1\n    upAxis = \"Z\"\n"
+         "    doc = \"semesh semantic mesh: one Mesh per object under /World/Semantics/<class>\"\n)\n\n";
+    o += "def Xform \"World\"\n{\n    def Scope \"Semantics\"\n    {\n";
     std::size_t i = 0;
     while (i < parts.size()) {
       const std::uint16_t label = parts[i].label;
       const std::string& cls = className(label);
-      o << "        def Scope " << quoted(class_ids.at(cls)) << " (\n            customData = {\n"
-        << "                string className = " << quoted(cls) << "\n"
-        << "                int classId = " << (label == kNoLabel ? -1 : static_cast<int>(label)) << "\n"
-        << "            }\n        )\n        {\n";
+      o += "        def Scope " + quoted(class_ids.at(cls)) + " (\n            customData = {\n" +
+           "                string className = " + quoted(cls) + "\n" +
+           "                int classId = " + std::to_string(label == kNoLabel ? -1 : static_cast<int>(label)) + "\n" +
+           "            }\n        )\n        {\n";
       const ClassInfo* info = label == kNoLabel ? nullptr : classes_.find(label);
       const bool thing = info && info->is_thing;
       for (int object = 1; i < parts.size() && parts[i].label == label; ++i) {
@@ -162,13 +164,13 @@ class UsdExporter : public Exporter {
         const std::string name = !thing ? class_ids.at(cls) : parts[i].instance ? class_ids.at(cls) + "_" + std::to_string(object++) : "remainder";
         writeMesh(o, m, parts[i], cls, name);
       }
-      o << "        }\n";
+      o += "        }\n";
     }
-    o << "    }\n}\n";
-    return o.str();
+    o += "    }\n}\n";
+    return o;
   }
 
-  void writeMesh(std::ostringstream& o, const SemanticMesh& m, const MeshPart& p, const std::string& cls, const std::string& name) const {
+  void writeMesh(std::string& t, const SemanticMesh& m, const MeshPart& p, const std::string& cls, const std::string& name) const {
     const int class_id = p.label == kNoLabel ? -1 : static_cast<int>(p.label);
     char buf[128];
     Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::max()), hi = -lo;
@@ -177,16 +179,14 @@ class UsdExporter : public Exporter {
       hi = hi.cwiseMax(m.vertices[v].getVector3fMap());
     }
     const std::string in = "            ";
-    o << in << "def Mesh " << quoted(name) << " (\n" << in << "    customData = {\n"
-      << in << "        string className = " << quoted(cls) << "\n" << in << "        int classId = " << class_id << "\n"
-      << in << "        int instanceId = " << p.instance << "\n" << in << "    }\n" << in << ")\n" << in << "{\n";
+    t += in + "def Mesh " + quoted(name) + " (\n" + in + "    customData = {\n" + in + "        string className = " + quoted(cls) + "\n" + in +
+         "        int classId = " + std::to_string(class_id) + "\n" + in + "        int instanceId = " + std::to_string(p.instance) + "\n" + in +
+         "    }\n" + in + ")\n" + in + "{\n";
     std::snprintf(buf, sizeof buf, "float3[] extent = [(%.6g, %.6g, %.6g), (%.6g, %.6g, %.6g)]\n", lo.x(), lo.y(), lo.z(), hi.x(), hi.y(),
                   hi.z());
-    o << in << "    " << buf;
+    t += in + "    " + buf;
     // The arrays are most of the file: written as printf's %.Ng would (appendGeneral, the
-    // same text without its format parsing, locale and exact-rounding cost) into one string.
-    std::string t;
-    t.reserve(p.faces.size() * 40 + p.vertices.size() * 120);
+    // same text without its format parsing, locale and exact-rounding cost).
     t += in + "    int[] faceVertexCounts = [";
     for (std::size_t f = 0; f < p.faces.size(); ++f) t += f ? ", 3" : "3";
     t += "]\n" + in + "    int[] faceVertexIndices = [";
@@ -229,11 +229,10 @@ class UsdExporter : public Exporter {
       appendG(t, m.vertices[p.vertices[k]].s_geom, 6);
     }
     t += "] (\n" + in + "        interpolation = \"vertex\"\n" + in + "    )\n";
-    o << t;
-    o << in << "    int primvars:semantics:classId = " << class_id << " (\n" << in << "        interpolation = \"constant\"\n" << in << "    )\n";
-    o << in << "    string semantics:class = " << quoted(cls) << "\n";
-    o << in << "    int semantics:instanceId = " << p.instance << "\n";
-    o << in << "    uniform token subdivisionScheme = \"none\"\n" << in << "}\n";
+    t += in + "    int primvars:semantics:classId = " + std::to_string(class_id) + " (\n" + in + "        interpolation = \"constant\"\n" + in + "    )\n";
+    t += in + "    string semantics:class = " + quoted(cls) + "\n";
+    t += in + "    int semantics:instanceId = " + std::to_string(p.instance) + "\n";
+    t += in + "    uniform token subdivisionScheme = \"none\"\n" + in + "}\n";
   }
 
   const ClassTable& classes_;
