@@ -1,7 +1,10 @@
 // Decoding packed point layouts: every per-point time convention, byte order, bad points
 // and inconsistent layouts.
 #include <cmath>
+#include <algorithm>
 #include <cstring>
+#include <limits>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -159,4 +162,62 @@ TEST(PointFields, ErrorsNameTopicFieldAndWhatExists) {
   EXPECT_THROW(decodePointCloud2(no_z.view, DecodeOptions{}, st), DataError);
   Packed outside({{"x", 0, FLOAT32, 1}, {"y", 4, FLOAT32, 1}, {"z", 10, FLOAT32, 1}}, 12, 1);
   EXPECT_THROW(decodePointCloud2(outside.view, DecodeOptions{}, st), DataError);
+}
+
+// The common layouts are read with plain loads, any other through a conversion per field:
+// the same cloud in this machine's byte order and byte-swapped (big-endian) decodes to the
+// same points, odd values (NaN and infinite intensities, far rings) included.
+TEST(PointFields, CommonLayoutsDecodeAsTheGeneralPath) {
+  for (std::uint8_t ring_type : {UINT8, UINT16}) {
+    const std::uint32_t ring_size = ring_type == UINT8 ? 1 : 2;
+    std::vector<FieldDesc> f = xyz();
+    f.push_back({"intensity", 12, FLOAT32, 1});
+    f.push_back({"t", 16, UINT32, 1});
+    f.push_back({"ring", 20, ring_type, 1});
+    const std::uint32_t n = 500;
+    Packed little(f, 24, n), big(f, 24, n);
+    big.view.is_bigendian = true;
+    auto swapped = [](auto v) {
+      std::uint8_t b[sizeof v];
+      std::memcpy(b, &v, sizeof v);
+      std::reverse(b, b + sizeof v);
+      decltype(v) out;
+      std::memcpy(&out, b, sizeof v);
+      return out;
+    };
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const float x = 0.5f + 0.37f * static_cast<float>(i % 41), y = -3.0f + 0.011f * static_cast<float>(i), z = 0.25f * static_cast<float>(i % 7);
+      const float intensity = i % 50 == 0 ? NAN : (i % 50 == 1 ? INFINITY : (i % 50 == 2 ? -INFINITY : 0.1f * static_cast<float>(i)));
+      const std::uint32_t t = 99000u * i;
+      const std::uint16_t ring = static_cast<std::uint16_t>(ring_type == UINT8 ? i % 256 : i * 131);
+      for (auto [packed, swap] : {std::pair<Packed*, bool>{&little, false}, {&big, true}}) {
+        packed->set<float>(i, 0, swap ? swapped(x) : x);
+        packed->set<float>(i, 4, swap ? swapped(y) : y);
+        packed->set<float>(i, 8, swap ? swapped(z) : z);
+        packed->set<float>(i, 12, swap ? swapped(intensity) : intensity);
+        packed->set<std::uint32_t>(i, 16, swap ? swapped(t) : t);
+        if (ring_size == 1) {
+          packed->set<std::uint8_t>(i, 20, static_cast<std::uint8_t>(ring));
+          packed->set<std::uint8_t>(i, 21, 0xAB);  // the next field's byte: a ring read too wide would show it
+        } else {
+          packed->set<std::uint16_t>(i, 20, swap ? swapped(ring) : ring);
+        }
+      }
+    }
+    DecodeStats st_little, st_big;
+    const LidarScan a = decodePointCloud2(little.view, DecodeOptions{}, st_little);
+    const LidarScan b = decodePointCloud2(big.view, DecodeOptions{}, st_big);
+    ASSERT_EQ(a.cloud->size(), n);
+    ASSERT_EQ(b.cloud->size(), n);
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const LidarPoint &p = (*a.cloud)[i], &q = (*b.cloud)[i];
+      EXPECT_EQ(std::memcmp(&p.x, &q.x, 3 * sizeof(float)), 0) << i;
+      EXPECT_EQ(std::memcmp(&p.intensity, &q.intensity, sizeof(float)), 0) << i << ": " << p.intensity << " / " << q.intensity;
+      EXPECT_EQ(p.t_ns, q.t_ns) << i;
+      EXPECT_EQ(p.ring, q.ring) << i;
+    }
+    EXPECT_EQ((*a.cloud)[0].intensity, 0.0f);  // NaN intensity: 0
+    EXPECT_EQ((*a.cloud)[1].intensity, std::numeric_limits<float>::max());
+    EXPECT_EQ((*a.cloud)[7].t_ns, 7 * 99000);
+  }
 }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include "semesh/errors.hpp"
 #include "semesh/util/text_match.hpp"
@@ -145,14 +146,28 @@ LidarScan decodePointCloud2(const PointCloud2View& c, const DecodeOptions& opt, 
   std::vector<double> abs_times;
   if (tk == TimeKind::AbsSec || tk == TimeKind::AbsSecNsec) abs_times.reserve(n);
   const double max_r2 = opt.max_range * opt.max_range, min_r2 = opt.min_range * opt.min_range;
+  // The common layouts (this machine's byte order; x, y, z and intensity float32, ring
+  // uint8 or uint16, time uint32 ns) are read with plain loads of those types; any other
+  // with readAs, which converts every field through a switch on its type. The values are
+  // the same either way.
+  const auto is = [](const FieldDesc* f, std::uint8_t type) { return !f || f->datatype == type; };
+  const bool common = !swap && is(fx, FLOAT32) && is(fy, FLOAT32) && is(fz, FLOAT32) && is(fi, FLOAT32) &&
+                      (tk == TimeKind::None || tk == TimeKind::Azimuth || (tk == TimeKind::RelNs && ft->datatype == UINT32));
+  const auto decodePoints = [&](auto common_layout, auto ring_type) {
+    constexpr bool kCommon = decltype(common_layout)::value;
+    const auto value = [&](const std::uint8_t* p, const FieldDesc& f, auto type) -> double {
+      using T = decltype(type);
+      if constexpr (kCommon) return load<T>(p + f.offset, false);
+      else return readAs(p, f, swap);
+    };
   for (std::uint32_t row = 0; row < c.height; ++row) {
     const std::uint8_t* base = c.data + static_cast<std::size_t>(row) * row_step;
     for (std::uint32_t col = 0; col < c.width; ++col) {
       const std::uint8_t* p = base + static_cast<std::size_t>(col) * c.point_step;
       LidarPoint lp;
-      lp.x = toFloat(readAs(p, *fx, swap));
-      lp.y = toFloat(readAs(p, *fy, swap));
-      lp.z = toFloat(readAs(p, *fz, swap));
+      lp.x = toFloat(value(p, *fx, float{}));
+      lp.y = toFloat(value(p, *fy, float{}));
+      lp.z = toFloat(value(p, *fz, float{}));
       if (!std::isfinite(lp.x) || !std::isfinite(lp.y) || !std::isfinite(lp.z)) {
         ++stats.dropped_nonfinite;
         continue;
@@ -166,8 +181,8 @@ LidarScan decodePointCloud2(const PointCloud2View& c, const DecodeOptions& opt, 
         ++stats.dropped_out_of_range;
         continue;
       }
-      lp.intensity = fi ? clampTo<float>(readAs(p, *fi, swap)) : 0.0f;
-      lp.ring = fring ? clampTo<std::uint16_t>(readAs(p, *fring, swap)) : 0;
+      lp.intensity = fi ? clampTo<float>(value(p, *fi, float{})) : 0.0f;
+      lp.ring = fring ? clampTo<std::uint16_t>(value(p, *fring, ring_type)) : 0;
       lp.t_ns = 0;
       // A per-point time more than 2 s from the stamp is no time of this scan; casting it
       // would also be undefined behaviour (found by fuzzing).
@@ -176,7 +191,7 @@ LidarScan decodePointCloud2(const PointCloud2View& c, const DecodeOptions& opt, 
         return static_cast<std::int32_t>(roundHalfAway(ns));
       };
       switch (tk) {
-        case TimeKind::RelNs: lp.t_ns = relative(readAs(p, *ft, swap)); break;
+        case TimeKind::RelNs: lp.t_ns = relative(value(p, *ft, std::uint32_t{})); break;
         case TimeKind::RelSec: lp.t_ns = relative(readAs(p, *ft, swap) * 1e9); break;
         case TimeKind::AbsSec: abs_times.push_back(readAs(p, *ft, swap)); break;
         case TimeKind::AbsSecNsec: abs_times.push_back(readAs(p, *ft, swap) + readAs(p, *ft2, swap) * 1e-9); break;
@@ -192,6 +207,13 @@ LidarScan decodePointCloud2(const PointCloud2View& c, const DecodeOptions& opt, 
       scan.cloud->push_back(lp);
     }
   }
+  };
+  if (common && is(fring, UINT8))
+    decodePoints(std::true_type{}, std::uint8_t{});
+  else if (common && is(fring, UINT16))
+    decodePoints(std::true_type{}, std::uint16_t{});
+  else
+    decodePoints(std::false_type{}, std::uint16_t{});
   if (!abs_times.empty()) {
     // Absolute per-point times: the scan stamp becomes the earliest point's time.
     double t0 = std::numeric_limits<double>::max();
