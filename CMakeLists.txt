@@ -48,6 +48,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d dnn)
 # libpng and libjpeg-turbo decode the images a run reads (semesh/util/image_codec.hpp).
 find_package(PNG REQUIRED)
+find_package(ZLIB REQUIRED)  # the .usdz CRC (zlib comes with libpng-dev)
 find_package(JPEG REQUIRED)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io kdtree search registration)
 find_package(TBB REQUIRED)

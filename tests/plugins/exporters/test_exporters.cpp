@@ -5,6 +5,7 @@
 
 #include <boost/filesystem.hpp>
 
+#include <boost/crc.hpp>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -162,6 +163,14 @@ TEST(UsdExporter, ThreeJsLoadsOneMeshPerObjectUnderItsClass) {
   const auto u16 = [&](std::size_t at) { return static_cast<std::size_t>(static_cast<unsigned char>(z[at]) | static_cast<unsigned char>(z[at + 1]) << 8); };
   EXPECT_EQ((30 + u16(26) + u16(28)) % 64, 0u);
   EXPECT_EQ(z.substr(30 + u16(26) + u16(28), 10), "#usda 1.0\n");
+  // The stored layer is the .usda byte for byte, under the CRC-32 zip readers check
+  // (Boost's, independent of the writer's zlib).
+  const auto u32 = [&](std::size_t at) { return u16(at) | u16(at + 2) << 16; };
+  EXPECT_EQ(u32(18), text.size());
+  EXPECT_EQ(z.substr(30 + u16(26) + u16(28), text.size()), text);
+  boost::crc_32_type crc;
+  crc.process_bytes(text.data(), text.size());
+  EXPECT_EQ(u32(14), crc.checksum());
 }
 
 namespace {
