@@ -109,7 +109,9 @@ class VoxelBlockMap {
   using Block = VoxelBlock<VoxelT, kEdge>;
   static constexpr int kBlockEdge = kEdge;
 
-  explicit VoxelBlockMap(double voxel_size) : voxel_size_(voxel_size), inv_voxel_size_(1.0 / voxel_size) {}
+  /// `grid_offset` [m] moves the lattice: voxel i spans [i, i+1) * voxel_size + grid_offset.
+  explicit VoxelBlockMap(double voxel_size, double grid_offset = 0.0)
+      : voxel_size_(voxel_size), inv_voxel_size_(1.0 / voxel_size), grid_offset_(grid_offset) {}
 
   double voxelSize() const { return voxel_size_; }
   double blockSize() const { return voxel_size_ * kEdge; }
@@ -117,13 +119,29 @@ class VoxelBlockMap {
   std::size_t voxelCount() const { return blocks_.size() * Block::kVoxels; }
   std::size_t bytesPerBlock() const { return sizeof(Block); }
 
-  /// Global index of the voxel containing point p (voxel i spans [i, i+1) * voxel_size).
+  double gridOffset() const { return grid_offset_; }
+
+  /// Global index of the voxel containing point p (voxel i spans [i, i+1) * voxel_size,
+  /// plus the grid offset).
   VoxelIndex voxelIndexOf(const Eigen::Vector3d& p) const {
-    return (p * inv_voxel_size_).array().floor().template cast<int>();
+    if (grid_offset_ == 0.0) return (p * inv_voxel_size_).array().floor().template cast<int>();
+    return ((p.array() - grid_offset_) * inv_voxel_size_).floor().template cast<int>();
   }
   Eigen::Vector3d voxelCenter(const VoxelIndex& v) const {
-    return (v.cast<double>().array() + 0.5).matrix() * voxel_size_;
+    return ((v.cast<double>().array() + 0.5) * voxel_size_ + grid_offset_).matrix();
   }
+
+  /// The finer level of class-adaptive resolution: voxels of half this edge, centred on
+  /// this level's voxel centres and halfway between them (fine voxel 2i is centred where
+  /// voxel i is), present only where the integrator refined the map. Null until enabled.
+  VoxelBlockMap* fine() { return fine_.get(); }
+  const VoxelBlockMap* fine() const { return fine_.get(); }
+  VoxelBlockMap& enableFine() {
+    if (!fine_) fine_.reset(new VoxelBlockMap(voxel_size_ * 0.5, grid_offset_ + voxel_size_ * 0.25));
+    return *fine_;
+  }
+  /// Drops the finer level and all its blocks.
+  void disableFine() { fine_.reset(); }
   static BlockIndex blockOf(const VoxelIndex& v) {
     return BlockIndex(floorDiv(v.x()), floorDiv(v.y()), floorDiv(v.z()));
   }
@@ -166,14 +184,20 @@ class VoxelBlockMap {
   }
   /// Frees a block (no-op when it is not allocated).
   void erase(const BlockIndex& b) { blocks_.erase(b); }
-  void clear() { blocks_.clear(); }
+  /// Frees every block of both levels (the finer level stays enabled, empty).
+  void clear() {
+    blocks_.clear();
+    if (fine_) fine_->clear();
+  }
 
  private:
   static int floorDiv(int v) { return v >= 0 ? v / kEdge : -((-v + kEdge - 1) / kEdge); }
 
   double voxel_size_;
   double inv_voxel_size_;
+  double grid_offset_;
   FlatBlockTable<Block> blocks_;
+  std::unique_ptr<VoxelBlockMap> fine_;
 };
 
 /// The map type every built-in stage shares.

@@ -14,10 +14,8 @@ namespace {
 constexpr int kEdge = SemanticMap::kBlockEdge;
 constexpr int kSpan = kEdge + 1;  // the block's voxels plus one layer of its +x/+y/+z neighbours
 
-// Cube corners in VTK's hexahedron order (the case table is VTK's, from
-// vtkMarchingCubesTriangleCases: a Debian library's well-tested table, not a copy).
-constexpr int kCorner[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
-constexpr int kEdgeCorners[12][2] = {{0, 1}, {1, 2}, {3, 2}, {0, 3}, {4, 5}, {5, 6}, {7, 6}, {4, 7}, {0, 4}, {1, 5}, {3, 7}, {2, 6}};
+constexpr const auto& kCorner = kCubeCorner;
+constexpr const auto& kEdgeCorners = kCubeEdge;
 
 }  // namespace
 
@@ -75,24 +73,8 @@ void meshBlock(const SemanticMap& map, const BlockIndex& index, const ColourTabl
     Eigen::Vector3d p = (Eigen::Vector3d(base.x() + lx, base.y() + ly, base.z() + lz).array() + 0.5).matrix() * vs;
     p[axis] += t * vs;
     const SemanticVoxel& nearest = t < 0.5f ? voxelAt(lx, ly, lz) : voxelAt(hx, hy, hz);
-    MeshVertex mv;
-    mv.x = static_cast<float>(p.x());
-    mv.y = static_cast<float>(p.y());
-    mv.z = static_cast<float>(p.z());
-    mv.data[3] = 1.0f;
-    mv.normal_x = mv.normal_y = mv.normal_z = 0.0f;
-    mv.data_n[3] = 0.0f;
-    const auto& rgb = colours[nearest.label];
-    mv.r = rgb[0];
-    mv.g = rgb[1];
-    mv.b = rgb[2];
-    mv.a = 255;
-    mv.label = nearest.label;
-    mv.instance = nearest.instance;
-    mv.s_sem = nearest.semanticScore();
-    mv.s_geom = nearest.geometricScore();
     const auto id = static_cast<std::uint32_t>(out.vertices.size());
-    out.vertices.push_back(mv);
+    out.vertices.push_back(surfaceVertex(p, nearest, colours));
     out.edge_keys.push_back(edgeKey(Eigen::Vector3i(base.x() + lx, base.y() + ly, base.z() + lz), axis));
     slot = static_cast<std::int32_t>(id);
     return id;
@@ -133,6 +115,26 @@ void meshBlock(const SemanticMap& map, const BlockIndex& index, const ColourTabl
           out.triangle_instance.push_back(nearest.instance);
         }
       }
+}
+
+MeshVertex surfaceVertex(const Eigen::Vector3d& p, const SemanticVoxel& nearest, const ColourTable& colours) {
+  MeshVertex mv;
+  mv.x = static_cast<float>(p.x());
+  mv.y = static_cast<float>(p.y());
+  mv.z = static_cast<float>(p.z());
+  mv.data[3] = 1.0f;
+  mv.normal_x = mv.normal_y = mv.normal_z = 0.0f;
+  mv.data_n[3] = 0.0f;
+  const auto& rgb = colours[nearest.label];
+  mv.r = rgb[0];
+  mv.g = rgb[1];
+  mv.b = rgb[2];
+  mv.a = 255;
+  mv.label = nearest.label;
+  mv.instance = nearest.instance;
+  mv.s_sem = nearest.semanticScore();
+  mv.s_geom = nearest.geometricScore();
+  return mv;
 }
 
 ColourTable makeColourTable(const ClassTable& classes) {

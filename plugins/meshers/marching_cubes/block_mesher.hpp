@@ -37,6 +37,12 @@ struct BlockMesh {
   }
 };
 
+/// Cube corners in VTK's hexahedron order and the corners of each of its 12 edges: the case
+/// table is VTK's (vtkMarchingCubesTriangleCases, a Debian library's well-tested table,
+/// not a copy).
+inline constexpr int kCubeCorner[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+inline constexpr int kCubeEdge[12][2] = {{0, 1}, {1, 2}, {3, 2}, {0, 3}, {4, 5}, {5, 6}, {7, 6}, {4, 7}, {0, 4}, {1, 5}, {3, 7}, {2, 6}};
+
 /// Key of the grid edge from voxel v along axis (0, 1, 2): 20 bits per coordinate.
 inline std::uint64_t edgeKey(const Eigen::Vector3i& v, int axis) {
   auto part = [](int c) { return static_cast<std::uint64_t>(static_cast<std::uint32_t>(c + (1 << 19)) & 0xFFFFFu); };
@@ -46,6 +52,9 @@ inline std::uint64_t edgeKey(const Eigen::Vector3i& v, int axis) {
 /// RGB per label id (every id, so that the inner loop needs no map search).
 using ColourTable = std::vector<std::array<std::uint8_t, 3>>;
 ColourTable makeColourTable(const ClassTable& classes);
+
+/// A mesh vertex at p with the class, instance, scores and class colour of `nearest`.
+MeshVertex surfaceVertex(const Eigen::Vector3d& p, const SemanticVoxel& nearest, const ColourTable& colours);
 
 /// Meshes block `index` of `map` into `out` (cleared first). Vertex colours come from
 /// `colours` (the class colours; grey without a label).

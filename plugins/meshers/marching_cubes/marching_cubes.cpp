@@ -19,6 +19,7 @@
 #include <tbb/task_arena.h>
 
 #include "block_mesher.hpp"
+#include "level_mesher.hpp"
 #include "mesh_assembly.hpp"
 #include "semesh/plugin.hpp"
 
@@ -114,6 +115,7 @@ class MarchingCubes : public Mesher {
     const SemanticMap::Block* b = map.find(index);
     auto it = snapshots_.find(index);
     if (!b || it == snapshots_.end()) return true;
+    if (nearFineLevel(map, index)) return true;  // the snapshot holds the coarse level only
     const Snapshot& s = *it->second;
     // Only voxels near the surface can be corners of cells the surface crosses (a cell's
     // corners lie within sqrt(3) voxels of each other): changes farther out do not move
@@ -150,17 +152,26 @@ class MarchingCubes : public Mesher {
     }
   }
 
-  /// Meshes `dirty` blocks and the blocks whose border cells read them (-x/-y/-z), and
-  /// records what each was meshed from.
+  /// Meshes `dirty` blocks and the blocks whose border cells read them (-x/-y/-z; all 26
+  /// neighbours of a block with fine-level blocks, whose refined cells decide how the
+  /// neighbours' cells meet them), and records what each was meshed from.
   void remesh(const SemanticMap& map, const std::vector<BlockIndex>& dirty) {
     std::vector<BlockIndex> to_mesh;
     to_mesh.reserve(dirty.size() * 3);
     BlockIndexSet seen;
-    for (const BlockIndex& b : dirty)
+    for (const BlockIndex& b : dirty) {
+      if (hasFineBlocks(map, b)) {
+        for (int d = 0; d < 27; ++d) {
+          const BlockIndex n = b + BlockIndex(d % 3 - 1, (d / 3) % 3 - 1, d / 9 - 1);
+          if (seen.insert(n).second) to_mesh.push_back(n);
+        }
+        continue;
+      }
       for (int d = 0; d < 8; ++d) {
         const BlockIndex n = b - BlockIndex(d & 1, (d >> 1) & 1, (d >> 2) & 1);
         if (seen.insert(n).second) to_mesh.push_back(n);
       }
+    }
     std::sort(to_mesh.begin(), to_mesh.end(), blockLess);
     std::vector<BlockMesh*> slots(to_mesh.size(), nullptr);
     std::vector<Snapshot*> snaps(to_mesh.size(), nullptr);
@@ -184,7 +195,8 @@ class MarchingCubes : public Mesher {
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, to_mesh.size(), 4), [&](const auto& range) {
         for (std::size_t i = range.begin(); i != range.end(); ++i)
           if (slots[i]) {
-            meshBlock(map, to_mesh[i], colours_, params_, *slots[i]);
+            if (nearFineLevel(map, to_mesh[i])) meshBlockAcrossLevels(map, to_mesh[i], colours_, params_, *slots[i]);
+            else meshBlock(map, to_mesh[i], colours_, params_, *slots[i]);
             if (snaps[i]) takeSnapshot(*blocks[i], *snaps[i]);
           }
       });
