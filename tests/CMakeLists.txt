@@ -129,6 +129,7 @@ semesh_add_test(test_integration plugins/integrators/semantic_tsdf/test_semantic
   plugins/integrators/semantic_tsdf/test_semantic_tsdf_parallel.cpp
   plugins/integrators/semantic_tsdf/test_reference_integration.cpp plugins/integrators/semantic_tsdf/test_instances.cpp
   plugins/integrators/semantic_tsdf/test_label_consistency.cpp plugins/integrators/semantic_tsdf/test_facing_check.cpp
+  plugins/integrators/semantic_tsdf/test_fine_level.cpp
   LIBS semesh_plugin_semantic_tsdf_testing semesh_bench_support)
 add_dependencies(test_integration semesh_plugin_semantic_tsdf)
 

@@ -21,7 +21,7 @@ namespace semesh::cli {
 namespace {
 
 struct IntegrateArgs {
-  std::string beams = "32,64", voxels = "0.05,0.1", strategies = "simple,merged,fast", semantics = "on,off";
+  std::string beams = "32,64", voxels = "0.05,0.1", strategies = "simple,merged,fast", semantics = "on,off", fine_level = "off";
   std::vector<std::string> extra;
   int columns = 1024, scans = 30, threads = 0;
   bool phases = false;
@@ -44,17 +44,17 @@ CLI::Validator listOf(std::vector<std::string> allowed) {
 struct IntegrateRow {
   int beams = 0;
   double voxel = 0;
-  bool semantics = false;
+  bool semantics = false, fine_level = false;
   std::string strategy;
   TimingStats t;
   double points_per_scan = 0, updates_per_point = 0;
-  std::size_t blocks = 0;
+  std::size_t blocks = 0, fine_blocks = 0;
   double map_mib = 0, peak_rss_mib = 0;
 };
 
 int benchIntegrate(const IntegrateArgs& a) {
   const std::vector<std::string> beams = splitList(a.beams), voxels = splitList(a.voxels), strategies = splitList(a.strategies),
-                                 semantics = splitList(a.semantics);
+                                 semantics = splitList(a.semantics), fine_levels = splitList(a.fine_level);
   const std::vector<std::string>& extra = a.extra;
   const int columns = a.columns, scans = a.scans, threads = a.threads;
   const bool phases = a.phases;
@@ -62,8 +62,8 @@ int benchIntegrate(const IntegrateArgs& a) {
   const Calibration calibration;
   const ClassTable classes = ClassTable::ade20k();
   std::vector<IntegrateRow> rows;
-  std::printf("%5s %6s %4s %7s %9s %9s %11s %9s %8s %8s %9s\n", "beams", "voxel", "sem", "strategy", "median_ms", "p95_ms",
-              "Mpoints/s", "upd/point", "blocks", "map_MiB", "peak_MiB");
+  std::printf("%5s %6s %4s %4s %7s %9s %9s %11s %9s %8s %8s %8s %9s\n", "beams", "voxel", "sem", "fine", "strategy", "median_ms",
+              "p95_ms", "Mpoints/s", "upd/point", "blocks", "fine_blk", "map_MiB", "peak_MiB");
   for (const std::string& b : beams) {
     const std::vector<BenchScan> data = simulateBenchScans(std::stoi(b), columns, scans, 7);
     double points = 0;
@@ -71,9 +71,12 @@ int benchIntegrate(const IntegrateArgs& a) {
     points /= static_cast<double>(data.size());
     for (const std::string& vs : voxels)
       for (const std::string& sem : semantics)
+        for (const std::string& fine : fine_levels)
         for (const std::string& strategy : strategies) {
+          if (fine == "on" && sem != "on") continue;  // the labels decide where the finer level is
           std::vector<std::string> set = {"voxel_size=" + vs, "semantics=" + std::string(sem == "on" ? "true" : "false"),
-                                          "strategy=" + strategy, "threads=" + std::to_string(threads)};
+                                          "strategy=" + strategy, "threads=" + std::to_string(threads),
+                                          "fine_level=" + std::string(fine == "on" ? "true" : "false")};
           set.insert(set.end(), extra.begin(), extra.end());
           std::unique_ptr<Stage> stage = makeBenchStage(StageKind::Integrator, "semantic_tsdf", set, calibration, classes);
           auto* integrator = dynamic_cast<Integrator*>(stage.get());
@@ -92,17 +95,19 @@ int benchIntegrate(const IntegrateArgs& a) {
           row.beams = std::stoi(b);
           row.voxel = std::stod(vs);
           row.semantics = sem == "on";
+          row.fine_level = fine == "on";
           row.strategy = strategy;
           row.t = timingStats(seconds);
           row.points_per_scan = points;
           row.updates_per_point = static_cast<double>(report.counter("integrator.voxel_updates")) /
                                   std::max<double>(1.0, static_cast<double>(report.counter("integrator.points_integrated")));
           row.blocks = map.blockCount();
-          row.map_mib = static_cast<double>(map.blockCount() * sizeof(SemanticMap::Block)) / (1024.0 * 1024.0);
+          row.fine_blocks = map.fine() ? map.fine()->blockCount() : 0;
+          row.map_mib = static_cast<double>((row.blocks + row.fine_blocks) * sizeof(SemanticMap::Block)) / (1024.0 * 1024.0);
           row.peak_rss_mib = static_cast<double>(peakRssBytes()) / (1024.0 * 1024.0);
-          std::printf("%5d %6.3f %4s %7s %9.2f %9.2f %11.2f %9.2f %8zu %8.1f %9.1f\n", row.beams, row.voxel, sem.c_str(),
-                      strategy.c_str(), row.t.median_ms, row.t.p95_ms, points / (row.t.median_ms * 1e3), row.updates_per_point,
-                      row.blocks, row.map_mib, row.peak_rss_mib);
+          std::printf("%5d %6.3f %4s %4s %7s %9.2f %9.2f %11.2f %9.2f %8zu %8zu %8.1f %9.1f\n", row.beams, row.voxel, sem.c_str(),
+                      fine.c_str(), strategy.c_str(), row.t.median_ms, row.t.p95_ms, points / (row.t.median_ms * 1e3),
+                      row.updates_per_point, row.blocks, row.fine_blocks, row.map_mib, row.peak_rss_mib);
           if (phases) {
             std::printf("      phases, mean ms per scan:");
             for (const auto& [name, total] : report.stageTimes())
@@ -118,7 +123,8 @@ int benchIntegrate(const IntegrateArgs& a) {
   if (!json_path.empty()) {
     nlohmann::json j = nlohmann::json::array();
     for (const IntegrateRow& r : rows)
-      j.push_back({{"beams", r.beams}, {"voxel_size", r.voxel}, {"semantics", r.semantics}, {"strategy", r.strategy},
+      j.push_back({{"beams", r.beams}, {"voxel_size", r.voxel}, {"semantics", r.semantics}, {"fine_level", r.fine_level},
+                   {"fine_blocks", r.fine_blocks}, {"strategy", r.strategy},
                    {"median_ms", r.t.median_ms}, {"p95_ms", r.t.p95_ms}, {"max_ms", r.t.max_ms}, {"points_per_scan", r.points_per_scan},
                    {"voxel_updates_per_point", r.updates_per_point}, {"blocks", r.blocks}, {"map_mib", r.map_mib},
                    {"bytes_per_voxel", sizeof(SemanticVoxel)}, {"peak_rss_mib", r.peak_rss_mib}});
@@ -353,6 +359,9 @@ void addBenchCommands(CLI::App& app, Action& action) {
   integrate->add_option("--strategies", i->strategies, "integration strategies")
       ->check(listOf({"simple", "merged", "fast", "reference"}))->capture_default_str();
   integrate->add_option("--semantics", i->semantics, "label-aware fusion on, off or both")->check(listOf({"on", "off"}))->capture_default_str();
+  integrate->add_option("--fine-level", i->fine_level, "class-adaptive resolution (with semantics) on, off or both")
+      ->check(listOf({"on", "off"}))
+      ->capture_default_str();
   integrate->add_option("--scans", i->scans, "scans per configuration")->check(wholeIn(1, 100000))->capture_default_str();
   integrate->add_option("--threads", i->threads, "integrator threads, 0 = all cores")->check(wholeIn(0, 1024))->capture_default_str();
   addSetOption(*integrate, i->extra, "any other semantic_tsdf parameter (repeatable)");

@@ -84,6 +84,9 @@ ClassTable ClassTable::ade20k() {
   // A few centimetres across: at a few metres a mask of one is a few pixels wide, less than
   // the model's boundary error (docs/thin_structures.md).
   for (const char* thin : {"railing", "bannister", "pole"}) t.classes_[*t.idOf(thin)].thin = true;
+  // Detail below a 10 cm voxel: posts, balusters, column mouldings, bench slats. Where the
+  // map labels them, the integrator meshes them at half the voxel edge.
+  for (const char* fine : {"railing", "bannister", "pole", "column", "bench"}) t.classes_[*t.idOf(fine)].fine_resolution = true;
   // Surfaces seen from one side only: a mask's "ceiling" on a point below the sensor, or
   // "road" above it, is a wrong-class segment (docs/instances.md). Not the floor: a gallery's
   // or a landing's slab is floor on its underside too, and that is seen from below.
@@ -151,6 +154,12 @@ ClassTable ClassTable::load(const std::string& path) {
         } catch (const YAML::Exception&) {
           throw fail(th, "'" + key + ".thin': expected true or false");
         }
+      }
+      if (const YAML::Node r = c["resolution"]) {
+        const std::string resolution = r.as<std::string>("");
+        if (resolution == "fine") info.fine_resolution = true;
+        else if (resolution == "coarse") info.fine_resolution = false;
+        else throw fail(r, "'" + key + ".resolution': expected fine or coarse (got '" + resolution + "')");
       }
       if (const YAML::Node f = c["faces"]) {
         const std::string faces = f.as<std::string>("");

@@ -119,3 +119,31 @@ TEST(MapPersistence, SaveRemeshContinueAndTheBudget) {
   EXPECT_LE(static_cast<double>(partial.blockCount() * partial.bytesPerBlock()), budget_mb * 1024 * 1024);
   EXPECT_TRUE(boost::filesystem::exists(d.file("budget/mesh.ply"))) << "what exists is exported too";
 }
+
+TEST(ClassAdaptiveResolution, BothLevelsAreSavedRemeshedAndIndependentOfThreadsAndOverlap) {
+  TempDir d;
+  const std::string fine = "--set integrator.fine_level=true --save-map ";
+  const auto run = runCommand(demoRun(d.file("run"), fine + d.file("run/map.smap")));
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  MapFileInfo info;
+  const SemanticMap map = loadMap(d.file("run/map.smap"), &info);
+  ASSERT_NE(map.fine(), nullptr);
+  EXPECT_GT(info.fine_blocks, 0u) << "the small hall's railings and columns refine blocks";
+  EXPECT_LT(info.fine_blocks, 8 * info.blocks / 2) << "most of the map stays coarse";
+  // The saved levels mesh again to the run's mesh, byte for byte.
+  const auto remesh = runCommand(cli() + "remesh " + d.file("run/map.smap") + " --out " + d.file("re"));
+  ASSERT_EQ(remesh.exit_code, 0) << remesh.output;
+  const std::string mesh = readFile(d.file("run/mesh.ply"));
+  EXPECT_TRUE(mesh == readFile(d.file("re/mesh.ply")));
+  // One thread instead of two, and the stages not overlapped: the same map and mesh.
+  const auto one = runCommand(demoRun(d.file("one"), "--set integrator.threads=1 --set mesher.threads=1 --set run.overlap_stages=false " +
+                                                         fine + d.file("one/map.smap")));
+  ASSERT_EQ(one.exit_code, 0) << one.output;
+  EXPECT_TRUE(readFile(d.file("one/map.smap")) == readFile(d.file("run/map.smap")));
+  EXPECT_TRUE(readFile(d.file("one/mesh.ply")) == mesh);
+  // Without the finer level: another mesh (and a version-1 map).
+  const auto coarse = runCommand(demoRun(d.file("coarse"), "--save-map " + d.file("coarse/map.smap")));
+  ASSERT_EQ(coarse.exit_code, 0) << coarse.output;
+  EXPECT_FALSE(readFile(d.file("coarse/mesh.ply")) == mesh);
+  EXPECT_EQ(loadMap(d.file("coarse/map.smap")).fine(), nullptr);
+}

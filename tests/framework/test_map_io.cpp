@@ -115,3 +115,35 @@ TEST(MapFile, TruncationAndCorruptionAreDetectedAndNamed) {
   EXPECT_THROW(loadMap(d.file("missing.smap")), DataError);
   EXPECT_THROW(saveMap(randomMap(1, 4), MapFileInfo{}, "/proc/semesh-no/m.smap"), DataError);
 }
+
+TEST(MapFile, TheFinerLevelRoundTripsAndAMapWithoutOneStaysVersionOne) {
+  TempDir d;
+  SemanticMap map = randomMap(12, 5);
+  SemanticMap& fine = map.enableFine();
+  const SemanticMap extra = randomMap(9, 6);
+  for (const BlockIndex& b : extra.blockIndices()) fine.allocate(b).voxels = extra.find(b)->voxels;
+  saveMap(map, MapFileInfo{}, d.file("two.smap"));
+  MapFileInfo info;
+  const SemanticMap back = loadMap(d.file("two.smap"), &info);
+  EXPECT_EQ(info.blocks, 12u);
+  EXPECT_EQ(info.fine_blocks, 9u);
+  ASSERT_NE(back.fine(), nullptr);
+  EXPECT_DOUBLE_EQ(back.fine()->voxelSize(), map.fine()->voxelSize());
+  EXPECT_DOUBLE_EQ(back.fine()->gridOffset(), map.fine()->gridOffset());
+  ASSERT_EQ(back.fine()->blockCount(), 9u);
+  std::size_t different = 0;
+  for (const BlockIndex& b : fine.blockIndices())
+    for (std::size_t i = 0; i < fine.find(b)->voxels.size(); ++i) different += !sameVoxel(fine.find(b)->voxels[i], back.fine()->find(b)->voxels[i]);
+  EXPECT_EQ(different, 0u);
+  const std::string bytes = readFile(d.file("two.smap"));
+  EXPECT_EQ(bytes[8], 2) << "format 2 with a finer level";
+  // Damage in a fine block is found and named as such.
+  std::string bad = bytes;
+  bad[bytes.size() - 30 - 16384 / 2] ^= 0x04;
+  EXPECT_NE(errorOf(bad).find("fine-level block"), std::string::npos) << errorOf(bad);
+  EXPECT_NE(errorOf(bytes.substr(0, bytes.size() - 20000)).find("truncated"), std::string::npos);
+  // Without a finer level: version 1, as before.
+  saveMap(randomMap(3, 7), MapFileInfo{}, d.file("one.smap"));
+  EXPECT_EQ(readFile(d.file("one.smap"))[8], 1);
+  EXPECT_EQ(loadMap(d.file("one.smap")).fine(), nullptr);
+}

@@ -27,6 +27,10 @@ struct ClassInfo {
   /// Narrower than a mask's boundary error (railings, bannisters, poles): the mask filters
   /// keep its segments whole, and the map lets its label win on a share of the votes.
   bool thin = false;
+  /// Finer than the map's voxel (railings, columns, benches): where the map's labels show
+  /// this class on a surface, the integrator refines the blocks to half the voxel edge
+  /// (`resolution: fine` in a table file; docs/thin_structures.md).
+  bool fine_resolution = false;
   /// Up (floors, roads): a point of this class lies below the sensor that saw it; Down
   /// (ceilings): above it. The integrator drops a label that contradicts this.
   Facing facing = Facing::Any;
@@ -43,6 +47,7 @@ class SEMESH_API ClassTable {
   ///   classes:
   ///     - {id: 38, name: railing, color: [255, 0, 0], thing: true, truncation: 0.5, drop_off: true, thin: true}
   ///     - {id: 5, name: ceiling, faces: down}   # up, down or any
+  ///     - {id: 42, name: column, resolution: fine}  # fine or coarse
   static ClassTable load(const std::string& path);
   /// "ade20k" or a file path.
   static ClassTable fromSpec(const std::string& spec);

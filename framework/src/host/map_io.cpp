@@ -110,21 +110,31 @@ std::string blockName(std::uint64_t k, std::uint64_t n, const BlockIndex& b) {
          ", " + std::to_string(b.z()) + ")";
 }
 
-}  // namespace
-
-void saveMap(const SemanticMap& map, const MapFileInfo& info, const std::string& path) {
-  static_assert(sizeof(SemanticVoxel) == kVoxelBytes, "the map format stores 32-byte voxels");
+std::vector<BlockIndex> sortedBlocks(const SemanticMap& map) {
   std::vector<BlockIndex> keys = map.blockIndices();
   std::sort(keys.begin(), keys.end(), [](const BlockIndex& a, const BlockIndex& b) {
     return a.x() != b.x() ? a.x() < b.x() : (a.y() != b.y() ? a.y() < b.y() : a.z() < b.z());
   });
+  return keys;
+}
+
+}  // namespace
+
+void saveMap(const SemanticMap& map, const MapFileInfo& info, const std::string& path) {
+  static_assert(sizeof(SemanticVoxel) == kVoxelBytes, "the map format stores 32-byte voxels");
+  const std::vector<BlockIndex> coarse = sortedBlocks(map);
+  // The finer level's blocks follow the coarse ones (format 2); a map without one is
+  // written as format 1, which older builds read.
+  const std::vector<BlockIndex> fine = map.fine() ? sortedBlocks(*map.fine()) : std::vector<BlockIndex>{};
+  const bool levels = map.fine() != nullptr;
   Out header;
   header.bytes().append(kMagic, sizeof(kMagic));
-  header.put(kMapFormatVersion);
+  header.put(levels ? kMapFormatVersion : std::uint32_t{1});
   header.put(map.voxelSize());
   header.put(static_cast<std::uint32_t>(SemanticMap::kBlockEdge));
   header.put(static_cast<std::uint32_t>(kVoxelBytes));
-  header.put(static_cast<std::uint64_t>(keys.size()));
+  header.put(static_cast<std::uint64_t>(coarse.size()));
+  if (levels) header.put(static_cast<std::uint64_t>(fine.size()));
   header.put(info.scans);
   header.text(info.classes);
   header.text(info.written_by);
@@ -137,20 +147,24 @@ void saveMap(const SemanticMap& map, const MapFileInfo& info, const std::string&
   std::ostream& out = file.stream();
   out.write(header.bytes().data(), static_cast<std::streamsize>(header.bytes().size()));
   boost::crc_32_type all;
-  for (const BlockIndex& k : keys) {
-    Out rec;
-    rec.put(static_cast<std::int32_t>(k.x()));
-    rec.put(static_cast<std::int32_t>(k.y()));
-    rec.put(static_cast<std::int32_t>(k.z()));
-    for (const SemanticVoxel& v : map.find(k)->voxels) putVoxel(rec, v);
-    const std::uint32_t c = crc32(rec.bytes().data(), rec.bytes().size());
-    rec.put(c);
-    all.process_bytes(&c, sizeof(c));
-    out.write(rec.bytes().data(), static_cast<std::streamsize>(rec.bytes().size()));
-  }
+  auto writeBlocks = [&](const SemanticMap& level, const std::vector<BlockIndex>& keys) {
+    for (const BlockIndex& k : keys) {
+      Out rec;
+      rec.put(static_cast<std::int32_t>(k.x()));
+      rec.put(static_cast<std::int32_t>(k.y()));
+      rec.put(static_cast<std::int32_t>(k.z()));
+      for (const SemanticVoxel& v : level.find(k)->voxels) putVoxel(rec, v);
+      const std::uint32_t c = crc32(rec.bytes().data(), rec.bytes().size());
+      rec.put(c);
+      all.process_bytes(&c, sizeof(c));
+      out.write(rec.bytes().data(), static_cast<std::streamsize>(rec.bytes().size()));
+    }
+  };
+  writeBlocks(map, coarse);
+  if (levels) writeBlocks(*map.fine(), fine);
   Out trailer;
   trailer.bytes().append(kTrailer, sizeof(kTrailer));
-  trailer.put(static_cast<std::uint64_t>(keys.size()));
+  trailer.put(static_cast<std::uint64_t>(coarse.size() + fine.size()));
   trailer.put(static_cast<std::uint32_t>(all.checksum()));
   out.write(trailer.bytes().data(), static_cast<std::streamsize>(trailer.bytes().size()));
   file.commit();
@@ -163,13 +177,14 @@ SemanticMap parseMap(const std::string& bytes, const std::string& name, MapFileI
   in.need(sizeof(kMagic), "the header");
   for (std::size_t i = 0; i < sizeof(kMagic); ++i) in.get<char>("the header");
   const auto version = in.get<std::uint32_t>("the header");
-  if (version != kMapFormatVersion)
-    in.fail("is map format version " + std::to_string(version) + "; this semesh reads version " + std::to_string(kMapFormatVersion));
+  if (version < 1 || version > kMapFormatVersion)
+    in.fail("is map format version " + std::to_string(version) + "; this semesh reads versions 1 to " + std::to_string(kMapFormatVersion));
   MapFileInfo info;
   info.voxel_size = in.get<double>("the header");
   const auto edge = in.get<std::uint32_t>("the header");
   const auto voxel_bytes = in.get<std::uint32_t>("the header");
   info.blocks = in.get<std::uint64_t>("the header");
+  if (version >= 2) info.fine_blocks = in.get<std::uint64_t>("the header");
   info.scans = in.get<std::uint64_t>("the header");
   info.classes = in.text("the header");
   info.written_by = in.text("the header");
@@ -180,26 +195,31 @@ SemanticMap parseMap(const std::string& bytes, const std::string& name, MapFileI
     in.fail("holds blocks of " + std::to_string(edge) + "^3 voxels of " + std::to_string(voxel_bytes) + " bytes; this semesh uses " +
             std::to_string(SemanticMap::kBlockEdge) + "^3 of " + std::to_string(kVoxelBytes));
   if (!(info.voxel_size > 0) || !(info.voxel_size < 1e3)) in.fail("has an impossible voxel size " + std::to_string(info.voxel_size));
-  const std::size_t expected = info.blocks * kBlockRecordBytes;
-  if (info.blocks > in.left() / kBlockRecordBytes) {
+  const std::uint64_t records = info.blocks + info.fine_blocks;
+  const std::size_t expected = records * kBlockRecordBytes;
+  if (info.blocks > in.left() / kBlockRecordBytes || records > in.left() / kBlockRecordBytes) {
     const std::uint64_t whole = in.left() / kBlockRecordBytes;
-    in.fail("is truncated: its header announces " + std::to_string(info.blocks) + " blocks, the file holds " + std::to_string(whole) +
+    in.fail("is truncated: its header announces " + std::to_string(records) + " blocks, the file holds " + std::to_string(whole) +
             " whole ones (" + std::to_string(bytes.size()) + " bytes, " + std::to_string(header_end + 4 + expected + 20) + " expected)");
   }
   SemanticMap map(info.voxel_size);
+  if (version >= 2) map.enableFine();
   boost::crc_32_type all;
-  for (std::uint64_t k = 0; k < info.blocks; ++k) {
+  for (std::uint64_t k = 0; k < records; ++k) {
+    const bool fine = k >= info.blocks;
+    SemanticMap& level = fine ? *map.fine() : map;
     const std::size_t start = in.at();
     const std::int32_t bx = in.get<std::int32_t>("a block");  // one by one: argument order is unspecified
     const std::int32_t by = in.get<std::int32_t>("a block");
     const std::int32_t bz = in.get<std::int32_t>("a block");
     const BlockIndex b(bx, by, bz);
-    if (map.find(b)) in.fail(blockName(k, info.blocks, b) + " appears twice: the file is corrupted");
-    SemanticMap::Block& block = map.allocate(b);
+    const std::string name = (fine ? "fine-level " : "") + blockName(k, records, b);
+    if (level.find(b)) in.fail(name + " appears twice: the file is corrupted");
+    SemanticMap::Block& block = level.allocate(b);
     for (SemanticVoxel& v : block.voxels) getVoxel(in, v);
     const std::size_t end = in.at();
     const auto c = in.get<std::uint32_t>("a block");
-    if (crc32(bytes.data() + start, end - start) != c) in.fail(blockName(k, info.blocks, b) + " fails its checksum: the file is corrupted");
+    if (crc32(bytes.data() + start, end - start) != c) in.fail(name + " fails its checksum: the file is corrupted");
     all.process_bytes(&c, sizeof(c));
   }
   in.need(sizeof(kTrailer) + 12, "the trailer");
@@ -207,7 +227,7 @@ SemanticMap parseMap(const std::string& bytes, const std::string& name, MapFileI
   for (std::size_t i = 0; i < sizeof(kTrailer); ++i) in.get<char>("the trailer");
   const auto count = in.get<std::uint64_t>("the trailer");
   const auto sum = in.get<std::uint32_t>("the trailer");
-  if (count != info.blocks || sum != all.checksum()) in.fail("its trailer does not match its blocks: the file is corrupted");
+  if (count != records || sum != all.checksum()) in.fail("its trailer does not match its blocks: the file is corrupted");
   if (in.left() != 0) in.fail("has " + std::to_string(in.left()) + " bytes after its trailer: the file is corrupted");
   if (info_out) *info_out = info;
   return map;

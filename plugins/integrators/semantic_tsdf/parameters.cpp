@@ -80,10 +80,28 @@ std::vector<ParamSpec> parameterSchema() {
           ParamSpec::integer("fragment_folding_every", 20, "scans between foldings while the map is built (and once after the last)").range(1, 1000000),
           ParamSpec::real("instance_band_voxels", 1.0, "a hit overlaps a voxel's instance when |phi| is within this many voxels").range(0, 7),
           ParamSpec::integer("threads", 0, "worker threads (0: all cores); results do not depend on it").range(0, 1024),
+          ParamSpec::boolean("fine_level", false,
+                             "class-adaptive resolution: blocks where the map labels a class with `resolution: fine` (class table) "
+                             "are refined to half the voxel edge (needs semantics)"),
+          ParamSpec::real("fine_min_weight", 2.0, "a coarse voxel's fused weight before its class may refine its blocks").range(0, 1e9),
+          ParamSpec::real("fine_surface_voxels", 1.0, "a coarse voxel refines when |sdf| is within this many voxels").range(0, 10),
+          ParamSpec::real("fine_prior_weight", 1.0,
+                          "a refined block starts from the coarse level, with at most this weight per voxel").range(1e-3, 1e9),
           ParamSpec::real("memory_budget_mb", 0,
                           "the map may not grow beyond this; the run stops with an error and exports what exists. 0: what the "
                           "machine can give at start, less the rest of the run; a budget it cannot give is refused at start [MiB]")
               .range(0, 1e7)};
+}
+
+FineLevelParams fineLevelParams(const ParamSet& p, const ClassTable& classes, bool semantics) {
+  FineLevelParams f;
+  f.enabled = semantics && p.getBool("fine_level");
+  f.fine_by_label.assign(0x10000, 0);
+  for (const ClassInfo& c : classes.all()) f.fine_by_label[c.id] = c.fine_resolution;
+  f.min_weight = static_cast<float>(p.getDouble("fine_min_weight"));
+  f.surface_voxels = static_cast<float>(p.getDouble("fine_surface_voxels"));
+  f.prior_weight = static_cast<float>(p.getDouble("fine_prior_weight"));
+  return f;
 }
 
 InstanceParams instanceParams(const ParamSet& p, bool semantics) {

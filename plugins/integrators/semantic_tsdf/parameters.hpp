@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "facing_check.hpp"
+#include "fine_level.hpp"
 #include "fragment_folding.hpp"
 #include "instance_tracker.hpp"
 #include "label_histogram.hpp"
@@ -22,6 +23,8 @@ std::vector<ParamSpec> parameterSchema();
 InstanceParams instanceParams(const ParamSet& p, bool semantics);
 FragmentParams fragmentParams(const ParamSet& p, bool instances);
 VettingParams vettingParams(const ParamSet& p, bool semantics);
+/// The finer level's settings (off without semantics: the labels decide where it is).
+FineLevelParams fineLevelParams(const ParamSet& p, const ClassTable& classes, bool semantics);
 ConsolidationParams consolidationParams(const ParamSet& p, const FragmentParams& fragments);
 
 /// The class table's rules as flat tables by label id (0..65535), looked up per point

@@ -38,6 +38,7 @@ void ReferenceIntegration::integrate(const LabelledCloud& points_L, const Eigen:
       if (s_.use_scores) increment *= win.mean_score;
       if (!(increment > 0)) continue;
       const VoxelIndex v(std::get<0>(key), std::get<1>(key), std::get<2>(key));
+      if (admit_ && !admit_(v)) continue;
       addToHistogram(map.voxelAllocating(v), win.label, static_cast<float>(increment), s_.label_rule);
       changed.insert(SemanticMap::blockOf(v));
     }
@@ -83,32 +84,44 @@ std::uint64_t ReferenceIntegration::castBand(const Ray& ray, SemanticMap& map, B
   // the walk next crosses a voxel face on each axis, t_delta the length between faces.
   // phi, the projective distance (p - centre) . dir of the current voxel's centre, falls
   // by voxel * |dir_k| with each step along axis k.
-  const double mu = ray.mu, voxel = s_.voxel, inv = 1.0 / voxel, length = 2.0 * mu;
+  // The lattice is the map's: voxel i spans [i, i + 1) * voxel + offset.
+  const double mu = ray.mu, voxel = map.voxelSize(), offset = map.gridOffset(), inv = 1.0 / voxel, length = 2.0 * mu;
   const Eigen::Vector3d a = ray.p - mu * ray.dir;
-  const VoxelIndex start = (a * inv).array().floor().cast<int>();
-  const VoxelIndex end = ((ray.p + mu * ray.dir) * inv).array().floor().cast<int>();
+  const VoxelIndex start = ((a.array() - offset) * inv).floor().cast<int>();
+  const VoxelIndex end = (((ray.p + mu * ray.dir).array() - offset) * inv).floor().cast<int>();
   int step[3];
   double t_max[3], t_delta[3], dphi[3];
   for (int k = 0; k < 3; ++k) {
     const double d = ray.dir[k];
     step[k] = d > 0 ? 1 : (d < 0 ? -1 : 0);
-    const double face = (start[k] + (d > 0 ? 1 : 0)) * voxel;
+    const double face = (start[k] + (d > 0 ? 1 : 0)) * voxel + offset;
     t_max[k] = d != 0 ? (face - a[k]) / d : INFINITY;
     t_delta[k] = d != 0 ? voxel / std::abs(d) : INFINITY;
     dphi[k] = voxel * std::abs(d);
   }
-  double phi = (ray.p - (start.cast<double>().array() + 0.5).matrix() * voxel).dot(ray.dir);
+  double phi = (ray.p - ((start.cast<double>().array() + 0.5) * voxel + offset).matrix()).dot(ray.dir);
   const FusionParams& rules = ray.drop_off ? s_.rules : s_.rules_without_drop_off;
   // A band holds at most 96 voxels (the optimised walk's buffer; 2 mu_max is far shorter).
   const int max_steps = std::min(95, 3 * (static_cast<int>(length * inv) + 2));
   VoxelIndex v = start;
   std::uint64_t fused = 0;
+  // The block of the last fused voxel, looked up (and admitted) once per block entered.
+  BlockIndex current(INT32_MIN, INT32_MIN, INT32_MIN);
+  SemanticMap::Block* block = nullptr;
   for (int s = 0; s <= max_steps; ++s) {
     if (std::abs(phi) <= mu) {
-      SemanticVoxel& target = map.voxelAllocating(v);
-      fuse(target.sdf, target.weight, phi, ray.weight, mu, rules);  // eqs. 4a-4e
-      changed.insert(SemanticMap::blockOf(v));
-      ++fused;
+      const BlockIndex b = SemanticMap::blockOf(v);
+      if (b != current) {
+        current = b;
+        block = !admit_ || admit_(v) ? &map.allocate(b) : nullptr;
+        if (block) changed.insert(b);
+      }
+      if (block) {
+        const Eigen::Vector3i l = SemanticMap::localOf(v);
+        SemanticVoxel& target = block->at(l.x(), l.y(), l.z());
+        fuse(target.sdf, target.weight, phi, ray.weight, mu, rules);  // eqs. 4a-4e
+        ++fused;
+      }
     }
     if (v == end) break;
     const int k = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);

@@ -16,6 +16,7 @@
 //   4. each hit voxel: a majority vote of its labelled points, whose mean range gives one
 //      log-normal increment (eq. 2) to the winner in the voxel's label histogram.
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <vector>
 
@@ -48,7 +49,11 @@ struct TsdfSettings {
 
 class ReferenceIntegration {
  public:
-  explicit ReferenceIntegration(const TsdfSettings& settings) : s_(settings) {}
+  /// `admit`, when given, names the voxels the scan may change, block by block (it is asked
+  /// once per block a band enters: the finer level fuses only into refined blocks); the
+  /// voxel size and lattice are the map's.
+  explicit ReferenceIntegration(const TsdfSettings& settings, std::function<bool(const VoxelIndex&)> admit = {})
+      : s_(settings), admit_(std::move(admit)) {}
 
   /// Fuses one scan (points in frame L, T_W_L its pose) into `map`; every block a voxel
   /// of it was fused into goes into `changed`. Counts into `report` when given.
@@ -69,6 +74,7 @@ class ReferenceIntegration {
   std::uint64_t castBand(const Ray& ray, SemanticMap& map, BlockIndexSet& changed) const;
 
   const TsdfSettings& s_;
+  std::function<bool(const VoxelIndex&)> admit_;
 };
 
 }  // namespace semesh::tsdf

@@ -99,6 +99,9 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     settings_ = TsdfSettings{voxel_, mu0_, mu_min_, mu_max_, min_range_, max_range_, semantics_, dynamic_, use_scores_, weighting_,
                              rules_, rules_without_drop_off_, edges_, mults_, confidence_, lookups_.f_label, lookups_.drop_off,
                              lookups_.label_rule, lookups_.facing};
+    FineLevelParams fine = fineLevelParams(p, classes_, semantics_);
+    fine.max_blocks = budget_blocks_ / 4 * 3;  // a quarter kept for the coarse level's growth
+    fine_ = FineLevel(fine, settings_);
   }
 
 
@@ -108,7 +111,10 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     tsdf::checkMemoryBudget(budget_mb_, budget_auto_, sizeof(SemanticMap::Block), budget_where_, report_);
   }
 
-  void mapLoaded(const SemanticMap& map) override { instances_.mapLoaded(map); }
+  void mapLoaded(const SemanticMap& map) override {
+    instances_.mapLoaded(map);
+    fine_.mapLoaded(map);
+  }
 
   /// The fragments still standing are folded into their objects before the last mesh.
   void flush(SemanticMap& map, BlockIndexSet& changed) override {
@@ -131,9 +137,12 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
       PhaseClock clock(report_);
       ReferenceIntegration(settings_).integrate(pts, T_W_L, map, changed, report_);
       clock.lap("integrator.reference");
-      return;
+    } else {
+      arena_->execute([&] { integrateScan(pts, T_W_L, map, changed); });
     }
-    arena_->execute([&] { integrateScan(pts, T_W_L, map, changed); });
+    PhaseClock clock(report_);
+    fine_.integrate(pts, T_W_L, map, changed, report_);  // fine_level.hpp; nothing when off
+    if (fine_.enabled()) clock.lap("integrator.fine_level");
   }
 
   /// The points are grouped by hit block and sorted by hit voxel for planning anyway:
@@ -415,7 +424,8 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
         }
       }
     }
-    if (map.blockCount() + new_blocks_.size() > budget_blocks_)
+    const std::size_t fine_blocks = map.fine() ? map.fine()->blockCount() : 0;
+    if (map.blockCount() + fine_blocks + new_blocks_.size() > budget_blocks_)
       throw DataError("semantic_tsdf", "the map would grow beyond memory_budget_mb (" + std::to_string(map.blockCount()) + " blocks + " +
                                            std::to_string(new_blocks_.size()) + " new of " + std::to_string(sizeof(SemanticMap::Block)) +
                                            " bytes at voxel_size " + std::to_string(voxel_) +
@@ -570,6 +580,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
   SourceLocation budget_where_;
   std::unique_ptr<tbb::task_arena> arena_;
   MapInstances instances_;
+  FineLevel fine_;
   SegmentVetting vetting_;
   TsdfSettings settings_;  ///< the same settings, for strategy: reference
 

@@ -20,11 +20,24 @@ constexpr int kFineN = 2 * kCellN + 1;
 constexpr std::uint64_t kFineKind = 1ull << 62;
 constexpr std::uint64_t kCentreKind = 2ull << 62;  // and 3 << 62 for loops 4..7
 
-/// One lattice point: its distance, its voxel, and 0 unobserved / 1 negative / 2 positive.
+/// One lattice point: its distance, its voxel (geometry and class), the voxel that holds
+/// its instance and uncertainty scores (a fine sample's coarse voxel: the instance layer and
+/// the uncertainty stage work on the coarse level), and 0 unobserved / 1 negative / 2
+/// positive.
 struct Sample {
   float sdf = 0.0f;
   const SemanticVoxel* voxel = nullptr;
+  const SemanticVoxel* host = nullptr;
   std::uint8_t state = 0;
+
+  /// The attributes a vertex or triangle takes from this sample.
+  SemanticVoxel attributes() const {
+    SemanticVoxel v = *voxel;
+    v.instance = host->instance;
+    v.s_sem = host->s_sem;
+    v.s_geom = host->s_geom;
+    return v;
+  }
 };
 
 int floorDiv(int v, int d) { return v >= 0 ? v / d : -((-v + d - 1) / d); }
@@ -65,6 +78,14 @@ class AcrossLevels {
     auto observedState = [&](const SemanticVoxel& v) -> std::uint8_t {
       return v.weight >= params_.min_weight ? (v.sdf >= 0.0f ? 2 : 1) : 0;
     };
+    // The coarse blocks around this one, for the coarse voxel each fine sample lies in.
+    const SemanticMap::Block* around[27];
+    for (int d = 0; d < 27; ++d) around[d] = map_.find(index_ + BlockIndex(d % 3 - 1, (d / 3) % 3 - 1, d / 9 - 1));
+    auto coarseVoxel = [&](const Eigen::Vector3i& p) -> const SemanticVoxel* {  // local coarse point, -8..15
+      const int bx = floorDiv(p.x(), kEdge), by = floorDiv(p.y(), kEdge), bz = floorDiv(p.z(), kEdge);
+      const SemanticMap::Block* b = around[(bx + 1) + 3 * ((by + 1) + 3 * (bz + 1))];
+      return b ? &b->at(p.x() - bx * kEdge, p.y() - by * kEdge, p.z() - bz * kEdge) : nullptr;
+    };
     // Fine samples of the cells -1..8 (the fine blocks 2b-1 .. 2b+2 on each axis).
     fine_.assign(static_cast<std::size_t>(kFineN * kFineN * kFineN), Sample{});
     const SemanticMap& fine = *map_.fine();
@@ -81,7 +102,9 @@ class AcrossLevels {
                 if ((f.array() < kFineLo).any() || (f.array() >= kFineLo + kFineN).any()) continue;
                 const SemanticVoxel& v = b->at(x, y, z);
                 Sample& s = fine_[static_cast<std::size_t>((f.x() - kFineLo) + kFineN * ((f.y() - kFineLo) + kFineN * (f.z() - kFineLo)))];
-                s = Sample{v.sdf, &v, observedState(v)};
+                // Fine point u is centred in coarse voxel floor((u + 1) / 2).
+                const SemanticVoxel* host = coarseVoxel(Eigen::Vector3i((f.x() + 1) >> 1, (f.y() + 1) >> 1, (f.z() + 1) >> 1));
+                s = Sample{v.sdf, &v, host ? host : &v, observedState(v)};
               }
         }
     // A cell is refined when all 27 of its fine points are observed.
@@ -110,7 +133,7 @@ class AcrossLevels {
           const SemanticMap::Block* b = blocks[(x >> 3) | ((y >> 3) << 1) | ((z >> 3) << 2)];
           if (!b) continue;
           const SemanticVoxel& v = b->at(x & 7, y & 7, z & 7);
-          s = Sample{v.sdf, &v, observedState(v)};
+          s = Sample{v.sdf, &v, &v, observedState(v)};
         }
   }
 
@@ -129,10 +152,10 @@ class AcrossLevels {
 
   // ---- vertices ---------------------------------------------------------------------
 
-  std::uint32_t addVertex(std::uint64_t key, const Eigen::Vector3d& p, const SemanticVoxel& nearest) {
+  std::uint32_t addVertex(std::uint64_t key, const Eigen::Vector3d& p, const Sample& nearest) {
     auto [it, fresh] = vertex_of_.try_emplace(key, static_cast<std::uint32_t>(out_.vertices.size()));
     if (fresh) {
-      out_.vertices.push_back(surfaceVertex(p, nearest, colours_));
+      out_.vertices.push_back(surfaceVertex(p, nearest.attributes(), colours_));
       out_.edge_keys.push_back(key);
     }
     return it->second;
@@ -148,7 +171,7 @@ class AcrossLevels {
     const float t = std::clamp(a.sdf / (a.sdf - b.sdf), 1e-3f, 1.0f - 1e-3f);
     Eigen::Vector3d pos = (g.cast<double>().array() + 0.5).matrix() * vs_;
     pos[axis] += t * vs_;
-    return addVertex(key, pos, t < 0.5f ? *a.voxel : *b.voxel);
+    return addVertex(key, pos, t < 0.5f ? a : b);
   }
 
   /// The vertex on the fine edge from local fine point f along axis.
@@ -161,7 +184,7 @@ class AcrossLevels {
     const float t = std::clamp(a.sdf / (a.sdf - b.sdf), 1e-3f, 1.0f - 1e-3f);
     Eigen::Vector3d pos = (g.cast<double>().array() + 1.0).matrix() * h_;  // fine point u sits at (u + 1) h
     pos[axis] += t * h_;
-    return addVertex(key, pos, t < 0.5f ? *a.voxel : *b.voxel);
+    return addVertex(key, pos, t < 0.5f ? a : b);
   }
 
   // ---- cells ------------------------------------------------------------------------
@@ -203,15 +226,14 @@ class AcrossLevels {
                             p2 = out_.vertices[tri[2]].getVector3fMap();
       if ((p1 - p0).cross(p2 - p0).dot(grad) < 0) std::swap(tri[1], tri[2]);
       const Eigen::Vector3f rel = ((p0 + p1 + p2) / 3.0f - origin) / step;
-      const SemanticVoxel& nearest = *corner[kCornerOf[rel.z() >= 0.5f][rel.y() >= 0.5f][rel.x() >= 0.5f]]->voxel;
-      addTriangle(tri, nearest);
+      addTriangle(tri, *corner[kCornerOf[rel.z() >= 0.5f][rel.y() >= 0.5f][rel.x() >= 0.5f]]);
     }
   }
 
-  void addTriangle(const std::array<std::uint32_t, 3>& tri, const SemanticVoxel& nearest) {
+  void addTriangle(const std::array<std::uint32_t, 3>& tri, const Sample& nearest) {
     out_.triangles.push_back(tri);
-    out_.triangle_label.push_back(nearest.label);
-    out_.triangle_instance.push_back(nearest.instance);
+    out_.triangle_label.push_back(nearest.voxel->label);
+    out_.triangle_instance.push_back(nearest.host->instance);
   }
 
   static void edgeEnds(int e, Eigen::Vector3i& lower, int& axis) {
@@ -399,7 +421,7 @@ class AcrossLevels {
   }
 
   /// The cell's sample (corner, split-edge midpoint or fine face centre) nearest to p.
-  const SemanticVoxel& nearestSample(const Eigen::Vector3i& c, const Eigen::Vector3f& p) const {
+  const Sample& nearestSample(const Eigen::Vector3i& c, const Eigen::Vector3f& p) const {
     const Sample* best = nullptr;
     float best_d = 0;
     for (int k = 0; k < 27; ++k) {
@@ -414,7 +436,7 @@ class AcrossLevels {
         best_d = d;
       }
     }
-    return *best->voxel;
+    return *best;
   }
 
   const SemanticMap& map_;

@@ -11,12 +11,15 @@
 
 namespace semesh {
 
-constexpr std::uint32_t kMapFormatVersion = 1;
+/// 1: one level; 2: the finer level's blocks follow the coarse ones (written only for maps
+/// that have one, so maps without it stay readable by builds that know only version 1).
+constexpr std::uint32_t kMapFormatVersion = 2;
 
 /// What the header says besides the voxel size.
 struct MapFileInfo {
   double voxel_size = 0;
   std::uint64_t blocks = 0;
+  std::uint64_t fine_blocks = 0;    ///< blocks of the finer level (format 2)
   std::uint64_t scans = 0;          ///< scans integrated into it so far
   std::string classes = "ade20k";  ///< the class table the labels refer to ("ade20k" or a file)
   std::string written_by;           ///< "semesh 0.1.0"

@@ -1,0 +1,244 @@
+#include "fine_level.hpp"
+
+#include "phase_clock.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <tuple>
+
+namespace semesh::tsdf {
+
+namespace {
+
+constexpr int kEdge = SemanticMap::kBlockEdge;
+
+int floorDiv(int v, int d) { return v >= 0 ? v / d : -((-v + d - 1) / d); }
+
+/// The coarse block a fine block lies in (its lattice halves the coarse one: fine blocks
+/// 2b and 2b + 1 on an axis make up coarse block b).
+BlockIndex coarseOfFineBlock(const BlockIndex& f) { return BlockIndex(floorDiv(f.x(), 2), floorDiv(f.y(), 2), floorDiv(f.z(), 2)); }
+
+bool blockLess(const BlockIndex& a, const BlockIndex& b) { return std::tie(a.z(), a.y(), a.x()) < std::tie(b.z(), b.y(), b.x()); }
+
+}  // namespace
+
+void FineLevel::integrate(const LabelledCloud& points_L, const Eigen::Isometry3d& T_W_L, SemanticMap& map, BlockIndexSet& changed,
+                          RunReport* report) {
+  if (!p_.enabled) return;
+  SemanticMap& fine = map.enableFine();
+  const Eigen::Matrix3d R = T_W_L.linear();
+  const Eigen::Vector3d t = T_W_L.translation();
+  double r = 0;  // the range of the point world() last accepted
+  auto world = [&](const LabelledPoint& q, Eigen::Vector3d& p, Eigen::Vector3d& dir) {
+    const Eigen::Vector3d pL(q.x, q.y, q.z);
+    r = pL.norm();
+    if (!(r >= settings_.min_range && r <= settings_.max_range)) return false;  // NaN too
+    p = R * pL + t;
+    dir = R * (pL / r);
+    return true;
+  };
+
+  // 1. Each ray's free segment carves the refined blocks it crosses; the points whose bands
+  //    reach one are fused into the finer level as the coarse level fused them.
+  PhaseClock clock(report);
+  if (fine.blockCount() > 0) {
+    std::vector<BlockIndex> refined = fine.blockIndices();
+    std::sort(refined.begin(), refined.end(), blockLess);
+    by_direction_.index(fine, refined, t);
+    LabelledCloud near;
+    const FusionParams& rules = settings_.rules;
+    std::int64_t carved = 0;
+    Eigen::Vector3d p, dir;
+    std::vector<std::pair<double, double>> crossings;
+    const double reach = std::max(settings_.mu0, settings_.mu_max);  // no band is longer
+    for (const LabelledPoint& q : points_L.points) {
+      if (!world(q, p, dir)) continue;
+      // Most rays cross no refined block: the truncation (a map lookup) only for those that do.
+      crossings.clear();
+      by_direction_.forEachCrossing(dir, 0.0, r + reach, [&](const BlockIndex&, double t_in, double t_out) {
+        crossings.emplace_back(t_in, t_out);
+      });
+      if (crossings.empty()) continue;
+      const float mu = truncation(fine, q.label, p, r);
+      bool reaches = false;
+      for (const auto& [t_in, t_out] : crossings) {
+        if (t_out > r - mu && t_in < r + mu) reaches = true;  // its band enters the block
+        const double free_end = std::min(t_out, r - mu);
+        if (free_end > t_in) carved += carveFree(fine, t, dir, t_in, free_end, p, mu, weightOf(q, r), rules, changed);
+      }
+      if (reaches) near.points.push_back(q);
+    }
+    clock.lap("integrator.fine_level.free_space");
+    if (!near.points.empty()) {
+      BlockIndexSet fine_changed;
+      auto admit = [&fine](const VoxelIndex& u) { return fine.find(SemanticMap::blockOf(u)) != nullptr; };
+      ReferenceIntegration(settings_, admit).integrate(near, T_W_L, fine, fine_changed, nullptr);
+      for (const BlockIndex& f : fine_changed) changed.insert(coarseOfFineBlock(f));
+    }
+    clock.lap("integrator.fine_level.bands");
+    if (report) {
+      report->count("integrator.fine_level_points", static_cast<std::int64_t>(near.points.size()));
+      report->count("integrator.fine_level_free_space_updates", carved);
+    }
+  }
+
+  // 2. Refinement where a point of a fine class hits a coarse voxel the map gives one.
+  const auto& fine_class = p_.fine_by_label;
+  const float band = p_.surface_voxels * static_cast<float>(map.voxelSize());
+  BlockIndexSet wanted;
+  Eigen::Vector3d p, dir;
+  for (const LabelledPoint& q : points_L.points) {
+    if (q.label >= fine_class.size() || !fine_class[q.label] || !world(q, p, dir)) continue;
+    const VoxelIndex v = map.voxelIndexOf(p);
+    const SemanticVoxel* hit = map.voxel(v);
+    if (!hit || hit->label >= fine_class.size() || !fine_class[hit->label] || hit->weight < p_.min_weight || std::abs(hit->sdf) > band)
+      continue;
+    // The fine blocks of the voxel's neighbourhood (one coarse voxel around it): its
+    // cells and their neighbours are meshed on the fine level only where all of their
+    // fine points are observed.
+    const BlockIndex lo = SemanticMap::blockOf(2 * v - 2 * VoxelIndex::Ones()), hi = SemanticMap::blockOf(2 * v + 2 * VoxelIndex::Ones());
+    for (int z = lo.z(); z <= hi.z(); ++z)
+      for (int y = lo.y(); y <= hi.y(); ++y)
+        for (int x = lo.x(); x <= hi.x(); ++x)
+          if (!fine.find(BlockIndex(x, y, z))) wanted.insert(BlockIndex(x, y, z));
+  }
+  clock.lap("integrator.fine_level.select");
+  if (wanted.empty()) return;
+  std::vector<BlockIndex> order(wanted.begin(), wanted.end());
+  std::sort(order.begin(), order.end(), blockLess);  // the budget cuts the same blocks every run
+  std::int64_t made = 0, over_budget = 0;
+  for (const BlockIndex& b : order) {
+    if (!map.find(coarseOfFineBlock(b))) continue;  // nothing observed there on the coarse level yet
+    if (refine(map, b)) {
+      changed.insert(coarseOfFineBlock(b));
+      ++made;
+    } else {
+      ++over_budget;
+    }
+  }
+  clock.lap("integrator.fine_level.refine");
+  if (report) {
+    if (made) report->count("integrator.fine_level_blocks_refined", made);
+    if (over_budget) {
+      report->count("integrator.fine_level_refinements_over_budget", over_budget);
+      report->warnOnce("integrator.fine_level_budget",
+                       "the memory budget stopped the refinement of some blocks to the fine level: they stay at the coarse "
+                       "resolution (raise memory_budget_mb)");
+    }
+  }
+}
+
+float FineLevel::truncation(const SemanticMap& fine, std::uint16_t label, const Eigen::Vector3d& p, double range) const {
+  // Eq. 3 as the band's: the class the finer level has at the hit, else the point's own.
+  if (!settings_.dynamic_truncation) return static_cast<float>(settings_.mu0);
+  const SemanticVoxel* hit = fine.voxel(fine.voxelIndexOf(p));
+  const std::uint16_t l = hit && hit->label != kNoLabel ? hit->label : label;
+  const double f_label = l == kNoLabel ? 1.0 : settings_.f_label[l];
+  return static_cast<float>(dynamicTruncation(settings_.mu0, f_label, rangeMultiplier(range, settings_.range_edges, settings_.range_multipliers),
+                                              settings_.mu_min, settings_.mu_max));
+}
+
+float FineLevel::weightOf(const LabelledPoint& q, double range) const {
+  const double z = q.z;
+  return static_cast<float>(settings_.weighting == 1 ? 1.0 / std::max(z * z, 1e-2)
+                                                     : (settings_.weighting == 2 ? 1.0 / std::max(range * range, 1e-2) : 1.0));
+}
+
+std::int64_t FineLevel::carveFree(SemanticMap& fine, const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_in, double t_out,
+                                  const Eigen::Vector3d& p, float mu, float weight, const FusionParams& rules, BlockIndexSet& changed) {
+  // +mu into the fine voxels whose centre lies in front of the band (projective distance
+  // beyond mu) and within a quarter voxel of the ray, measured in the centre's plane across
+  // the ray's main axis. A ray that only grazes a voxel says little about its centre:
+  // carving every voxel a ray touches eats into a post from every side (measured: its
+  // front moved 7 cm back). A quarter-voxel disc holds at most one centre of a plane, so
+  // the walk visits one candidate per plane of centres.
+  const double h = fine.voxelSize(), offset = fine.gridOffset(), inv = 1.0 / h;
+  const double near2 = 0.0625 * h * h;
+  Eigen::Index m = 0;
+  if (!(dir.cwiseAbs().maxCoeff(&m) > 0)) return 0;
+  const double hit_along = (p - origin).dot(dir);
+  // Planes of centres x_m = (j + 0.5) h + offset crossed between t_in and t_out.
+  const double m_in = origin[m] + t_in * dir[m], m_out = origin[m] + t_out * dir[m];
+  const int step = dir[m] > 0 ? 1 : -1;
+  const double first = (std::min(m_in, m_out) - offset) * inv - 0.5, last = (std::max(m_in, m_out) - offset) * inv - 0.5;
+  const int j_lo = static_cast<int>(std::ceil(first)), j_hi = static_cast<int>(std::floor(last));
+  if (j_lo > j_hi) return 0;
+  std::int64_t updates = 0;
+  SemanticMap::Block* block = nullptr;
+  BlockIndex block_index(INT32_MIN, INT32_MIN, INT32_MIN);
+  // The ray's point in plane j, and its distance along the ray, kept up plane by plane.
+  const int j0 = step > 0 ? j_lo : j_hi, planes = j_hi - j_lo + 1;
+  const double dt = step * h / dir[m];
+  double t = ((j0 + 0.5) * h + offset - origin[m]) / dir[m];
+  Eigen::Vector3d q = origin + t * dir;
+  const Eigen::Vector3d dq = dt * dir;
+  for (int n = 0; n < planes; ++n, t += dt, q += dq) {
+    Eigen::Vector3i v;
+    double off_ray = 0;
+    for (int k = 0; k < 3; ++k) {
+      if (k == m) continue;
+      v[k] = static_cast<int>(std::floor((q[k] - offset) * inv));  // the centre nearest q on axis k
+      const double d = q[k] - ((v[k] + 0.5) * h + offset);
+      off_ray += d * d;
+    }
+    if (off_ray > near2 || !(hit_along - t > mu)) continue;
+    v[m] = j0 + n * step;
+    const BlockIndex fb = SemanticMap::blockOf(v);
+    if (fb != block_index) {
+      block = fine.find(fb);
+      block_index = fb;
+      if (block) changed.insert(coarseOfFineBlock(fb));
+    }
+    if (!block) continue;
+    const Eigen::Vector3i l = SemanticMap::localOf(v);
+    SemanticVoxel& target = block->at(l.x(), l.y(), l.z());
+    fuse(target.sdf, target.weight, mu, weight, mu, rules);
+    ++updates;
+  }
+  return updates;
+}
+
+bool FineLevel::refine(SemanticMap& map, const BlockIndex& fb) {
+  SemanticMap& fine = map.enableFine();
+  if (p_.max_blocks && map.blockCount() + fine.blockCount() + 1 > p_.max_blocks) return false;
+  // Fine point u lies at coarse coordinate u / 2: the block's fine points 8 fb .. 8 fb + 7
+  // need the coarse points 4 fb .. 4 fb + 4 on each axis.
+  constexpr int kSpan = kEdge / 2 + 1;
+  const VoxelIndex first = 4 * fb;
+  std::array<const SemanticVoxel*, kSpan * kSpan * kSpan> coarse{};
+  for (int z = 0; z < kSpan; ++z)
+    for (int y = 0; y < kSpan; ++y)
+      for (int x = 0; x < kSpan; ++x) coarse[static_cast<std::size_t>(x + kSpan * (y + kSpan * z))] = map.voxel(first + VoxelIndex(x, y, z));
+  SemanticMap::Block& f = fine.allocate(fb);
+  for (int z = 0; z < kEdge; ++z)
+    for (int y = 0; y < kEdge; ++y)
+      for (int x = 0; x < kEdge; ++x) {
+        SemanticVoxel& out = f.at(x, y, z);
+        // Fine point r (0..7 in the block, per axis) is coarse point r / 2, or halfway
+        // between r / 2 and r / 2 + 1 when odd: trilinear weights of 1 or 1/2 per axis.
+        const int ox = x & 1, oy = y & 1, oz = z & 1;
+        const double w = 1.0 / static_cast<double>(1 << (ox + oy + oz));
+        double wsum = 0, sdf = 0, weight = 0;
+        const SemanticVoxel* richest = nullptr;
+        for (int dz = 0; dz <= oz; ++dz)
+          for (int dy = 0; dy <= oy; ++dy)
+            for (int dx = 0; dx <= ox; ++dx) {
+              const SemanticVoxel* s = coarse[static_cast<std::size_t>(((x >> 1) + dx) + kSpan * (((y >> 1) + dy) + kSpan * ((z >> 1) + dz)))];
+              if (!s || !(s->weight > 0)) continue;
+              wsum += w;
+              sdf += w * s->sdf;
+              weight += w * s->weight;
+              if (!richest || s->weight > richest->weight) richest = s;
+            }
+        if (!richest) continue;
+        out = *richest;  // the class votes of the best-observed coarse voxel
+        out.sdf = static_cast<float>(sdf / wsum);
+        out.weight = std::min(static_cast<float>(weight / wsum), p_.prior_weight);
+      }
+  return true;
+}
+
+void FineLevel::mapLoaded(const SemanticMap&) {}  // the finer level's blocks are the refined ones
+
+}  // namespace semesh::tsdf

@@ -1,0 +1,77 @@
+#pragma once
+// Class-adaptive resolution: the map's finer level (half the voxel edge, VoxelBlockMap::
+// fine()), where the fused labels say a surface is of a class finer than the voxel.
+//
+// Per scan, after the coarse level has fused it:
+//   1. every ray's free segment (sensor to its band) fuses +mu into the refined blocks it
+//      crosses, as space carving does (refined_blocks_by_direction.hpp finds them): the
+//      rays that pass beside a post say the space there is empty, which the coarse start
+//      of a refined block does not. The points whose bands reach refined blocks are fused
+//      into the finer level too (the same equations; the truncation in metres as on the
+//      coarse level, because it follows the sensor's noise, not the voxel), only into
+//      refined blocks;
+//   2. a point whose class asks for the fine resolution (the class table's
+//      `resolution: fine`) and whose coarse hit voxel the map already gives such a class,
+//      with enough weight and near its surface, refines the fine blocks (a coarse block
+//      holds eight) within a coarse voxel of it. A new
+//      refined block starts from the coarse level, interpolated (trilinearly, its lattice
+//      contains the coarse one) with its weight capped, so no scan is integrated again and
+//      the next scans' detail soon outweighs the start.
+// Only the geometry and the class votes live on both levels; map instances and the
+// uncertainty scores stay on the coarse level, and the mesher reads a fine sample's from
+// the coarse voxel it lies in.
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "refined_blocks_by_direction.hpp"
+#include "reference_integration.hpp"
+#include "semesh/point_types.hpp"
+#include "semesh/report.hpp"
+#include "semesh/voxel_block_map.hpp"
+
+namespace semesh::tsdf {
+
+struct FineLevelParams {
+  bool enabled = false;
+  std::vector<std::uint8_t> fine_by_label;  ///< by label id: the class asks for the fine level
+  float min_weight = 2.0f;    ///< a coarse voxel's weight before its class may refine it
+  float surface_voxels = 1.0f;  ///< |sdf| within this many coarse voxels: on the surface
+  float prior_weight = 1.0f;  ///< a new fine voxel's weight is at most this
+  /// Refinement stops where both levels' blocks together would pass this (three quarters of
+  /// the memory budget: the coarse level must still grow where the sensor goes next).
+  std::size_t max_blocks = 0;
+};
+
+class FineLevel {
+ public:
+  FineLevel() = default;
+  FineLevel(const FineLevelParams& params, const TsdfSettings& settings) : p_(params), settings_(settings) {}
+
+  bool enabled() const { return p_.enabled; }
+
+  /// Steps 1 and 2 for one scan (points in frame L, T_W_L its pose); coarse blocks whose
+  /// fine voxels changed go into `changed`.
+  void integrate(const LabelledCloud& points_L, const Eigen::Isometry3d& T_W_L, SemanticMap& map, BlockIndexSet& changed,
+                 RunReport* report);
+
+  /// A loaded map: its finer level's blocks are the refined ones (nothing to rebuild).
+  void mapLoaded(const SemanticMap& map);
+
+ private:
+  /// Makes fine block fb from the coarse level; false when over budget.
+  bool refine(SemanticMap& map, const BlockIndex& fb);
+  /// The band's truncation (eq. 3) for a point of class `label` hitting p at `range`.
+  float truncation(const SemanticMap& fine, std::uint16_t label, const Eigen::Vector3d& p, double range) const;
+  float weightOf(const LabelledPoint& q, double range) const;
+  /// Fuses +mu into the fine voxels on origin + t dir, t in [t_in, t_out], in front of the band.
+  static std::int64_t carveFree(SemanticMap& fine, const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_in, double t_out,
+                                const Eigen::Vector3d& p, float mu, float weight, const FusionParams& rules, BlockIndexSet& changed);
+
+  FineLevelParams p_;
+  TsdfSettings settings_;
+  RefinedBlocksByDirection by_direction_;
+};
+
+}  // namespace semesh::tsdf
