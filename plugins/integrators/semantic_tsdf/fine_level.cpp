@@ -86,11 +86,17 @@ void FineLevel::integrate(const LabelledCloud& points_L, const Eigen::Isometry3d
   // 2. Refinement where a point of a fine class hits a coarse voxel the map gives one.
   const auto& fine_class = p_.fine_by_label;
   const float band = p_.surface_voxels * static_cast<float>(map.voxelSize());
+  // The coarse voxels such points hit, each once (many points share one).
+  std::vector<VoxelIndex> hits;
+  {
+    Eigen::Vector3d p, dir;
+    for (const LabelledPoint& q : points_L.points)
+      if (q.label < fine_class.size() && fine_class[q.label] && world(q, p, dir)) hits.push_back(map.voxelIndexOf(p));
+  }
+  std::sort(hits.begin(), hits.end(), blockLess);
+  hits.erase(std::unique(hits.begin(), hits.end()), hits.end());
   BlockIndexSet wanted;
-  Eigen::Vector3d p, dir;
-  for (const LabelledPoint& q : points_L.points) {
-    if (q.label >= fine_class.size() || !fine_class[q.label] || !world(q, p, dir)) continue;
-    const VoxelIndex v = map.voxelIndexOf(p);
+  for (const VoxelIndex& v : hits) {
     const SemanticVoxel* hit = map.voxel(v);
     if (!hit || hit->label >= fine_class.size() || !fine_class[hit->label] || hit->weight < p_.min_weight || std::abs(hit->sdf) > band)
       continue;
@@ -239,6 +245,5 @@ bool FineLevel::refine(SemanticMap& map, const BlockIndex& fb) {
   return true;
 }
 
-void FineLevel::mapLoaded(const SemanticMap&) {}  // the finer level's blocks are the refined ones
 
 }  // namespace semesh::tsdf

@@ -56,9 +56,6 @@ class FineLevel {
   void integrate(const LabelledCloud& points_L, const Eigen::Isometry3d& T_W_L, SemanticMap& map, BlockIndexSet& changed,
                  RunReport* report);
 
-  /// A loaded map: its finer level's blocks are the refined ones (nothing to rebuild).
-  void mapLoaded(const SemanticMap& map);
-
  private:
   /// Makes fine block fb from the coarse level; false when over budget.
   bool refine(SemanticMap& map, const BlockIndex& fb);

@@ -93,8 +93,9 @@ std::vector<ParamSpec> parameterSchema() {
               .range(0, 1e7)};
 }
 
-FineLevelParams fineLevelParams(const ParamSet& p, const ClassTable& classes, bool semantics) {
+FineLevelParams fineLevelParams(const ParamSet& p, const ClassTable& classes, bool semantics, std::size_t budget_blocks) {
   FineLevelParams f;
+  f.max_blocks = budget_blocks / 4 * 3;  // a quarter kept for the coarse level's growth
   f.enabled = semantics && p.getBool("fine_level");
   f.fine_by_label.assign(0x10000, 0);
   for (const ClassInfo& c : classes.all()) f.fine_by_label[c.id] = c.fine_resolution;

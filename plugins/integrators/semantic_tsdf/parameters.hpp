@@ -23,8 +23,9 @@ std::vector<ParamSpec> parameterSchema();
 InstanceParams instanceParams(const ParamSet& p, bool semantics);
 FragmentParams fragmentParams(const ParamSet& p, bool instances);
 VettingParams vettingParams(const ParamSet& p, bool semantics);
-/// The finer level's settings (off without semantics: the labels decide where it is).
-FineLevelParams fineLevelParams(const ParamSet& p, const ClassTable& classes, bool semantics);
+/// The finer level's settings (off without semantics: the labels decide where it is);
+/// refinement may use three quarters of the memory budget's `budget_blocks`.
+FineLevelParams fineLevelParams(const ParamSet& p, const ClassTable& classes, bool semantics, std::size_t budget_blocks);
 ConsolidationParams consolidationParams(const ParamSet& p, const FragmentParams& fragments);
 
 /// The class table's rules as flat tables by label id (0..65535), looked up per point

@@ -86,8 +86,11 @@ void RefinedBlocksByDirection::index(const SemanticMap& map, const std::vector<B
     for (int el = r.el0; el <= r.el1; ++el)
       for (int a = r.az0; a <= az_end; ++a) fn(static_cast<std::size_t>(wrapAzimuth(a) + kAzimuthBins * el));
   };
+  centre_.clear();
+  centre_.reserve(blocks_.size());
   for (const BlockIndex& b : blocks_) {
     const Eigen::Vector3d lo = b.cast<double>() * block_size_ + Eigen::Vector3d::Constant(lattice_offset_);
+    centre_.push_back(lo + Eigen::Vector3d::Constant(0.5 * block_size_) - origin);
     ranges.push_back(binRange(lo, lo + Eigen::Vector3d::Constant(block_size_), origin));
     forEachBin(ranges.back(), [&](std::size_t k) { ++bin_start_[k + 1]; });
   }

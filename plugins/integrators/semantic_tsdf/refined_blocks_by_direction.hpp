@@ -27,8 +27,14 @@ class RefinedBlocksByDirection {
   void forEachCrossing(const Eigen::Vector3d& dir, double t0, double t1, Fn&& fn) const {
     if (blocks_.empty() || !(t1 > t0)) return;
     const std::size_t bin = binOf(dir);
+    const double r2 = 0.75 * block_size_ * block_size_;  // the block's circumscribed sphere
     for (std::uint32_t e = bin_start_[bin]; e < bin_start_[bin + 1]; ++e) {
-      const BlockIndex& b = blocks_[entries_[e]];
+      const std::uint32_t i = entries_[e];
+      // Most of a bin's blocks are off the ray: its sphere rules them out cheaply.
+      const Eigen::Vector3d& to_centre = centre_[i];
+      const double along = to_centre.dot(dir);
+      if (to_centre.squaredNorm() - along * along > r2) continue;
+      const BlockIndex& b = blocks_[i];
       const Eigen::Vector3d lo = b.cast<double>() * block_size_ + Eigen::Vector3d::Constant(lattice_offset_);
       double a = t0, z = t1;
       for (int k = 0; k < 3 && a < z; ++k) {
@@ -54,6 +60,7 @@ class RefinedBlocksByDirection {
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
   double block_size_ = 0, lattice_offset_ = 0;
   std::vector<BlockIndex> blocks_;
+  std::vector<Eigen::Vector3d> centre_;   ///< per block, its centre relative to the origin
   std::vector<std::uint32_t> bin_start_;  ///< bin k holds entries_[bin_start_[k] .. bin_start_[k + 1])
   std::vector<std::uint32_t> entries_;    ///< indices into blocks_
 };

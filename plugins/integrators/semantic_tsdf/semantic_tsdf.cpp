@@ -99,9 +99,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     settings_ = TsdfSettings{voxel_, mu0_, mu_min_, mu_max_, min_range_, max_range_, semantics_, dynamic_, use_scores_, weighting_,
                              rules_, rules_without_drop_off_, edges_, mults_, confidence_, lookups_.f_label, lookups_.drop_off,
                              lookups_.label_rule, lookups_.facing};
-    FineLevelParams fine = fineLevelParams(p, classes_, semantics_);
-    fine.max_blocks = budget_blocks_ / 4 * 3;  // a quarter kept for the coarse level's growth
-    fine_ = FineLevel(fine, settings_);
+    fine_ = FineLevel(fineLevelParams(p, classes_, semantics_, budget_blocks_), settings_);
   }
 
 
@@ -111,10 +109,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     tsdf::checkMemoryBudget(budget_mb_, budget_auto_, sizeof(SemanticMap::Block), budget_where_, report_);
   }
 
-  void mapLoaded(const SemanticMap& map) override {
-    instances_.mapLoaded(map);
-    fine_.mapLoaded(map);
-  }
+  void mapLoaded(const SemanticMap& map) override { instances_.mapLoaded(map); }
 
   /// The fragments still standing are folded into their objects before the last mesh.
   void flush(SemanticMap& map, BlockIndexSet& changed) override {

@@ -191,7 +191,7 @@ class AcrossLevels {
 
   void meshCell(const Eigen::Vector3i& c) {
     if (refined(c)) {
-      for (int s = 0; s < 8; ++s) marchFine(2 * c + Eigen::Vector3i(s & 1, (s >> 1) & 1, (s >> 2) & 1));
+      for (int s = 0; s < 8; ++s) marchCell<true>(2 * c + Eigen::Vector3i(s & 1, (s >> 1) & 1, (s >> 2) & 1));
       return;
     }
     for (int k = 0; k < 8; ++k)
@@ -204,7 +204,7 @@ class AcrossLevels {
       split = edgeSplit(c + Eigen::Vector3i(std::min(ca[0], cb[0]), std::min(ca[1], cb[1]), std::min(ca[2], cb[2])), axis);
     }
     if (split) transitionCell(c);
-    else marchCoarse(c);
+    else marchCell<false>(c);
   }
 
   /// Marching cubes on one cell: corner samples in VTK's order, `vertexOn(edge)` the
@@ -243,28 +243,24 @@ class AcrossLevels {
     lower = Eigen::Vector3i(std::min(ca[0], cb[0]), std::min(ca[1], cb[1]), std::min(ca[2], cb[2]));
   }
 
-  void marchCoarse(const Eigen::Vector3i& c) {
+  /// An ordinary cell: coarse cell c, or (kFine) the fine cell whose lowest corner is
+  /// local fine point c.
+  template <bool kFine>
+  void marchCell(const Eigen::Vector3i& c) {
     const Sample* corner[8];
-    for (int k = 0; k < 8; ++k) corner[k] = &pointAt(c + Eigen::Vector3i(kCubeCorner[k][0], kCubeCorner[k][1], kCubeCorner[k][2]));
-    const Eigen::Vector3f origin = ((coarse_base_ + c).cast<float>().array() + 0.5f) * static_cast<float>(vs_);
+    for (int k = 0; k < 8; ++k) {
+      const Eigen::Vector3i at = c + Eigen::Vector3i(kCubeCorner[k][0], kCubeCorner[k][1], kCubeCorner[k][2]);
+      corner[k] = kFine ? &fineAt(at) : &pointAt(at);
+    }
+    // Fine point u sits at (u + 1) h, coarse point v at (v + 0.5) voxel.
+    const Eigen::Vector3f origin = kFine ? Eigen::Vector3f(((fine_base_ + c).cast<float>().array() + 1.0f) * static_cast<float>(h_))
+                                         : Eigen::Vector3f(((coarse_base_ + c).cast<float>().array() + 0.5f) * static_cast<float>(vs_));
     march(corner, [&](int e) {
       Eigen::Vector3i lower;
       int axis;
       edgeEnds(e, lower, axis);
-      return coarseVertex(c + lower, axis);
-    }, origin, static_cast<float>(vs_));
-  }
-
-  void marchFine(const Eigen::Vector3i& f) {
-    const Sample* corner[8];
-    for (int k = 0; k < 8; ++k) corner[k] = &fineAt(f + Eigen::Vector3i(kCubeCorner[k][0], kCubeCorner[k][1], kCubeCorner[k][2]));
-    const Eigen::Vector3f origin = ((fine_base_ + f).cast<float>().array() + 1.0f) * static_cast<float>(h_);
-    march(corner, [&](int e) {
-      Eigen::Vector3i lower;
-      int axis;
-      edgeEnds(e, lower, axis);
-      return fineVertex(f + lower, axis);
-    }, origin, static_cast<float>(h_));
+      return kFine ? fineVertex(c + lower, axis) : coarseVertex(c + lower, axis);
+    }, origin, static_cast<float>(kFine ? h_ : vs_));
   }
 
   // ---- transition cells ---------------------------------------------------------------
@@ -380,10 +376,9 @@ class AcrossLevels {
         if (k == segments.size()) break;
         s = k;
       }
-      if (!closed) {
-        ++open_loops_;
-        continue;
-      }
+      // Every face's contour is closed and each vertex joins two faces, so loops close; an
+      // open chain would mean inconsistent samples, and is left out rather than patched.
+      if (!closed) continue;
       fillLoop(c, loop, loop_number++);
     }
   }
@@ -449,7 +444,6 @@ class AcrossLevels {
   std::vector<Sample> fine_, point_;
   std::vector<std::uint8_t> refined_;
   std::unordered_map<std::uint64_t, std::uint32_t> vertex_of_;
-  std::size_t open_loops_ = 0;
 };
 
 }  // namespace
