@@ -161,30 +161,28 @@ class AcrossLevels {
     return it->second;
   }
 
+  /// The vertex on the edge from sample a (at `lower`) to sample b, `step` along `axis`,
+  /// made once per key.
+  std::uint32_t edgeVertex(std::uint64_t key, const Sample& a, const Sample& b, Eigen::Vector3d lower, double step, int axis) {
+    if (auto it = vertex_of_.find(key); it != vertex_of_.end()) return it->second;
+    const float t = std::clamp(a.sdf / (a.sdf - b.sdf), 1e-3f, 1.0f - 1e-3f);
+    lower[axis] += t * step;
+    return addVertex(key, lower, t < 0.5f ? a : b);
+  }
+
   /// The vertex on the coarse edge from local point p along axis (block_mesher's formula).
   std::uint32_t coarseVertex(const Eigen::Vector3i& p, int axis) {
     const Eigen::Vector3i g = coarse_base_ + p;
-    const std::uint64_t key = edgeKey(g, axis);
-    if (auto it = vertex_of_.find(key); it != vertex_of_.end()) return it->second;
-    const Sample& a = pointAt(p);
-    const Sample& b = pointAt(p + Eigen::Vector3i::Unit(axis));
-    const float t = std::clamp(a.sdf / (a.sdf - b.sdf), 1e-3f, 1.0f - 1e-3f);
-    Eigen::Vector3d pos = (g.cast<double>().array() + 0.5).matrix() * vs_;
-    pos[axis] += t * vs_;
-    return addVertex(key, pos, t < 0.5f ? a : b);
+    return edgeVertex(edgeKey(g, axis), pointAt(p), pointAt(p + Eigen::Vector3i::Unit(axis)),
+                      (g.cast<double>().array() + 0.5).matrix() * vs_, vs_, axis);
   }
 
-  /// The vertex on the fine edge from local fine point f along axis.
+  /// The vertex on the fine edge from local fine point f along axis (fine point u sits at
+  /// (u + 1) h).
   std::uint32_t fineVertex(const Eigen::Vector3i& f, int axis) {
     const Eigen::Vector3i g = fine_base_ + f;
-    const std::uint64_t key = fineEdgeKey(g, axis);
-    if (auto it = vertex_of_.find(key); it != vertex_of_.end()) return it->second;
-    const Sample& a = fineAt(f);
-    const Sample& b = fineAt(f + Eigen::Vector3i::Unit(axis));
-    const float t = std::clamp(a.sdf / (a.sdf - b.sdf), 1e-3f, 1.0f - 1e-3f);
-    Eigen::Vector3d pos = (g.cast<double>().array() + 1.0).matrix() * h_;  // fine point u sits at (u + 1) h
-    pos[axis] += t * h_;
-    return addVertex(key, pos, t < 0.5f ? a : b);
+    return edgeVertex(fineEdgeKey(g, axis), fineAt(f), fineAt(f + Eigen::Vector3i::Unit(axis)),
+                      (g.cast<double>().array() + 1.0).matrix() * h_, h_, axis);
   }
 
   // ---- cells ------------------------------------------------------------------------
