@@ -213,13 +213,13 @@ SemanticMap parseMap(const std::string& bytes, const std::string& name, MapFileI
     const std::int32_t by = in.get<std::int32_t>("a block");
     const std::int32_t bz = in.get<std::int32_t>("a block");
     const BlockIndex b(bx, by, bz);
-    const std::string name = (fine ? "fine-level " : "") + blockName(k, records, b);
-    if (level.find(b)) in.fail(name + " appears twice: the file is corrupted");
+    const std::string which = (fine ? "fine-level " : "") + blockName(k, records, b);
+    if (level.find(b)) in.fail(which + " appears twice: the file is corrupted");
     SemanticMap::Block& block = level.allocate(b);
     for (SemanticVoxel& v : block.voxels) getVoxel(in, v);
     const std::size_t end = in.at();
     const auto c = in.get<std::uint32_t>("a block");
-    if (crc32(bytes.data() + start, end - start) != c) in.fail(name + " fails its checksum: the file is corrupted");
+    if (crc32(bytes.data() + start, end - start) != c) in.fail(which + " fails its checksum: the file is corrupted");
     all.process_bytes(&c, sizeof(c));
   }
   in.need(sizeof(kTrailer) + 12, "the trailer");
