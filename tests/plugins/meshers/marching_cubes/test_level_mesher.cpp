@@ -41,7 +41,9 @@ void expectClosedAndOriented(const SemanticMesh& m, bool winding = true) {
   for (const auto& [e, n] : undirected) open += n != 2;
   for (const auto& [e, n] : directed) flipped += n != 1;
   EXPECT_EQ(open, 0u) << "of " << undirected.size() << " edges";
-  if (winding) EXPECT_EQ(flipped, 0u) << "directed edges used twice (inconsistent winding)";
+  if (winding) {
+    EXPECT_EQ(flipped, 0u) << "directed edges used twice (inconsistent winding)";
+  }
   EXPECT_EQ(degenerate, 0u);
   std::set<std::tuple<float, float, float>> positions;
   for (const auto& v : m.vertices) positions.insert({v.x, v.y, v.z});
@@ -128,7 +130,7 @@ TEST(LevelMesher, FineLatticeContainsTheCoarseOne) {
   SemanticMap map(0.1);
   const SemanticMap& fine = map.enableFine();
   EXPECT_DOUBLE_EQ(fine.voxelSize(), 0.05);
-  for (const VoxelIndex v : {VoxelIndex(0, 0, 0), VoxelIndex(-3, 5, 17), VoxelIndex(-1, -1, -1)}) {
+  for (const VoxelIndex& v : {VoxelIndex(0, 0, 0), VoxelIndex(-3, 5, 17), VoxelIndex(-1, -1, -1)}) {
     EXPECT_TRUE(fine.voxelCenter(2 * v).isApprox(map.voxelCenter(v), 1e-12));
     EXPECT_EQ(fine.voxelIndexOf(map.voxelCenter(v)), 2 * v);
   }
