@@ -136,7 +136,7 @@ TEST(FineLevel, ThePostsSurfaceIsSharperOnTheFineLevel) {
 }
 
 TEST(FineLevel, OffByDefaultAndWithoutSemantics) {
-  for (const std::string extra : {std::string(""), std::string(", fine_level: true, semantics: false")}) {
+  for (const std::string& extra : {std::string(""), std::string(", fine_level: true, semantics: false")}) {
     RunReport report;
     auto tsdf = makeTsdf(extra);
     const SemanticMap map = integratePost(*tsdf, report);
