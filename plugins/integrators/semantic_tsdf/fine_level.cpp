@@ -26,6 +26,7 @@ bool blockLess(const BlockIndex& a, const BlockIndex& b) { return std::tie(a.z()
 void FineLevel::integrate(const LabelledCloud& points_L, const Eigen::Isometry3d& T_W_L, SemanticMap& map, BlockIndexSet& changed,
                           RunReport* report) {
   if (!p_.enabled) return;
+  PhaseClock total(report);  // the whole of it, beside its phases
   SemanticMap& fine = map.enableFine();
   const Eigen::Matrix3d R = T_W_L.linear();
   const Eigen::Vector3d t = T_W_L.translation();
@@ -110,7 +111,10 @@ void FineLevel::integrate(const LabelledCloud& points_L, const Eigen::Isometry3d
           if (!fine.find(BlockIndex(x, y, z))) wanted.insert(BlockIndex(x, y, z));
   }
   clock.lap("integrator.fine_level.select");
-  if (wanted.empty()) return;
+  if (wanted.empty()) {
+    total.lap("integrator.fine_level");
+    return;
+  }
   std::vector<BlockIndex> order(wanted.begin(), wanted.end());
   std::sort(order.begin(), order.end(), blockLess);  // the budget cuts the same blocks every run
   std::int64_t made = 0, over_budget = 0;
@@ -124,6 +128,7 @@ void FineLevel::integrate(const LabelledCloud& points_L, const Eigen::Isometry3d
     }
   }
   clock.lap("integrator.fine_level.refine");
+  total.lap("integrator.fine_level");
   if (report) {
     if (made) report->count("integrator.fine_level_blocks_refined", made);
     if (over_budget) {

@@ -45,7 +45,6 @@ using namespace semesh::tsdf;
 
 enum class Strategy { Simple, Merged, Fast, Reference };
 
-
 class SemanticTsdf : public Integrator, public GroupedPointsSource {
  public:
   explicit SemanticTsdf(const StageInit& init) : classes_(init.classes) {
@@ -102,7 +101,6 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     fine_ = FineLevel(fineLevelParams(p, classes_, semantics_, budget_blocks_), settings_);
   }
 
-
   /// Refuses, before the first scan, a budget the machine cannot give (see memory_budget.hpp).
   void start(RunReport& report) override {
     Integrator::start(report);
@@ -135,9 +133,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     } else {
       arena_->execute([&] { integrateScan(pts, T_W_L, map, changed); });
     }
-    PhaseClock clock(report_);
     fine_.integrate(pts, T_W_L, map, changed, report_);  // fine_level.hpp; nothing when off
-    if (fine_.enabled()) clock.lap("integrator.fine_level");
   }
 
   /// The points are grouped by hit block and sorted by hit voxel for planning anyway:
@@ -419,8 +415,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
         }
       }
     }
-    const std::size_t fine_blocks = map.fine() ? map.fine()->blockCount() : 0;
-    if (map.blockCount() + fine_blocks + new_blocks_.size() > budget_blocks_)
+    if (map.blockCount() + (map.fine() ? map.fine()->blockCount() : 0) + new_blocks_.size() > budget_blocks_)
       throw DataError("semantic_tsdf", "the map would grow beyond memory_budget_mb (" + std::to_string(map.blockCount()) + " blocks + " +
                                            std::to_string(new_blocks_.size()) + " new of " + std::to_string(sizeof(SemanticMap::Block)) +
                                            " bytes at voxel_size " + std::to_string(voxel_) +
