@@ -20,7 +20,9 @@ const char* kGridHelp =
     "    recordings:\n"
     "      - {name: hall, set: [source.path=..., ...], gt: gt_points.ply, gt_trajectory: gt.tum}\n"
     "      # gt_trajectory: the run's trajectory is evaluated, and its alignment brings the\n"
-    "      # mesh into the ground truth's frame before the mesh metrics\n"
+    "      # mesh into the ground truth's frame before the mesh metrics; gt_observed: the points\n"
+    "      # the sensor hit (the simulator's gt_observed.ply): completeness only of the ground\n"
+    "      # truth within eval.observed_radius (0.10 m) of them\n"
     "    variants:\n"
     "      - {name: geometry_only, set: [integrator.semantics=false]}\n"
     "      - {name: semantic_full, set: []}\n"
@@ -61,6 +63,7 @@ std::vector<Named> readNamed(const YAML::Node& list, const std::string& key, con
     n.gt = path("gt");
     n.gt_trajectory = path("gt_trajectory");
     n.gt_labels = path("gt_labels");
+    n.gt_observed = path("gt_observed");
     out.push_back(n);
   }
   return out;
@@ -93,6 +96,7 @@ Grid readGrid(const std::string& file) {
     if (e["thresholds"]) g.eval.thresholds = e["thresholds"].as<std::vector<double>>();
     if (e["observed_voxel"]) g.eval.observed_voxel = e["observed_voxel"].as<double>();
     if (e["gt_voxel"]) g.eval.gt_voxel = e["gt_voxel"].as<double>();
+    if (e["observed_radius"]) g.eval.observed_radius = e["observed_radius"].as<double>();
     if (const YAML::Node d = e["distance"]) {
       try {
         g.eval.distance = eval::distanceModeFromString(d.as<std::string>());
@@ -128,7 +132,9 @@ std::string fingerprint(const Grid& g, const Named& rec, const Named& var) {
   if (g.pictures) e << " pictures " << g.pictures_camera;
   if (g.panoptic) e << " panoptic";
   for (const auto& c : g.label_classes) e << " labels " << c;
-  text += "\nE " + e.str() + "\n" + rec.gt + "\n" + rec.gt_labels + "\n" + SEMESH_VERSION_STRING;
+  if (!rec.gt_observed.empty()) e << " observed " << g.eval.observed_radius;
+  text += "\nE " + e.str() + "\n" + rec.gt + "\n" + rec.gt_labels + "\n" + (rec.gt_observed.empty() ? "" : rec.gt_observed + "\n") +
+          SEMESH_VERSION_STRING;
   return crcHex(text);
 }
 

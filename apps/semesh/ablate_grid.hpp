@@ -14,7 +14,7 @@ extern const char* kGridHelp;
 struct Named {
   std::string name;
   std::vector<std::string> set;
-  std::string gt, gt_trajectory, gt_labels;
+  std::string gt, gt_trajectory, gt_labels, gt_observed;
 };
 
 struct Grid {

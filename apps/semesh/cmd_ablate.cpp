@@ -47,6 +47,7 @@ std::mutex g_render_mutex;
 struct GroundTruth {
   std::vector<eval::SamplePoint> points;
   std::optional<SemanticMesh> mesh;
+  std::vector<eval::SamplePoint> observed;  ///< the recording's gt_observed: what the sensor hit
   std::optional<eval::LabelledSurfaceSamples> panoptic;  ///< with `panoptic: true`
   Eigen::Isometry3d T_I_L = Eigen::Isometry3d::Identity();  ///< with `labels`: the runs' LiDAR-IMU extrinsic
 };
@@ -89,6 +90,7 @@ nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const s
   // ground truth's by the trajectory alignment before the mesh is compared, as
   // scripts/demo.sh does with `eval mesh --align`.
   eval::MeshEvalOptions mesh_options = g.eval;
+  if (!gt.observed.empty()) mesh_options.observed_gt = &gt.observed;
   if (!rec.gt_trajectory.empty()) {
     const auto t = eval::evaluateTrajectory(readTumTrajectory(out_dir + "/trajectory.tum"), readTumTrajectory(rec.gt_trajectory), {});
     r["ate_rmse_m"] = t.ate_rmse;
@@ -307,6 +309,10 @@ RunContext runContext(const Grid& g) {
 GroundTruth loadTruth(const Grid& g, const Named& r) {
   GroundTruth gt;
   gt.points = eval::loadGroundTruth(r.gt, g.eval.samples, g.eval.seed);
+  if (!r.gt_observed.empty()) {
+    gt.observed = eval::loadGroundTruth(r.gt_observed, 0, g.eval.seed);
+    if (gt.observed.empty()) throw DataError(r.gt_observed, "recording '" + r.name + "'s gt_observed holds no points");
+  }
   if (g.panoptic) gt.panoptic = eval::loadPanopticGroundTruth(r.gt, 400, 2);
   if (!g.label_classes.empty()) gt.T_I_L = runsLidarImu(g, r);
   if (g.eval.distance == eval::DistanceMode::Surface) {

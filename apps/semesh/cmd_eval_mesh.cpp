@@ -27,7 +27,7 @@ namespace {
 
 struct MeshArgs {
   std::string mesh_path, gt_path, json, md, error_prefix, samples_out, pictures, pictures_camera = "iso", classes = "ade20k";
-  std::string align, distance = "points", thresholds;
+  std::string align, distance = "points", thresholds, observed_gt;
   eval::MeshEvalOptions options;
 };
 
@@ -83,7 +83,7 @@ void writeSamples(const std::string& path, const std::vector<eval::SamplePoint>&
 
 int evalMesh(const MeshArgs& m) {
   const auto& [mesh_path, gt_path, json, md, error_prefix, samples_out, pictures, pictures_camera, classes, align, distance, thresholds,
-               options] = m;
+               observed_gt, options] = m;
   eval::MeshEvalOptions o = options;
   o.distance = eval::distanceModeFromString(distance);
   if (!align.empty()) o.initial = readAlignment(align);
@@ -101,6 +101,12 @@ int evalMesh(const MeshArgs& m) {
     gt_mesh = eval::loadGroundTruthMesh(gt_path);
     if (!gt_mesh) throw DataError(gt_path, "--distance surface needs the ground truth as a mesh (a PLY with faces)");
   }
+  std::vector<eval::SamplePoint> observed;
+  if (!observed_gt.empty()) {
+    observed = eval::loadGroundTruth(observed_gt, 0, o.seed);
+    if (observed.empty()) throw DataError(observed_gt, "holds no points (--observed-gt wants the points the sensor hit)");
+    o.observed_gt = &observed;
+  }
   const eval::MeshEvalResult r = evaluateMesh(mesh, eval::loadGroundTruth(gt_path, o.samples, o.seed), o, gt_mesh ? &*gt_mesh : nullptr);
   if (r.gt_faces_skipped || r.reconstruction_faces_skipped)
     std::fprintf(stderr, "semesh eval mesh: warning: left out %zu ground-truth and %zu reconstruction triangles with a non-finite corner\n",
@@ -112,8 +118,12 @@ int evalMesh(const MeshArgs& m) {
                  "frame? A mesh in the odometry's frame needs --align (semesh eval traj --est OUT/trajectory.tum --gt GT_TRAJECTORY "
                  "--json T.json, then --align T.json)\n", r.at_tau.acc_percent, o.tau);
   const std::string table_md = r.markdown(names);
-  std::printf("%zu reconstruction samples, %zu ground-truth points, D_max %.2f m, distances to the nearest %s\n\n%s", r.reconstruction_points,
-              r.gt_points, o.d_max, o.distance == eval::DistanceMode::Surface ? "triangle" : "sample", table_md.c_str());
+  std::string observed_note;
+  if (o.observed_gt)
+    observed_note = " (observed: within " + std::to_string(o.observed_radius).substr(0, 5) + " m of " + observed_gt + "; " +
+                    std::to_string(r.gt_points_unobserved) + " unobserved left out)";
+  std::printf("%zu reconstruction samples, %zu ground-truth points%s, D_max %.2f m, distances to the nearest %s\n\n%s", r.reconstruction_points,
+              r.gt_points, observed_note.c_str(), o.d_max, o.distance == eval::DistanceMode::Surface ? "triangle" : "sample", table_md.c_str());
   if (!json.empty()) {
     writeFileAtomically(json, r.toJson(names).dump(2) + "\n");
   }
@@ -122,7 +132,7 @@ int evalMesh(const MeshArgs& m) {
   if (!md.empty()) {
     AtomicFile file(md, false);
     std::ostream& out = file.stream();
-    out << "# Mesh evaluation\n\n`" << mesh_path << "` against `" << gt_path << "`\n\n" << table_md;
+    out << "# Mesh evaluation\n\n`" << mesh_path << "` against `" << gt_path << "`" << observed_note << "\n\n" << table_md;
     const fs::path md_dir = fs::absolute(md).parent_path();
     for (const std::string& f : picture_files)
       out << "\n![" << fs::path(f).stem().string() << "](" << fs::absolute(f).lexically_relative(md_dir).string() << ")\n";
@@ -221,6 +231,11 @@ void addEvalMeshCommand(CLI::App& eval, Action& action) {
   cmd->add_option("--crop-margin", o.crop_margin, "margin of --crop in metres")->check(finiteIn(0, 1e3))->capture_default_str();
   cmd->add_option("--observed-voxel", o.observed_voxel, "drop mesh samples whose voxel of this size and its neighbours hold no ground truth")
       ->check(finiteIn(0, 1e3))->capture_default_str();
+  cmd->add_option("--observed-gt", m->observed_gt,
+                  "completeness only of the ground truth near these points, the ones the sensor hit (the simulator's gt_observed.ply); "
+                  "accuracy still measures to all of it")->type_name("FILE");
+  cmd->add_option("--observed-radius", o.observed_radius, "near = within this many metres, for --observed-gt")
+      ->check(finiteIn(1e-6, 1e3))->capture_default_str();
   cmd->add_option("--align", m->align, "initial 4x4 (16 numbers, row-major; or eval traj's JSON: T_gt_est)")->type_name("FILE");
   cmd->add_flag("--icp", o.icp, "refine the alignment with ICP (PCL)");
   cmd->add_option("--icp-max-dist", o.icp_max_correspondence, "ICP's correspondence distance in metres")

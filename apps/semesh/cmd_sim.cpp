@@ -15,7 +15,8 @@ int runSim(const sim::SimOptions& o) {
   const sim::SimSummary s = sim::runSimulation(o);
   std::cout << "semesh sim: " << s.scene_description << ", " << s.triangles << " triangles\n"
             << "  " << s.scans << " scans (" << s.lidar_points << " returns), " << s.imu_samples << " IMU samples, "
-            << s.frames << " camera frames, " << s.gt_points << " ground-truth points\n"
+            << s.frames << " camera frames, " << s.gt_points << " ground-truth points, "
+            << s.observed_points << " observed (gt_observed.ply)\n"
             << "  written to " << o.out_dir << " in " << s.seconds << " s\n";
   return kOk;
 }
@@ -42,6 +43,8 @@ void addSimCommand(CLI::App& app, Action& action) {
       ->check(finiteIn(0, 90))->capture_default_str();
   cmd->add_option("--sway-freq", o->trajectory.sway_frequency, "head turns per second")->check(finiteIn(0, 3))->capture_default_str();
   cmd->add_option("--gt-density", o->gt_points_per_m2, "ground-truth surface samples per m^2")->check(finiteIn(0, 100000))->capture_default_str();
+  cmd->add_option("--observed-cell", o->observed_cell, "gt_observed.ply keeps one noise-free LiDAR hit per cell of this edge in metres")
+      ->check(finiteIn(0.001, 10))->capture_default_str();
   cmd->add_flag("--write-images", o->write_images, "also write each camera image to images/<camera>/<stamp_ns>.jpg (training data for tools/segmodel)");
   cmd->callback([&action, o] { action = [o] { return runSim(*o); }; });
 }

@@ -126,6 +126,16 @@ std::vector<SamplePoint> keepObservedBy(const std::vector<SamplePoint>& pts, con
   return out;
 }
 
+std::vector<SamplePoint> keepWithinRadiusOf(const std::vector<SamplePoint>& pts, const std::vector<SamplePoint>& reference, double radius) {
+  std::vector<float> d;
+  std::vector<std::uint32_t> nearest;
+  nearestNeighbours(pts, reference, d, nearest);
+  std::vector<SamplePoint> out;
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    if (d[i] <= radius) out.push_back(pts[i]);
+  return out;
+}
+
 std::vector<SamplePoint> cropToBox(const std::vector<SamplePoint>& pts, const std::vector<SamplePoint>& reference, double margin) {
   Eigen::Vector3f lo = Eigen::Vector3f::Constant(INFINITY), hi = -lo;
   for (const SamplePoint& s : reference) {
@@ -232,6 +242,15 @@ MeshEvalResult evaluateMesh(const SemanticMesh& reconstruction, std::vector<Samp
   std::vector<SamplePoint> rec = sampleMeshByArea(reconstruction, o.samples, o.seed);
   if (rec.empty()) throw Error("the reconstruction has no triangles (or zero area): nothing to evaluate");
   if (o.gt_voxel > 0) gt = voxelDownsample(gt, o.gt_voxel);
+  // Accuracy measures to all of the ground truth, completeness only to what was observed.
+  std::vector<SamplePoint> gt_observed;
+  if (o.observed_gt) {
+    gt_observed = keepWithinRadiusOf(gt, *o.observed_gt, o.observed_radius);
+    r.gt_points_unobserved = gt.size() - gt_observed.size();
+    r.observed_radius = o.observed_radius;
+    if (gt_observed.empty()) throw Error("no ground truth lies within " + std::to_string(o.observed_radius) + " m of the observed points: nothing to complete");
+  }
+  const std::vector<SamplePoint>& gt_complete = o.observed_gt ? gt_observed : gt;
   r.alignment = o.initial;
   if (o.icp) r.alignment = refineWithIcp(rec, gt, o.initial, o.icp_max_correspondence);
   if (!r.alignment.isIdentity()) {
@@ -243,7 +262,7 @@ MeshEvalResult evaluateMesh(const SemanticMesh& reconstruction, std::vector<Samp
   if (o.observed_voxel > 0) rec = keepObservedBy(rec, gt, o.observed_voxel);
   std::vector<std::uint32_t> nn_rec, nn_gt;
   nearestNeighbours(rec, gt, r.d_rec, nn_rec);
-  nearestNeighbours(gt, rec, r.d_gt, nn_gt);
+  nearestNeighbours(gt_complete, rec, r.d_gt, nn_gt);
   // The ground-truth class of each reconstruction sample: its nearest ground-truth
   // point's, or with surface distances its nearest ground-truth triangle's.
   std::vector<std::uint16_t> rec_gt_label(rec.size(), kNoLabel);
@@ -264,10 +283,10 @@ MeshEvalResult evaluateMesh(const SemanticMesh& reconstruction, std::vector<Samp
     }
     const TriangleSurface rec_surface(aligned);
     r.reconstruction_faces_skipped = rec_surface.skippedFaces();
-    refineToSurface(gt, rec_surface, o.d_max, r.d_gt, nullptr);
+    refineToSurface(gt_complete, rec_surface, o.d_max, r.d_gt, nullptr);
   }
   r.reconstruction_points = rec.size();
-  r.gt_points = gt.size();
+  r.gt_points = gt_complete.size();
   r.at_tau = metricsAt(r.d_rec, r.d_gt, o.d_max, o.tau);
   for (double t : o.thresholds) r.by_threshold.push_back(metricsAt(r.d_rec, r.d_gt, o.d_max, t));
   // Per ground-truth class: a reconstruction sample belongs to its nearest ground-truth
@@ -277,7 +296,7 @@ MeshEvalResult evaluateMesh(const SemanticMesh& reconstruction, std::vector<Samp
   if (gt_labelled) {
     std::map<std::uint16_t, std::pair<std::vector<float>, std::vector<float>>> split;
     for (std::size_t i = 0; i < rec.size(); ++i) split[rec_gt_label[i]].first.push_back(r.d_rec[i]);
-    for (std::size_t j = 0; j < gt.size(); ++j) split[gt[j].label].second.push_back(r.d_gt[j]);
+    for (std::size_t j = 0; j < gt_complete.size(); ++j) split[gt_complete[j].label].second.push_back(r.d_gt[j]);
     for (const auto& [label, d] : split)
       if (label != kNoLabel) r.by_class[label] = metricsAt(d.first, d.second, o.d_max, o.tau);
     std::size_t agree = 0;
@@ -289,7 +308,7 @@ MeshEvalResult evaluateMesh(const SemanticMesh& reconstruction, std::vector<Samp
     if (r.label_compared) r.label_accuracy = 100.0 * static_cast<double>(agree) / static_cast<double>(r.label_compared);
   }
   r.rec = std::move(rec);
-  r.gt = std::move(gt);
+  r.gt = o.observed_gt ? std::move(gt_observed) : std::move(gt);
   return r;
 }
 
@@ -324,6 +343,10 @@ nlohmann::json MeshEvalResult::toJson(const std::map<std::uint16_t, std::string>
   if (distance == DistanceMode::Surface) {
     j["gt_faces_skipped"] = gt_faces_skipped;
     j["reconstruction_faces_skipped"] = reconstruction_faces_skipped;
+  }
+  if (observed_radius > 0) {
+    j["gt_points_unobserved"] = gt_points_unobserved;
+    j["observed_radius_m"] = observed_radius;
   }
   if (label_accuracy >= 0) {
     j["label_accuracy_percent"] = label_accuracy;

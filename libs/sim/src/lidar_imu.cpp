@@ -73,7 +73,7 @@ SimulatedScan LidarSim::scan(const RayCaster& caster, const Scene& scene, const 
       const std::uint16_t label = scene.tri_class[h.triangle];
       s.points[i] = d_L * range;
       s.intensity[i] = 100.0f * reflectivity(label) * cos_inc / (1.0f + 0.002f * h.distance * h.distance);
-      s.truth[i] = LidarTruth{label, scene.tri_instance[h.triangle], h.distance};
+      s.truth[i] = LidarTruth{label, scene.tri_instance[h.triangle], h.distance, origin + R * d_L * h.distance};
     }
   });
   return s;

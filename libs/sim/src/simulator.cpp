@@ -7,6 +7,7 @@
 #include <boost/filesystem.hpp>
 #include <nlohmann/json.hpp>
 
+#include "semesh/sim/observed_surface.hpp"
 #include "semesh/sim/recording_writer.hpp"
 #include "semesh/log.hpp"
 
@@ -101,6 +102,7 @@ SimSummary runSimulation(const SimOptions& o) {
   }
   std::stable_sort(events.begin(), events.end(), [](const Event& a, const Event& b) { return a.t < b.t; });
   std::size_t frame_counter = 0;
+  ObservedSurface observed(o.observed_cell);
   for (const Event& e : events) {
     if (e.kind == 0) {
       writer.writeImu(imu[e.index]);
@@ -108,6 +110,7 @@ SimSummary runSimulation(const SimOptions& o) {
     } else if (e.kind == 1) {
       const SimulatedScan s = lidar.scan(caster, scene, traj, e.t, o.epoch, o.seed, e.index);
       writer.writeScan(s);
+      observed.add(s);
       for (const auto& t : s.truth) sum.lidar_points += t.range > 0 ? 1 : 0;
       ++sum.scans;
     } else {
@@ -120,6 +123,8 @@ SimSummary runSimulation(const SimOptions& o) {
     }
   }
   writer.close();
+  observed.write((out / "gt_observed.ply").string());
+  sum.observed_points = observed.size();
   sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   nlohmann::json meta{{"scene", o.scene},
                       {"scene_description", scene.description},
@@ -132,6 +137,7 @@ SimSummary runSimulation(const SimOptions& o) {
                       {"epoch_ns", o.epoch},
                       {"scans", sum.scans},
                       {"frames", sum.frames},
+                      {"observed_cell_m", o.observed_cell},
                       {"max_yaw_rate_deg_s", traj.maxYawRate() * 180 / M_PI},
                       {"walk_area", {scene.walk_min.x(), scene.walk_min.y(), scene.walk_max.x(), scene.walk_max.y()}}};
   std::ofstream((out / "recording.json").string()) << meta.dump(2) << "\n";

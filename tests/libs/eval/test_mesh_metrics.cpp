@@ -149,6 +149,100 @@ TEST(EvalMesh, AgreesWithOpen3DOnTheSameSamples) {
   EXPECT_NE(test::readFile(dir.file("m.md")).find("| 0.30 |"), std::string::npos);
 }
 
+namespace {
+
+void writeLabelledPoints(const std::string& path, const std::vector<Eigen::Vector3f>& pts, const std::vector<std::uint16_t>& labels) {
+  using T = PlyWriter::Type;
+  PlyWriter w(path);
+  w.element("vertex", pts.size());
+  for (const char* n : {"x", "y", "z"}) w.property(T::Float, n);
+  w.property(T::UShort, "label");
+  w.beginData();
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    for (int k = 0; k < 3; ++k) w.put(pts[i][k]);
+    w.put(labels[i]);
+  }
+  w.close();
+}
+
+}  // namespace
+
+TEST(EvalMesh, ObservedGroundTruthLimitsCompletenessNotAccuracy) {
+  TempDir dir;
+  // The mesh covers the half x in [0, 1] of a 2 x 1 m floor whose ground truth lies 2 cm
+  // above it; the sensor hit only that half (points every 5 cm).
+  SemanticMesh mesh;
+  for (const auto& [x, y] : std::vector<std::pair<float, float>>{{0, 0}, {1, 0}, {1, 1}, {0, 1}}) {
+    MeshVertex v;
+    v.x = x;
+    v.y = y;
+    v.z = 0;
+    mesh.vertices.push_back(v);
+  }
+  mesh.faces = {{0, 1, 2}, {0, 2, 3}};
+  mesh.face_label = {1, 1};
+  mesh.face_instance = {0, 0};
+  writeSemanticMeshPly(dir.file("mesh.ply"), mesh);
+  std::vector<Eigen::Vector3f> gt, hits;
+  std::vector<std::uint16_t> gt_labels, hit_labels;
+  // Half-centimetre offsets keep every distance to a hit off the radius itself.
+  for (int i = 0; i < 200; ++i)
+    for (int j = 0; j < 100; ++j) {
+      gt.emplace_back(0.005f + 0.01f * i, 0.005f + 0.01f * j, 0.02f);
+      gt_labels.push_back(i < 100 ? 1 : 2);
+    }
+  for (int i = 0; i <= 20; ++i)
+    for (int j = 0; j <= 20; ++j) {
+      hits.emplace_back(0.05f * i, 0.05f * j, 0.02f);
+      hit_labels.push_back(1);
+    }
+  writeLabelledPoints(dir.file("gt.ply"), gt, gt_labels);
+  writeLabelledPoints(dir.file("hits.ply"), hits, hit_labels);
+  const std::string eval = std::string("'") + SEMESH_CLI + "' eval mesh --mesh " + dir.file("mesh.ply") + " --gt " + dir.file("gt.ply") +
+                           " --samples 40000 --thresholds 0.03,0.05,0.1 --tau 0.1";
+  const auto all = runCommand(eval + " --json " + dir.file("all.json"));
+  ASSERT_EQ(all.exit_code, 0) << all.output;
+  const auto seen = runCommand(eval + " --observed-gt " + dir.file("hits.ply") + " --observed-radius 0.1 --json " + dir.file("seen.json") +
+                               " --samples-out " + dir.file("samples"));
+  ASSERT_EQ(seen.exit_code, 0) << seen.output;
+  EXPECT_NE(seen.output.find("unobserved left out"), std::string::npos) << seen.output;
+  const auto a = nlohmann::json::parse(test::readFile(dir.file("all.json")));
+  const auto o = nlohmann::json::parse(test::readFile(dir.file("seen.json")));
+  // Observed: x < 1.1 m, 110 of the 200 columns of ground truth.
+  EXPECT_EQ(o["gt_points"].get<std::size_t>(), 11000u);
+  EXPECT_EQ(o["gt_points_unobserved"].get<std::size_t>(), 9000u);
+  EXPECT_FALSE(a.contains("gt_points_unobserved"));
+  EXPECT_NEAR(a["at_tau"]["comp_percent"].get<double>(), 54.5, 0.6);
+  EXPECT_GT(o["at_tau"]["comp_percent"].get<double>(), 99.0);
+  // Accuracy still measures to all of the ground truth: the same with and without.
+  EXPECT_EQ(a["at_tau"]["acc_percent"].get<double>(), o["at_tau"]["acc_percent"].get<double>());
+  EXPECT_EQ(a["at_tau"]["acc_rmse_m"].get<double>(), o["at_tau"]["acc_rmse_m"].get<double>());
+  // The reference: the observed part chosen and completeness measured by Open3D's
+  // distances on the full ground truth, the hits and our reconstruction samples.
+  const std::string script =
+      "import json, sys, numpy as np, open3d as o3d\n"
+      "gt = o3d.io.read_point_cloud(sys.argv[1]); hits = o3d.io.read_point_cloud(sys.argv[2]); rec = o3d.io.read_point_cloud(sys.argv[3])\n"
+      "near = np.asarray(gt.compute_point_cloud_distance(hits)) <= 0.1\n"
+      "seen = gt.select_by_index(np.nonzero(near)[0])\n"
+      "d = np.asarray(seen.compute_point_cloud_distance(rec)); d = d[d <= 1.0]\n"
+      "print(json.dumps({'observed': int(near.sum()), 'comp': [100.0 * float((d <= t).mean()) for t in (0.03, 0.05, 0.1)]}))\n";
+  test::writeFile(dir.file("ref.py"), script);
+  std::string py = "python3";
+  if (runCommand("python3 -c 'import open3d'").exit_code != 0) py = "/usr/bin/python3";
+  const auto ref_run = runCommand(py + " " + dir.file("ref.py") + " " + dir.file("gt.ply") + " " + dir.file("hits.ply") + " " +
+                                  dir.file("samples/reconstruction.ply"));
+  ASSERT_EQ(ref_run.exit_code, 0) << ref_run.output;
+  const auto ref = nlohmann::json::parse(ref_run.output.substr(ref_run.output.rfind('{')));
+  EXPECT_EQ(o["gt_points"].get<std::size_t>(), ref["observed"].get<std::size_t>());
+  for (std::size_t i = 0; i < 3; ++i)
+    EXPECT_NEAR(o["thresholds"][i]["comp_percent"].get<double>(), ref["comp"][i].get<double>(), 0.01) << i;
+  // A hits file with no points is an error naming it.
+  writeLabelledPoints(dir.file("none.ply"), {}, {});
+  const auto none = runCommand(eval + " --observed-gt " + dir.file("none.ply"));
+  EXPECT_NE(none.exit_code, 0);
+  EXPECT_NE(none.output.find("none.ply"), std::string::npos) << none.output;
+}
+
 TEST(EvalMesh, BadInputIsAClearError) {
   TempDir dir;
   test::writeFile(dir.file("junk.ply"), "ply\nformat ascii 1.0\nelement vertex 2\nend_header\n");

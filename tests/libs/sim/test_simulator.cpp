@@ -4,6 +4,7 @@
 // checked against brute force in test_surface_distance), the IMU is the trajectory's derivative, and a fixed seed
 // gives identical files.
 #include <fstream>
+#include <set>
 
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
@@ -158,13 +159,66 @@ TEST(Simulator, TrajectoryStaysInTheWalkwayAtWalkingSpeed) {
   }
 }
 
+TEST(Simulator, ObservedPointsAreTheLidarsNoiseFreeHitsOnePerCell) {
+  const auto& rec = smallRecording();
+  const SemanticMesh gt = readSemanticMeshPly(rec.file("gt_mesh.ply"));
+  const PlyData observed = readPly(rec.file("gt_observed.ply"));
+  const PlyElement* v = observed.find("vertex");
+  ASSERT_TRUE(v != nullptr);
+  ASSERT_GT(v->count, 1000u);
+  std::vector<Eigen::Vector3d> pts(v->count);
+  std::vector<std::uint16_t> labels(v->count);
+  std::set<std::array<long, 3>> cells;
+  const double cell = rec.options.observed_cell;
+  for (std::size_t i = 0; i < v->count; ++i) {
+    pts[i] = Eigen::Vector3d(v->scalars.at("x")[i], v->scalars.at("y")[i], v->scalars.at("z")[i]);
+    labels[i] = static_cast<std::uint16_t>(v->scalars.at("label")[i]);
+    cells.insert({std::lround(std::floor(pts[i].x() / cell)), std::lround(std::floor(pts[i].y() / cell)), std::lround(std::floor(pts[i].z() / cell))});
+  }
+  EXPECT_EQ(cells.size(), v->count) << "one hit per cell";
+  // Noise-free: on the ground-truth mesh (brute force over its triangles), with the class
+  // of the triangle it lies on.
+  int checked = 0, same_class = 0;
+  for (std::size_t i = 0; i < pts.size(); i += 211) {
+    double best = 1e9;
+    std::uint16_t best_label = 0;
+    for (std::size_t f = 0; f < gt.faces.size(); ++f) {
+      const auto& tri = gt.faces[f];
+      const double d = (eval::closestPointOnTriangle(pts[i], vec(gt.vertices[tri[0]]), vec(gt.vertices[tri[1]]), vec(gt.vertices[tri[2]])) - pts[i]).norm();
+      if (d < best) {
+        best = d;
+        best_label = gt.face_label[f];
+      }
+    }
+    EXPECT_LT(best, 1e-3) << "observed point " << i;
+    same_class += best_label == labels[i];
+    ++checked;
+  }
+  EXPECT_GT(checked, 5);
+  EXPECT_GE(same_class, checked * 95 / 100);  // a hit on an edge between classes may sit on either side
+  // Every return of a scan of the recording lies in a cell that kept a point.
+  const sim::SimWorld w(rec.options);
+  const sim::LidarSim lidar(rec.options.lidar, sim::simLidarExtrinsic());
+  const sim::SimulatedScan s = lidar.scan(w.caster, w.scene, w.trajectory, 0.5, rec.options.epoch, rec.options.seed, 5);
+  int returns = 0;
+  for (std::size_t i = 0; i < s.truth.size(); i += 53) {
+    if (s.truth[i].range <= 0) continue;
+    const Eigen::Vector3d hit = s.truth[i].world.cast<double>();
+    double nearest = 1e9;
+    for (const Eigen::Vector3d& p : pts) nearest = std::min(nearest, (p - hit).norm());
+    EXPECT_LE(nearest, cell * std::sqrt(3.0) + 1e-6) << "return " << i;
+    ++returns;
+  }
+  EXPECT_GT(returns, 20);
+}
+
 TEST(Simulator, FixedSeedGivesIdenticalFiles) {
   TempDir d;
   sim::SimOptions a = smallSimOptions(d.file("a")), b = smallSimOptions(d.file("b"));
   a.duration_s = b.duration_s = 0.5;
   sim::runSimulation(a);
   sim::runSimulation(b);
-  for (const char* f : {"recording.bag", "gt_mesh.ply", "gt_points.ply", "gt_trajectory.tum", "camchain.yaml"})
+  for (const char* f : {"recording.bag", "gt_mesh.ply", "gt_points.ply", "gt_observed.ply", "gt_trajectory.tum", "camchain.yaml"})
     EXPECT_TRUE(bytesOf(d.file(std::string("a/") + f)) == bytesOf(d.file(std::string("b/") + f))) << f;
   const std::string mask = "masks/cam0/" + std::to_string(a.epoch + fromSeconds(a.camera.phase_s)) + ".png";
   EXPECT_FALSE(bytesOf(d.file("a/" + mask)).empty()) << mask;

@@ -36,6 +36,10 @@ std::vector<SamplePoint> voxelDownsample(const std::vector<SamplePoint>& pts, do
 /// drops reconstruction where the ground truth saw nothing (Oxford Spires' occupancy filter).
 std::vector<SamplePoint> keepObservedBy(const std::vector<SamplePoint>& pts, const std::vector<SamplePoint>& reference, double voxel);
 
+/// Keeps points with a point of `reference` within `radius` (a k-d tree, exact): the ground
+/// truth the sensor observed, given its hits (the simulator's gt_observed.ply).
+std::vector<SamplePoint> keepWithinRadiusOf(const std::vector<SamplePoint>& pts, const std::vector<SamplePoint>& reference, double radius);
+
 /// Keeps points inside the axis-aligned box of `reference` grown by `margin`.
 std::vector<SamplePoint> cropToBox(const std::vector<SamplePoint>& pts, const std::vector<SamplePoint>& reference, double margin);
 
@@ -71,6 +75,10 @@ struct MeshEvalOptions {
   bool crop_to_gt_box = false;
   double crop_margin = 0.5;
   double observed_voxel = 0;    ///< > 0: drop reconstruction where the ground truth has no points
+  /// Set: completeness counts only ground truth within `observed_radius` of these points
+  /// (what the sensor hit); accuracy still measures to the whole ground truth.
+  const std::vector<SamplePoint>* observed_gt = nullptr;
+  double observed_radius = 0.10;
   Eigen::Matrix4d initial = Eigen::Matrix4d::Identity();
   bool icp = false;
   double icp_max_correspondence = 0.5;
@@ -79,6 +87,9 @@ struct MeshEvalOptions {
 
 struct MeshEvalResult {
   std::size_t reconstruction_points = 0, gt_points = 0;
+  /// With observed_gt: ground-truth samples left out as unobserved, and the radius.
+  std::size_t gt_points_unobserved = 0;
+  double observed_radius = 0;
   DistanceMode distance = DistanceMode::Points;
   /// Surface distances: triangles left out for a non-finite corner (counted, reported).
   std::size_t gt_faces_skipped = 0, reconstruction_faces_skipped = 0;

@@ -32,6 +32,7 @@ struct LidarTruth {
   std::uint16_t label = kNoLabel;
   std::uint32_t instance = 0;
   float range = 0.0f;  ///< noise-free range, 0 when there is no return
+  Eigen::Vector3f world = Eigen::Vector3f::Zero();  ///< the noise-free hit in the world frame
 };
 
 struct SimulatedScan {

@@ -24,11 +24,13 @@ struct SimOptions {
   /// the bytes the bag holds: training data for a segmentation model (tools/segmodel).
   bool write_images = false;
   double gt_points_per_m2 = 400.0;
+  /// gt_observed.ply keeps one noise-free LiDAR hit per cell of this edge (metres).
+  double observed_cell = 0.05;
   Timestamp epoch = 1700000000LL * kNsPerSecond;  ///< time of the trajectory start
 };
 
 struct SimSummary {
-  std::size_t scans = 0, imu_samples = 0, frames = 0, lidar_points = 0, gt_points = 0, triangles = 0;
+  std::size_t scans = 0, imu_samples = 0, frames = 0, lidar_points = 0, gt_points = 0, observed_points = 0, triangles = 0;
   double seconds = 0.0;
   std::string scene_description;
 };
