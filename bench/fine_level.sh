@@ -7,6 +7,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 for seed in 71 72 73; do
   rec=build/bench/fine/seed$seed
-  [ -f "$rec/recording.json" ] || build/bin/semesh sim --scene hall --duration 20 --seed "$seed" --out "$rec"
+  [ -f "$rec/gt_observed.ply" ] || build/bin/semesh sim --scene hall --duration 20 --seed "$seed" --out "$rec"
 done
 build/bin/semesh ablate configs/ablations/fine_level.yaml --out build/bench/fine_ablation --jobs "${JOBS:-1}"

@@ -74,7 +74,9 @@ void FineLevel::integrate(const LabelledCloud& points_L, const Eigen::Isometry3d
     if (!near.points.empty()) {
       BlockIndexSet fine_changed;
       auto admit = [&fine](const VoxelIndex& u) { return fine.find(SemanticMap::blockOf(u)) != nullptr; };
-      ReferenceIntegration(settings_, admit).integrate(near, T_W_L, fine, fine_changed, nullptr);
+      ReferenceIntegration bands(settings_, admit);
+      bands.limitBehind(&p_.fine_by_label, static_cast<float>(p_.behind_voxels * fine.voxelSize()));
+      bands.integrate(near, T_W_L, fine, fine_changed, nullptr);
       for (const BlockIndex& f : fine_changed) changed.insert(coarseOfFineBlock(f));
     }
     clock.lap("integrator.fine_level.bands");

@@ -39,6 +39,7 @@ struct FineLevelParams {
   float min_weight = 2.0f;    ///< a coarse voxel's weight before its class may refine it
   float surface_voxels = 1.0f;  ///< |sdf| within this many coarse voxels: on the surface
   float prior_weight = 1.0f;  ///< a new fine voxel's weight is at most this
+  float behind_voxels = 2.0f;  ///< fine voxels a fine-class band reaches behind its hit
   /// Refinement stops where both levels' blocks together would pass this (three quarters of
   /// the memory budget: the coarse level must still grow where the sensor goes next).
   std::size_t max_blocks = 0;

@@ -87,6 +87,10 @@ std::vector<ParamSpec> parameterSchema() {
           ParamSpec::real("fine_surface_voxels", 1.0, "a coarse voxel refines when |sdf| is within this many voxels").range(0, 10),
           ParamSpec::real("fine_prior_weight", 1.0,
                           "a refined block starts from the coarse level, with at most this weight per voxel").range(1e-3, 1e9),
+          ParamSpec::real("fine_behind_voxels", 2.0,
+                          "on the finer level, a band whose hit has a fine class reaches this many fine voxels behind the hit "
+                          "(at most its truncation): nothing solid lies further behind a post")
+              .range(0, 100),
           ParamSpec::real("memory_budget_mb", 0,
                           "the map may not grow beyond this; the run stops with an error and exports what exists. 0: what the "
                           "machine can give at start, less the rest of the run; a budget it cannot give is refused at start [MiB]")
@@ -102,6 +106,7 @@ FineLevelParams fineLevelParams(const ParamSet& p, const ClassTable& classes, bo
   f.min_weight = static_cast<float>(p.getDouble("fine_min_weight"));
   f.surface_voxels = static_cast<float>(p.getDouble("fine_surface_voxels"));
   f.prior_weight = static_cast<float>(p.getDouble("fine_prior_weight"));
+  f.behind_voxels = static_cast<float>(p.getDouble("fine_behind_voxels"));
   return f;
 }
 

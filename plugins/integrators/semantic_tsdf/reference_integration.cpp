@@ -65,7 +65,7 @@ bool ReferenceIntegration::prepare(const LabelledPoint& q, const Eigen::Isometry
   const float c = q.confidence;  // a probability; anything else is clamped into [0, 1]
   ray.score = c >= 0.0f && c <= 1.0f ? c : (c > 1.0f ? 1.0f : 0.0f);
   if (!s_.semantics) {
-    ray.mu = static_cast<float>(s_.mu0);
+    ray.mu = ray.behind = static_cast<float>(s_.mu0);
     ray.drop_off = true;
     return true;
   }
@@ -76,6 +76,9 @@ bool ReferenceIntegration::prepare(const LabelledPoint& q, const Eigen::Isometry
   const double f_range = rangeMultiplier(ray.range, s_.range_edges, s_.range_multipliers);
   ray.mu = static_cast<float>(s_.dynamic_truncation ? dynamicTruncation(s_.mu0, f_label, f_range, s_.mu_min, s_.mu_max) : s_.mu0);
   ray.drop_off = label == kNoLabel || s_.drop_off_by_label[label];
+  ray.behind = ray.mu;
+  if (behind_by_label_ && label != kNoLabel && label < behind_by_label_->size() && (*behind_by_label_)[label])
+    ray.behind = std::min(ray.mu, behind_);
   return true;
 }
 
@@ -109,7 +112,7 @@ std::uint64_t ReferenceIntegration::castBand(const Ray& ray, SemanticMap& map, B
   BlockIndex current(INT32_MIN, INT32_MIN, INT32_MIN);
   SemanticMap::Block* block = nullptr;
   for (int s = 0; s <= max_steps; ++s) {
-    if (std::abs(phi) <= mu) {
+    if (phi <= mu && phi >= -ray.behind) {
       const BlockIndex b = SemanticMap::blockOf(v);
       if (b != current) {
         current = b;

@@ -55,6 +55,14 @@ class ReferenceIntegration {
   explicit ReferenceIntegration(const TsdfSettings& settings, std::function<bool(const VoxelIndex&)> admit = {})
       : s_(settings), admit_(std::move(admit)) {}
 
+  /// Bands of rays whose hit carries a class flagged in `by_label` reach only `behind`
+  /// metres behind the hit (at most mu): the finer level's thin structures have nothing
+  /// solid further back. Off unless set.
+  void limitBehind(const std::vector<std::uint8_t>* by_label, float behind) {
+    behind_by_label_ = by_label;
+    behind_ = behind;
+  }
+
   /// Fuses one scan (points in frame L, T_W_L its pose) into `map`; every block a voxel
   /// of it was fused into goes into `changed`. Counts into `report` when given.
   void integrate(const LabelledCloud& points_L, const Eigen::Isometry3d& T_W_L, SemanticMap& map, BlockIndexSet& changed,
@@ -65,6 +73,7 @@ class ReferenceIntegration {
   struct Ray {
     Eigen::Vector3d p, dir;  ///< hit and unit direction from the sensor, world frame
     float range = 0, weight = 1, mu = 0, score = 1;
+    float behind = 0;  ///< the band's extent behind the hit: mu, or less (limitBehind)
     std::uint16_t label = kNoLabel;
     bool drop_off = true;
   };
@@ -75,6 +84,8 @@ class ReferenceIntegration {
 
   const TsdfSettings& s_;
   std::function<bool(const VoxelIndex&)> admit_;
+  const std::vector<std::uint8_t>* behind_by_label_ = nullptr;
+  float behind_ = 0;
 };
 
 }  // namespace semesh::tsdf

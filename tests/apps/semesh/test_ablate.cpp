@@ -193,3 +193,29 @@ TEST(Ablate, AnOdometryFrameIsAlignedToTheGroundTruthBeforeTheMeshIsCompared) {
   EXPECT_NE(bad.output.find("grid.yaml"), std::string::npos) << bad.output;
   EXPECT_NE(bad.output.find("points or surface"), std::string::npos) << bad.output;
 }
+
+TEST(Ablate, AnObservedGroundTruthLimitsCompletenessAsEvalMeshDoes) {
+  const auto& rec = test::smallRecording();
+  TempDir d;
+  writeFile(d.file("base.yaml"), test::groundTruthPoseMeshPipeline(rec));
+  writeFile(d.file("grid.yaml"),
+            "base: base.yaml\n"
+            "recordings:\n"
+            "  - {name: small, set: [], gt: " + rec.file("gt_mesh.ply") + ", gt_observed: " + rec.file("gt_observed.ply") + "}\n"
+            "variants:\n"
+            "  - {name: geometry_only, set: [integrator.semantics=false]}\n"
+            "eval: {samples: 20000, thresholds: [0.05, 0.1], tau: 0.1, distance: surface, observed_radius: 0.08}\n");
+  const auto run = runCommand(std::string("'") + SEMESH_CLI + "' ablate " + d.file("grid.yaml") + " --out " + d.file("out"));
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const auto result = nlohmann::json::parse(readFile(d.file("out/small/geometry_only/ablate_result.json")));
+  const auto e = runCommand(std::string("'") + SEMESH_CLI + "' eval mesh --mesh " + d.file("out/small/geometry_only/mesh.ply") + " --gt " +
+                            rec.file("gt_mesh.ply") + " --samples 20000 --thresholds 0.05,0.1 --tau 0.1 --distance surface --observed-gt " +
+                            rec.file("gt_observed.ply") + " --observed-radius 0.08 --json " + d.file("m.json"));
+  ASSERT_EQ(e.exit_code, 0) << e.output;
+  const auto m = nlohmann::json::parse(readFile(d.file("m.json")));
+  ASSERT_TRUE(result["mesh"].contains("gt_points_unobserved")) << result.dump();
+  EXPECT_GT(result["mesh"]["gt_points_unobserved"].get<std::size_t>(), 0u);
+  EXPECT_EQ(result["mesh"]["gt_points_unobserved"], m["gt_points_unobserved"]);
+  EXPECT_DOUBLE_EQ(result["mesh"]["at_tau"]["comp_percent"].get<double>(), m["at_tau"]["comp_percent"].get<double>());
+  EXPECT_DOUBLE_EQ(result["mesh"]["observed_radius_m"].get<double>(), 0.08);
+}

@@ -167,3 +167,23 @@ TEST(FineLevel, TheBudgetStopsRefinementWithAWarningNotAnError) {
   EXPECT_GT(report.counter("integrator.fine_level_refinements_over_budget"), 0);
   EXPECT_LE(map.blockCount() + (map.fine() ? map.fine()->blockCount() : 0), coarse_blocks + 4);
 }
+
+TEST(FineLevel, AFineClassBandStopsTwoFineVoxelsBehindItsHit) {
+  // The post's rays hit its front at x = 2.97 m; a railing band (15 cm here) would reach
+  // x = 3.12. Limited to two fine voxels it stops at 3.07: the fine voxel centred at 3.10
+  // gets less of the post's bands, and the front stays where it was.
+  RunReport limited_report, full_report;
+  auto limited = makeTsdf(", fine_level: true");
+  auto full = makeTsdf(", fine_level: true, fine_behind_voxels: 100");
+  const SemanticMap a = integratePost(*limited, limited_report), b = integratePost(*full, full_report);
+  ASSERT_NE(a.fine(), nullptr);
+  ASSERT_NE(b.fine(), nullptr);
+  const Eigen::Vector3d behind(3.10, kPost.y(), 0.8);
+  const SemanticVoxel* va = a.fine()->voxel(a.fine()->voxelIndexOf(behind));
+  const SemanticVoxel* vb = b.fine()->voxel(b.fine()->voxelIndexOf(behind));
+  ASSERT_NE(va, nullptr);
+  ASSERT_NE(vb, nullptr);
+  EXPECT_LT(va->weight, vb->weight);
+  EXPECT_GE(va->sdf, vb->sdf) << "less of the post's negative band behind it";
+  EXPECT_NEAR(frontCrossing(*a.fine(), kPost.y()), frontCrossing(*b.fine(), kPost.y()), 0.01);
+}
