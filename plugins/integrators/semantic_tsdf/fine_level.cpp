@@ -212,6 +212,62 @@ std::int64_t FineLevel::carveFree(SemanticMap& fine, const Eigen::Vector3d& orig
   return updates;
 }
 
+namespace {
+
+/// A new fine voxel's class votes: its coarse neighbours' histograms, weighted as its
+/// distance is (trilinear). Copying the best-observed neighbour's votes instead gave the
+/// wall's history to fine voxels beside a post (railing recall in the map 66 % against 73 %
+/// on the development hall). Scaling the sum down, so that the fine voxel's own views
+/// decide sooner, changed nothing measurable there.
+class StartVotes {
+ public:
+  void add(const SemanticVoxel& v, double w) {
+    for (int k = 0; k < kLabelSlots; ++k) {
+      const auto c = v.hist_count[static_cast<std::size_t>(k)];
+      const std::uint16_t l = v.hist_label[static_cast<std::size_t>(k)];
+      if (c == 0 || l == kNoLabel) continue;
+      std::size_t i = 0;
+      while (i < n_ && labels_[i] != l) ++i;
+      if (i == n_) {
+        if (n_ == labels_.size()) continue;  // 8 neighbours x 4 slots at most: never full
+        labels_[n_] = l;
+        counts_[n_++] = 0;
+      }
+      counts_[i] += w * c;
+    }
+  }
+
+  void writeTo(SemanticVoxel& out, const LabelRule& rule) const {
+    out.hist_label.fill(kNoLabel);
+    out.hist_count.fill(0);
+    // The kLabelSlots strongest (ties: the smaller label, so every run keeps the same).
+    std::array<std::size_t, 32> order{};
+    for (std::size_t i = 0; i < n_; ++i) order[i] = i;
+    std::sort(order.begin(), order.begin() + static_cast<long>(n_), [&](std::size_t a, std::size_t b) {
+      return counts_[a] != counts_[b] ? counts_[a] > counts_[b] : labels_[a] < labels_[b];
+    });
+    const std::size_t kept = std::min<std::size_t>(n_, kLabelSlots);
+    if (kept == 0) {
+      out.label = kNoLabel;
+      return;
+    }
+    // Eight neighbours' counts may add up beyond a slot: then all are scaled, ratios kept.
+    const double scale = std::min(1.0, 65535.0 / counts_[order[0]]);
+    for (std::size_t k = 0; k < kept; ++k) {
+      out.hist_label[k] = labels_[order[k]];
+      out.hist_count[k] = static_cast<std::uint16_t>(std::max(1.0, std::round(counts_[order[k]] * scale)));
+    }
+    out.label = rule.labelOf(out);
+  }
+
+ private:
+  std::array<std::uint16_t, 32> labels_{};
+  std::array<double, 32> counts_{};
+  std::size_t n_ = 0;
+};
+
+}  // namespace
+
 bool FineLevel::refine(SemanticMap& map, const BlockIndex& fb) {
   SemanticMap& fine = map.enableFine();
   if (p_.max_blocks && map.blockCount() + fine.blockCount() + 1 > p_.max_blocks) return false;
@@ -234,6 +290,7 @@ bool FineLevel::refine(SemanticMap& map, const BlockIndex& fb) {
         const double w = 1.0 / static_cast<double>(1 << (ox + oy + oz));
         double wsum = 0, sdf = 0, weight = 0;
         const SemanticVoxel* richest = nullptr;
+        StartVotes votes;
         for (int dz = 0; dz <= oz; ++dz)
           for (int dy = 0; dy <= oy; ++dy)
             for (int dx = 0; dx <= ox; ++dx) {
@@ -242,12 +299,14 @@ bool FineLevel::refine(SemanticMap& map, const BlockIndex& fb) {
               wsum += w;
               sdf += w * s->sdf;
               weight += w * s->weight;
+              votes.add(*s, w);
               if (!richest || s->weight > richest->weight) richest = s;
             }
         if (!richest) continue;
-        out = *richest;  // the class votes of the best-observed coarse voxel
+        out = *richest;
         out.sdf = static_cast<float>(sdf / wsum);
         out.weight = std::min(static_cast<float>(weight / wsum), p_.prior_weight);
+        votes.writeTo(out, settings_.label_rule);
       }
   return true;
 }

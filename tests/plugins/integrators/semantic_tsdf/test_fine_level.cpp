@@ -187,3 +187,56 @@ TEST(FineLevel, AFineClassBandStopsTwoFineVoxelsBehindItsHit) {
   EXPECT_GE(va->sdf, vb->sdf) << "less of the post's negative band behind it";
   EXPECT_NEAR(frontCrossing(*a.fine(), kPost.y()), frontCrossing(*b.fine(), kPost.y()), 0.01);
 }
+
+TEST(FineLevel, ARefinedVoxelStartsWithItsCoarseNeighboursVotes) {
+  // Checked right after the scan that first refines, before any fine vote: each fine
+  // voxel holds the weighted sum (trilinear, 1 or 1/2 per axis) of the label votes of the
+  // coarse points around it, not one neighbour's: a voxel between voxels of two classes
+  // starts with both.
+  RunReport report;
+  auto tsdf = makeTsdf(", fine_level: true");
+  tsdf->start(report);
+  SemanticMap map(0.1);
+  BlockIndexSet changed;
+  for (int k = 0; k < 10 && !(map.fine() && map.fine()->blockCount() > 0); ++k) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(0.1 * k, -0.6 + 0.12 * k, 0.8);
+    // A mask's boundary error: in the first scan the wall's segment covers the post, so the
+    // second one refines (one scan's rays give a voxel weight enough).
+    LabelledCloud scan = postScan(T.translation());
+    for (LabelledPoint& q : scan.points)
+      if (q.label == kRailing && k == 0) q.label = kWall;
+    tsdf->integrate(scan, T, map, changed);
+  }
+  ASSERT_TRUE(map.fine() && map.fine()->blockCount() > 0);
+  std::size_t checked = 0, mixed = 0;
+  map.fine()->forEachBlock([&](const SemanticMap::Block& b) {
+    for (int z = 0; z < 8; ++z)
+      for (int y = 0; y < 8; ++y)
+        for (int x = 0; x < 8; ++x) {
+          const SemanticVoxel& f = b.at(x, y, z);
+          if (!(f.weight > 0)) continue;
+          const VoxelIndex u = 8 * b.index + VoxelIndex(x, y, z);
+          std::map<std::uint16_t, double> expected;
+          for (int dz = 0; dz <= (u.z() & 1); ++dz)
+            for (int dy = 0; dy <= (u.y() & 1); ++dy)
+              for (int dx = 0; dx <= (u.x() & 1); ++dx) {
+                const SemanticVoxel* c = map.voxel(VoxelIndex(u.x() >> 1, u.y() >> 1, u.z() >> 1) + VoxelIndex(dx, dy, dz));
+                if (!c || !(c->weight > 0)) continue;
+                const double w = 1.0 / static_cast<double>(1 << ((u.x() & 1) + (u.y() & 1) + (u.z() & 1)));
+                for (int s = 0; s < kLabelSlots; ++s)
+                  if (c->hist_count[static_cast<std::size_t>(s)] > 0) expected[c->hist_label[static_cast<std::size_t>(s)]] += w * c->hist_count[static_cast<std::size_t>(s)];
+              }
+          if (expected.size() > static_cast<std::size_t>(kLabelSlots)) continue;  // only the strongest four are kept
+          std::map<std::uint16_t, double> got;
+          for (int s = 0; s < kLabelSlots; ++s)
+            if (f.hist_count[static_cast<std::size_t>(s)] > 0) got[f.hist_label[static_cast<std::size_t>(s)]] = f.hist_count[static_cast<std::size_t>(s)];
+          ASSERT_EQ(got.size(), expected.size()) << u.transpose();
+          for (const auto& [label, count] : expected) EXPECT_NEAR(got[label], std::max(1.0, count), 0.5 + 1e-9) << u.transpose() << " label " << label;
+          mixed += expected.size() > 1;
+          ++checked;
+        }
+  });
+  EXPECT_GT(checked, 100u);
+  EXPECT_GT(mixed, 0u) << "no fine voxel between coarse voxels of different classes";
+}
