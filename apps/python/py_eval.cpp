@@ -18,7 +18,8 @@ namespace {
 
 pyb::object evalMesh(const std::string& mesh_path, const std::string& gt_path, std::size_t samples, std::uint64_t seed, double dmax,
                      double tau, const std::vector<double>& thresholds, double gt_voxel, bool crop, double observed_voxel,
-                     const Eigen::Matrix4d& align, bool icp, const std::string& distance, const std::string& classes) {
+                     const Eigen::Matrix4d& align, bool icp, const std::string& distance, const std::string& classes,
+                     const std::string& observed_gt, double observed_radius) {
   eval::MeshEvalOptions o;
   o.samples = samples;
   o.seed = seed;
@@ -31,7 +32,9 @@ pyb::object evalMesh(const std::string& mesh_path, const std::string& gt_path, s
   o.initial = align;
   o.icp = icp;
   o.distance = eval::distanceModeFromString(distance);
+  o.observed_radius = observed_radius;
   if (!(o.d_max > 0) || !(o.tau > 0) || o.samples == 0) throw pyb::value_error("dmax, tau and samples must be positive");
+  if (!(observed_radius > 0)) throw pyb::value_error("observed_radius must be positive");
   const ClassTable table = ClassTable::fromSpec(classes);
   std::map<std::uint16_t, std::string> names;
   for (const ClassInfo& c : table.all()) names[c.id] = c.name;
@@ -43,6 +46,12 @@ pyb::object evalMesh(const std::string& mesh_path, const std::string& gt_path, s
     if (o.distance == eval::DistanceMode::Surface) {
       gt_mesh = eval::loadGroundTruthMesh(gt_path);
       if (!gt_mesh) throw DataError(gt_path, "distance='surface' needs the ground truth as a mesh (a PLY with faces)");
+    }
+    std::vector<eval::SamplePoint> observed;
+    if (!observed_gt.empty()) {
+      observed = eval::loadGroundTruth(observed_gt, 0, o.seed);
+      if (observed.empty()) throw DataError(observed_gt, "holds no points (observed_gt wants the points the sensor hit)");
+      o.observed_gt = &observed;
     }
     j = evaluateMesh(mesh, eval::loadGroundTruth(gt_path, o.samples, o.seed), o, gt_mesh ? &*gt_mesh : nullptr).toJson(names);
   }

@@ -35,6 +35,13 @@ def test_eval_traj_and_mesh_and_panoptic_are_the_command_lines(demo_run, recordi
     m = semesh.eval.mesh(result.mesh, recording / "gt_points.ply", samples=50000, align=t)
     assert m == json.loads((tmp_path / "m.json").read_text())
     assert m["at_tau"]["f1_percent"] > 50
+    # Completeness of what the LiDAR observed, as --observed-gt.
+    cli("eval", "mesh", "--mesh", out / "mesh.ply", "--gt", recording / "gt_points.ply", "--samples", 50000, "--align", tmp_path / "t.json",
+        "--observed-gt", recording / "gt_observed.ply", "--observed-radius", 0.08, "--json", tmp_path / "o.json")
+    o = semesh.eval.mesh(result.mesh, recording / "gt_points.ply", samples=50000, align=t, observed_gt=recording / "gt_observed.ply",
+                         observed_radius=0.08)
+    assert o == json.loads((tmp_path / "o.json").read_text())
+    assert o["gt_points_unobserved"] > 0 and o["at_tau"]["comp_percent"] > m["at_tau"]["comp_percent"]
     cli("eval", "panoptic", "--mesh", out / "mesh.ply", "--gt", recording / "gt_mesh.ply", "--align", tmp_path / "t.json",
         "--json", tmp_path / "p.json")
     p = semesh.eval.panoptic(out / "mesh.ply", recording / "gt_mesh.ply", align=np.array(t["T_gt_est"]).reshape(4, 4))

@@ -54,12 +54,15 @@ class _MeshFile:
 
 
 def mesh(mesh, gt, samples=500000, seed=1, dmax=1.0, tau=0.30, thresholds=(0.03, 0.05, 0.10, 0.20, 0.30), gt_voxel=0.0, crop=False,
-         observed_voxel=0.0, align=None, icp=False, distance="points", classes="ade20k"):
+         observed_voxel=0.0, align=None, icp=False, distance="points", classes="ade20k", observed_gt=None, observed_radius=0.10):
     """Accuracy, completeness and F1 (per threshold and per class) of a mesh (a path or a
-    semesh.Mesh) against a ground-truth mesh or cloud, as `semesh eval mesh --json`."""
+    semesh.Mesh) against a ground-truth mesh or cloud, as `semesh eval mesh --json`.
+    observed_gt: completeness only of the ground truth within observed_radius of these
+    points (the simulator's gt_observed.ply), as --observed-gt."""
     with _MeshFile(mesh) as path:
         return _semesh._eval_mesh(path, os.fspath(gt), samples, seed, dmax, tau, list(thresholds), gt_voxel, crop, observed_voxel,
-                                  _alignment(align), icp, distance, classes)
+                                  _alignment(align), icp, distance, classes, os.fspath(observed_gt) if observed_gt else "",
+                                  observed_radius)
 
 
 def traj(est, gt, align="se3", max_diff=0.01, format="auto", est_times="", gt_times=""):
