@@ -217,8 +217,7 @@ TEST(Calibration, KittiCalibrationConvertsToProjectionsThatMatchKittisMatrices) 
   // own P2 * R0_rect * Tr_velo_to_cam does.
   const std::string dir = sharedData("kitti-object-3frames/training");
   TempDir d;
-  std::string py = "python3";
-  if (test::runCommand("python3 -c 'import numpy'").exit_code != 0) py = "/usr/bin/python3";
+  const std::string py = test::pythonWith("numpy");
   const auto r = test::runCommand(py + " '" + SEMESH_SOURCE_DIR + "/tools/convert_calibration.py' kitti " + dir + "/calib/000001.txt " +
                                   d.str() + " " + dir + "/image_2/000001.png");
   ASSERT_EQ(r.exit_code, 0) << r.output;

@@ -59,6 +59,15 @@ inline CommandResult runCommand(const std::string& cmd) {
   return r;
 }
 
+/// A Python that imports `module` (numpy, open3d: the independent references): the one on
+/// PATH, else Debian's (a pyenv python3 first on PATH lacks Debian's python3-* packages).
+inline std::string pythonWith(const std::string& module) {
+  for (const std::string py : {"python3", "/usr/bin/python3"})
+    if (runCommand(py + " -c 'import " + module + "'").exit_code == 0) return py;
+  ADD_FAILURE() << "no python3 with " << module << " (Debian's python3-" << module << "; scripts/deps.sh installs it)";
+  return "python3";
+}
+
 /// Path of a file in ../shared/data; fails the test when the folder is missing.
 inline std::string sharedData(const std::string& rel) {
   const std::string p = std::string(SEMESH_SHARED_DIR) + "/data/" + rel;

@@ -123,8 +123,7 @@ TEST(EvalMesh, AgreesWithOpen3DOnTheSameSamples) {
       "              'f1': 2 * a * c / (a + c) if a + c > 0 else 0.0})\n"
       "print(json.dumps(out))\n";
   test::writeFile(dir.file("ref.py"), script);
-  std::string py = "python3";
-  if (runCommand("python3 -c 'import open3d'").exit_code != 0) py = "/usr/bin/python3";
+  const std::string py = test::pythonWith("open3d");
   const auto ref_run = runCommand(py + " " + dir.file("ref.py") + " " + dir.file("samples/reconstruction.ply") + " " + dir.file("samples/ground_truth.ply"));
   ASSERT_EQ(ref_run.exit_code, 0) << ref_run.output;
   const nlohmann::json ref = nlohmann::json::parse(ref_run.output.substr(ref_run.output.rfind('[')));
@@ -227,8 +226,7 @@ TEST(EvalMesh, ObservedGroundTruthLimitsCompletenessNotAccuracy) {
       "d = np.asarray(seen.compute_point_cloud_distance(rec)); d = d[d <= 1.0]\n"
       "print(json.dumps({'observed': int(near.sum()), 'comp': [100.0 * float((d <= t).mean()) for t in (0.03, 0.05, 0.1)]}))\n";
   test::writeFile(dir.file("ref.py"), script);
-  std::string py = "python3";
-  if (runCommand("python3 -c 'import open3d'").exit_code != 0) py = "/usr/bin/python3";
+  const std::string py = test::pythonWith("open3d");
   const auto ref_run = runCommand(py + " " + dir.file("ref.py") + " " + dir.file("gt.ply") + " " + dir.file("hits.ply") + " " +
                                   dir.file("samples/reconstruction.ply"));
   ASSERT_EQ(ref_run.exit_code, 0) << ref_run.output;

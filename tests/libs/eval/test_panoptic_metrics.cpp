@@ -196,8 +196,7 @@ TEST(PanopticQuality, TheCommandAgreesWithAnIndependentComputation) {
   const auto run = test::runCommand(std::string("'") + SEMESH_CLI + "' eval panoptic --mesh " + d.file("pred.ply") + " --gt " + d.file("gt.ply") +
                                     " --density 900 --max-dist 0.05 --json " + d.file("r.json") + " --samples-out " + d.file("s.csv"));
   ASSERT_EQ(run.exit_code, 0) << run.output;
-  std::string py = "python3";
-  if (test::runCommand("python3 -c 'import numpy'").exit_code != 0) py = "/usr/bin/python3";
+  const std::string py = test::pythonWith("numpy");
   const auto ref = test::runCommand(py + " " + SEMESH_SOURCE_DIR + "/tests/libs/eval/panoptic_reference.py " + d.file("s.csv") + " " +
                                     std::to_string(kBench) + "," + std::to_string(kColumn) + " " + d.file("ref.json"));
   ASSERT_EQ(ref.exit_code, 0) << ref.output;

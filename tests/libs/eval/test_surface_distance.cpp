@@ -192,8 +192,7 @@ TEST(SurfaceDistance, CommandAgreesWithOpen3DsRaycastingScene) {
       "  out.append({'acc': 100.0 * len(ir) / len(kr), 'comp': 100.0 * len(ig) / len(kg), 'acc_rmse': rmse(ir), 'comp_rmse': rmse(ig)})\n"
       "print(json.dumps(out))\n";
   test::writeFile(dir.file("ref.py"), script);
-  std::string py = "python3";
-  if (runCommand("python3 -c 'import open3d'").exit_code != 0) py = "/usr/bin/python3";
+  const std::string py = test::pythonWith("open3d");
   const auto ref_run = runCommand(py + " " + dir.file("ref.py") + " " + dir.file("samples/reconstruction.ply") + " " +
                                   dir.file("samples/ground_truth.ply") + " " + dir.file("gt.ply") + " " + dir.file("rec.ply"));
   ASSERT_EQ(ref_run.exit_code, 0) << ref_run.output;

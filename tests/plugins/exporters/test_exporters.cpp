@@ -53,13 +53,7 @@ void exportWith(const std::string& plugin, const std::string& params, const Sema
   e->write(in);
 }
 
-/// A Python with Open3D: the one on PATH, else Debian's.
-std::string open3dPython() {
-  for (const std::string py : {"python3", "/usr/bin/python3"})
-    if (runCommand(py + " -c 'import open3d'").exit_code == 0) return py;
-  ADD_FAILURE() << "no python3 with open3d (Debian's python3-open3d; scripts/deps.sh installs it)";
-  return "python3";
-}
+std::string open3dPython() { return test::pythonWith("open3d"); }
 
 nlohmann::json open3dRead(const std::string& file) {
   const std::string script =
