@@ -49,8 +49,7 @@ pyb::object evalMesh(const std::string& mesh_path, const std::string& gt_path, s
     }
     std::vector<eval::SamplePoint> observed;
     if (!observed_gt.empty()) {
-      observed = eval::loadGroundTruth(observed_gt, 0, o.seed);
-      if (observed.empty()) throw DataError(observed_gt, "holds no points (observed_gt wants the points the sensor hit)");
+      observed = eval::loadObservedPoints(observed_gt);
       o.observed_gt = &observed;
     }
     j = evaluateMesh(mesh, eval::loadGroundTruth(gt_path, o.samples, o.seed), o, gt_mesh ? &*gt_mesh : nullptr).toJson(names);

@@ -309,10 +309,7 @@ RunContext runContext(const Grid& g) {
 GroundTruth loadTruth(const Grid& g, const Named& r) {
   GroundTruth gt;
   gt.points = eval::loadGroundTruth(r.gt, g.eval.samples, g.eval.seed);
-  if (!r.gt_observed.empty()) {
-    gt.observed = eval::loadGroundTruth(r.gt_observed, 0, g.eval.seed);
-    if (gt.observed.empty()) throw DataError(r.gt_observed, "recording '" + r.name + "'s gt_observed holds no points");
-  }
+  if (!r.gt_observed.empty()) gt.observed = eval::loadObservedPoints(r.gt_observed);
   if (g.panoptic) gt.panoptic = eval::loadPanopticGroundTruth(r.gt, 400, 2);
   if (!g.label_classes.empty()) gt.T_I_L = runsLidarImu(g, r);
   if (g.eval.distance == eval::DistanceMode::Surface) {

@@ -103,8 +103,7 @@ int evalMesh(const MeshArgs& m) {
   }
   std::vector<eval::SamplePoint> observed;
   if (!observed_gt.empty()) {
-    observed = eval::loadGroundTruth(observed_gt, 0, o.seed);
-    if (observed.empty()) throw DataError(observed_gt, "holds no points (--observed-gt wants the points the sensor hit)");
+    observed = eval::loadObservedPoints(observed_gt);
     o.observed_gt = &observed;
   }
   const eval::MeshEvalResult r = evaluateMesh(mesh, eval::loadGroundTruth(gt_path, o.samples, o.seed), o, gt_mesh ? &*gt_mesh : nullptr);

@@ -126,6 +126,12 @@ std::vector<SamplePoint> keepObservedBy(const std::vector<SamplePoint>& pts, con
   return out;
 }
 
+std::vector<SamplePoint> loadObservedPoints(const std::string& path) {
+  std::vector<SamplePoint> pts = loadGroundTruth(path, 0, 1);
+  if (pts.empty()) throw DataError(path, "holds no points (the observed points are the ones the sensor hit)");
+  return pts;
+}
+
 std::vector<SamplePoint> keepWithinRadiusOf(const std::vector<SamplePoint>& pts, const std::vector<SamplePoint>& reference, double radius) {
   std::vector<float> d;
   std::vector<std::uint32_t> nearest;

@@ -36,6 +36,10 @@ std::vector<SamplePoint> voxelDownsample(const std::vector<SamplePoint>& pts, do
 /// drops reconstruction where the ground truth saw nothing (Oxford Spires' occupancy filter).
 std::vector<SamplePoint> keepObservedBy(const std::vector<SamplePoint>& pts, const std::vector<SamplePoint>& reference, double voxel);
 
+/// The points a sensor hit (a PLY or PCD cloud, e.g. the simulator's gt_observed.ply), for
+/// MeshEvalOptions::observed_gt; throws DataError naming the file when it holds none.
+std::vector<SamplePoint> loadObservedPoints(const std::string& path);
+
 /// Keeps points with a point of `reference` within `radius` (a k-d tree, exact): the ground
 /// truth the sensor observed, given its hits (the simulator's gt_observed.ply).
 std::vector<SamplePoint> keepWithinRadiusOf(const std::vector<SamplePoint>& pts, const std::vector<SamplePoint>& reference, double radius);
