@@ -7,17 +7,15 @@
 #include <cmath>
 #include <tuple>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 namespace semesh::tsdf {
 
 namespace {
 
 constexpr int kEdge = SemanticMap::kBlockEdge;
-
-int floorDiv(int v, int d) { return v >= 0 ? v / d : -((-v + d - 1) / d); }
-
-/// The coarse block a fine block lies in (its lattice halves the coarse one: fine blocks
-/// 2b and 2b + 1 on an axis make up coarse block b).
-BlockIndex coarseOfFineBlock(const BlockIndex& f) { return BlockIndex(floorDiv(f.x(), 2), floorDiv(f.y(), 2), floorDiv(f.z(), 2)); }
+constexpr std::size_t kRaysPerChunk = 2048;  ///< the free segments are gathered in chunks of rays
 
 bool blockLess(const BlockIndex& a, const BlockIndex& b) { return std::tie(a.z(), a.y(), a.x()) < std::tie(b.z(), b.y(), b.x()); }
 
@@ -30,13 +28,12 @@ void FineLevel::integrate(const LabelledCloud& points_L, const Eigen::Isometry3d
   SemanticMap& fine = map.enableFine();
   const Eigen::Matrix3d R = T_W_L.linear();
   const Eigen::Vector3d t = T_W_L.translation();
-  double r = 0;  // the range of the point world() last accepted
-  auto world = [&](const LabelledPoint& q, Eigen::Vector3d& p, Eigen::Vector3d& dir) {
+  auto world = [&](const LabelledPoint& q, WorldRay& ray) {
     const Eigen::Vector3d pL(q.x, q.y, q.z);
-    r = pL.norm();
-    if (!(r >= settings_.min_range && r <= settings_.max_range)) return false;  // NaN too
-    p = R * pL + t;
-    dir = R * (pL / r);
+    ray.range = pL.norm();
+    if (!(ray.range >= settings_.min_range && ray.range <= settings_.max_range)) return false;  // NaN too
+    ray.p = R * pL + t;
+    ray.dir = R * (pL / ray.range);
     return true;
   };
 
@@ -47,29 +44,40 @@ void FineLevel::integrate(const LabelledCloud& points_L, const Eigen::Isometry3d
     std::vector<BlockIndex> refined = fine.blockIndices();
     std::sort(refined.begin(), refined.end(), blockLess);
     by_direction_.index(fine, refined, t);
-    LabelledCloud near;
-    const FusionParams& rules = settings_.rules;
-    std::int64_t carved = 0;
-    Eigen::Vector3d p, dir;
-    std::vector<std::pair<double, double>> crossings;
+    const std::size_t n = points_L.size(), chunks = (n + kRaysPerChunk - 1) / kRaysPerChunk;
+    std::vector<WorldRay> rays(n);
+    std::vector<std::uint8_t> reaches(n, 0);
+    std::vector<std::vector<FreeSegment>> found(chunks);
     const double reach = std::max(settings_.mu0, settings_.mu_max);  // no band is longer
-    for (const LabelledPoint& q : points_L.points) {
-      if (!world(q, p, dir)) continue;
-      // Most rays cross no refined block: the truncation (a map lookup) only for those that do.
-      crossings.clear();
-      by_direction_.forEachCrossing(dir, 0.0, r + reach, [&](const BlockIndex&, double t_in, double t_out) {
-        crossings.emplace_back(t_in, t_out);
-      });
-      if (crossings.empty()) continue;
-      const float mu = truncation(fine, q.label, p, r);
-      bool reaches = false;
-      for (const auto& [t_in, t_out] : crossings) {
-        if (t_out > r - mu && t_in < r + mu) reaches = true;  // its band enters the block
-        const double free_end = std::min(t_out, r - mu);
-        if (free_end > t_in) carved += carveFree(fine, t, dir, t_in, free_end, p, mu, weightOf(q, r), rules, changed);
+    // The map is only read here (the truncation looks at the hit's fine voxel).
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1), [&](const auto& range) {
+      std::vector<std::pair<std::uint32_t, std::pair<double, double>>> crossings;
+      for (std::size_t c = range.begin(); c != range.end(); ++c) {
+        for (std::size_t i = c * kRaysPerChunk; i < std::min(n, (c + 1) * kRaysPerChunk); ++i) {
+          const LabelledPoint& q = points_L.points[i];
+          WorldRay& ray = rays[i];
+          if (!world(q, ray)) continue;
+          // Most rays cross no refined block: the truncation (a map lookup) only for those that do.
+          crossings.clear();
+          by_direction_.forEachCrossing(ray.dir, 0.0, ray.range + reach, [&](std::uint32_t block, double t_in, double t_out) {
+            crossings.push_back({block, {t_in, t_out}});
+          });
+          if (crossings.empty()) continue;
+          const double r = ray.range;
+          const float mu = truncation(fine, q.label, ray.p, r), weight = weightOf(q, r);
+          for (const auto& [block, span] : crossings) {
+            const auto [t_in, t_out] = span;
+            if (t_out > r - mu && t_in < r + mu) reaches[i] = 1;  // its band enters the block
+            const double free_end = std::min(t_out, r - mu);
+            if (free_end > t_in) found[c].push_back({block, static_cast<std::uint32_t>(i), t_in, free_end, mu, weight});
+          }
+        }
       }
-      if (reaches) near.points.push_back(q);
-    }
+    });
+    const std::int64_t carved = carveFreeSegments(fine, refined, found, rays, t, settings_.rules, changed);
+    LabelledCloud near;
+    for (std::size_t i = 0; i < n; ++i)
+      if (reaches[i]) near.points.push_back(points_L.points[i]);
     clock.lap("integrator.fine_level.free_space");
     if (!near.points.empty()) {
       BlockIndexSet fine_changed;
@@ -92,9 +100,9 @@ void FineLevel::integrate(const LabelledCloud& points_L, const Eigen::Isometry3d
   // The coarse voxels such points hit, each once (many points share one).
   std::vector<VoxelIndex> hits;
   {
-    Eigen::Vector3d p, dir;
+    WorldRay ray;
     for (const LabelledPoint& q : points_L.points)
-      if (q.label < fine_class.size() && fine_class[q.label] && world(q, p, dir)) hits.push_back(map.voxelIndexOf(p));
+      if (q.label < fine_class.size() && fine_class[q.label] && world(q, ray)) hits.push_back(map.voxelIndexOf(ray.p));
   }
   std::sort(hits.begin(), hits.end(), blockLess);
   hits.erase(std::unique(hits.begin(), hits.end()), hits.end());
@@ -156,60 +164,6 @@ float FineLevel::weightOf(const LabelledPoint& q, double range) const {
   const double z = q.z;
   return static_cast<float>(settings_.weighting == 1 ? 1.0 / std::max(z * z, 1e-2)
                                                      : (settings_.weighting == 2 ? 1.0 / std::max(range * range, 1e-2) : 1.0));
-}
-
-std::int64_t FineLevel::carveFree(SemanticMap& fine, const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_in, double t_out,
-                                  const Eigen::Vector3d& p, float mu, float weight, const FusionParams& rules, BlockIndexSet& changed) {
-  // +mu into the fine voxels whose centre lies in front of the band (projective distance
-  // beyond mu) and within a quarter voxel of the ray, measured in the centre's plane across
-  // the ray's main axis. A ray that only grazes a voxel says little about its centre:
-  // carving every voxel a ray touches eats into a post from every side (measured: its
-  // front moved 7 cm back). A quarter-voxel disc holds at most one centre of a plane, so
-  // the walk visits one candidate per plane of centres.
-  const double h = fine.voxelSize(), offset = fine.gridOffset(), inv = 1.0 / h;
-  const double near2 = 0.0625 * h * h;
-  Eigen::Index m = 0;
-  if (!(dir.cwiseAbs().maxCoeff(&m) > 0)) return 0;
-  const double hit_along = (p - origin).dot(dir);
-  // Planes of centres x_m = (j + 0.5) h + offset crossed between t_in and t_out.
-  const double m_in = origin[m] + t_in * dir[m], m_out = origin[m] + t_out * dir[m];
-  const int step = dir[m] > 0 ? 1 : -1;
-  const double first = (std::min(m_in, m_out) - offset) * inv - 0.5, last = (std::max(m_in, m_out) - offset) * inv - 0.5;
-  const int j_lo = static_cast<int>(std::ceil(first)), j_hi = static_cast<int>(std::floor(last));
-  if (j_lo > j_hi) return 0;
-  std::int64_t updates = 0;
-  SemanticMap::Block* block = nullptr;
-  BlockIndex block_index(INT32_MIN, INT32_MIN, INT32_MIN);
-  // The ray's point in plane j, and its distance along the ray, kept up plane by plane.
-  const int j0 = step > 0 ? j_lo : j_hi, planes = j_hi - j_lo + 1;
-  const double dt = step * h / dir[m];
-  double t = ((j0 + 0.5) * h + offset - origin[m]) / dir[m];
-  Eigen::Vector3d q = origin + t * dir;
-  const Eigen::Vector3d dq = dt * dir;
-  for (int n = 0; n < planes; ++n, t += dt, q += dq) {
-    Eigen::Vector3i v;
-    double off_ray = 0;
-    for (int k = 0; k < 3; ++k) {
-      if (k == m) continue;
-      v[k] = static_cast<int>(std::floor((q[k] - offset) * inv));  // the centre nearest q on axis k
-      const double d = q[k] - ((v[k] + 0.5) * h + offset);
-      off_ray += d * d;
-    }
-    if (off_ray > near2 || !(hit_along - t > mu)) continue;
-    v[m] = j0 + n * step;
-    const BlockIndex fb = SemanticMap::blockOf(v);
-    if (fb != block_index) {
-      block = fine.find(fb);
-      block_index = fb;
-      if (block) changed.insert(coarseOfFineBlock(fb));
-    }
-    if (!block) continue;
-    const Eigen::Vector3i l = SemanticMap::localOf(v);
-    SemanticVoxel& target = block->at(l.x(), l.y(), l.z());
-    fuse(target.sdf, target.weight, mu, weight, mu, rules);
-    ++updates;
-  }
-  return updates;
 }
 
 namespace {

@@ -25,6 +25,7 @@
 
 #include <Eigen/Geometry>
 
+#include "fine_free_space.hpp"
 #include "refined_blocks_by_direction.hpp"
 #include "reference_integration.hpp"
 #include "semesh/point_types.hpp"
@@ -53,7 +54,8 @@ class FineLevel {
   bool enabled() const { return p_.enabled; }
 
   /// Steps 1 and 2 for one scan (points in frame L, T_W_L its pose); coarse blocks whose
-  /// fine voxels changed go into `changed`.
+  /// fine voxels changed go into `changed`. Step 1's carving uses the calling task arena's
+  /// threads (fine_free_space.hpp); the result does not depend on their number.
   void integrate(const LabelledCloud& points_L, const Eigen::Isometry3d& T_W_L, SemanticMap& map, BlockIndexSet& changed,
                  RunReport* report);
 
@@ -63,9 +65,6 @@ class FineLevel {
   /// The band's truncation (eq. 3) for a point of class `label` hitting p at `range`.
   float truncation(const SemanticMap& fine, std::uint16_t label, const Eigen::Vector3d& p, double range) const;
   float weightOf(const LabelledPoint& q, double range) const;
-  /// Fuses +mu into the fine voxels on origin + t dir, t in [t_in, t_out], in front of the band.
-  static std::int64_t carveFree(SemanticMap& fine, const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_in, double t_out,
-                                const Eigen::Vector3d& p, float mu, float weight, const FusionParams& rules, BlockIndexSet& changed);
 
   FineLevelParams p_;
   TsdfSettings settings_;

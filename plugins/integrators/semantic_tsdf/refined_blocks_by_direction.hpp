@@ -21,8 +21,9 @@ class RefinedBlocksByDirection {
 
   bool empty() const { return blocks_.empty(); }
 
-  /// Calls fn(block, t_in, t_out) for every indexed block whose box the segment
-  /// origin + t dir, t in [t0, t1], crosses (dir a unit vector), with the part inside it.
+  /// Calls fn(i, t_in, t_out) for every indexed block (refined[i] of index()) whose box the
+  /// segment origin + t dir, t in [t0, t1], crosses (dir a unit vector), with the part
+  /// inside it. Only reads: rays may be asked about from several threads at once.
   template <typename Fn>
   void forEachCrossing(const Eigen::Vector3d& dir, double t0, double t1, Fn&& fn) const {
     if (blocks_.empty() || !(t1 > t0)) return;
@@ -47,7 +48,7 @@ class RefinedBlocksByDirection {
         a = std::max(a, ta);
         z = std::min(z, tb);
       }
-      if (a < z) fn(b, a, z);
+      if (a < z) fn(i, a, z);
     }
   }
 

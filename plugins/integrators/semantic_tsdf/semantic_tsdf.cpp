@@ -133,7 +133,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
     } else {
       arena_->execute([&] { integrateScan(pts, T_W_L, map, changed); });
     }
-    fine_.integrate(pts, T_W_L, map, changed, report_);  // fine_level.hpp; nothing when off
+    if (fine_.enabled()) arena_->execute([&] { fine_.integrate(pts, T_W_L, map, changed, report_); });  // fine_level.hpp
   }
 
   /// The points are grouped by hit block and sorted by hit voxel for planning anyway:
