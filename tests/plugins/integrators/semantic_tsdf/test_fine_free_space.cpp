@@ -10,9 +10,11 @@
 #include <tbb/task_arena.h>
 
 #include "fine_free_space.hpp"
+#include "same_voxels.hpp"
 
 using namespace semesh;
 using namespace semesh::tsdf;
+using semesh::test::sameVoxels;
 
 namespace {
 
@@ -50,16 +52,6 @@ std::vector<FreeSegment> segmentsOf(const WorldRay& ray, std::uint32_t id, const
     if (a < z) out.push_back({b, id, a, z, mu, weight});
   }
   return out;
-}
-
-bool sameVoxels(const SemanticMap& a, const SemanticMap& b) {
-  if (a.blockCount() != b.blockCount()) return false;
-  bool same = true;
-  a.forEachBlock([&](const SemanticMap::Block& blk) {
-    const SemanticMap::Block* other = b.find(blk.index);
-    same = same && other && std::memcmp(blk.voxels.data(), other->voxels.data(), sizeof(blk.voxels)) == 0;
-  });
-  return same;
 }
 
 }  // namespace

@@ -2,14 +2,15 @@
 // (a railing post before a wall), blocks are refined to half the voxel edge, only there,
 // the post's surface is sharper on the fine level, and threads do not change the map.
 #include <cmath>
-#include <cstring>
 
 #include <gtest/gtest.h>
 
+#include "same_voxels.hpp"
 #include "semantic_tsdf_testing.hpp"
 #include "stage_factory.hpp"
 
 using namespace semesh;
+using semesh::test::sameVoxels;
 
 namespace {
 
@@ -68,16 +69,6 @@ SemanticMap integratePost(Integrator& tsdf, RunReport& report, BlockIndexSet* ch
   tsdf.flush(map, changed);
   if (changed_out) *changed_out = changed;
   return map;
-}
-
-bool sameBlocks(const SemanticMap& a, const SemanticMap& b) {
-  if (a.blockCount() != b.blockCount()) return false;
-  bool same = true;
-  a.forEachBlock([&](const SemanticMap::Block& blk) {
-    const SemanticMap::Block* other = b.find(blk.index);
-    same = same && other && std::memcmp(blk.voxels.data(), other->voxels.data(), sizeof(blk.voxels)) == 0;
-  });
-  return same;
 }
 
 /// Where the signed distance along the line y, z = 0.8 crosses zero in front of the post's
@@ -151,8 +142,8 @@ TEST(FineLevel, OneAndTwoThreadsGiveTheSameLevels) {
   const SemanticMap a = integratePost(*one, r1), b = integratePost(*two, r2);
   ASSERT_NE(a.fine(), nullptr);
   ASSERT_NE(b.fine(), nullptr);
-  EXPECT_TRUE(sameBlocks(a, b));
-  EXPECT_TRUE(sameBlocks(*a.fine(), *b.fine()));
+  EXPECT_TRUE(sameVoxels(a, b));
+  EXPECT_TRUE(sameVoxels(*a.fine(), *b.fine()));
 }
 
 TEST(FineLevel, TheBudgetStopsRefinementWithAWarningNotAnError) {
