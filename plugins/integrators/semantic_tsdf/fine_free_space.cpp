@@ -1,7 +1,7 @@
 #include "fine_free_space.hpp"
 
+#include <algorithm>
 #include <atomic>
-#include <climits>
 #include <cmath>
 
 #include <tbb/blocked_range.h>
