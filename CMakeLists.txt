@@ -50,6 +50,9 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d dnn)
 find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)  # the .usdz CRC (zlib comes with libpng-dev)
 find_package(JPEG REQUIRED)
+# libdeflate inflates the PNG masks (framework/src/util/png_direct.cpp); Debian ships only its .pc.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io kdtree search registration)
 find_package(TBB REQUIRED)
 # VTK: the marching-cubes case table (and the viewer); PCL pulls VTK in too.

@@ -8,7 +8,7 @@ target_link_libraries(semesh_bench_support PUBLIC semesh semesh_sim yaml-cpp)
 semesh_set_warnings(semesh_bench_support)
 find_package(benchmark REQUIRED)
 add_executable(bench_io bench_io.cpp)
-target_link_libraries(bench_io PRIVATE semesh semesh_sim benchmark::benchmark)
+target_link_libraries(bench_io PRIVATE semesh semesh_sim benchmark::benchmark opencv_imgcodecs opencv_imgproc)
 semesh_set_warnings(bench_io)
 
 add_executable(bench_segmenter bench_segmenter.cpp)

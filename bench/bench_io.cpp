@@ -1,9 +1,13 @@
-// Throughput of the reading stages: PointCloud2 decoding (an Ouster 32 x 1024 scan), deskew
-// against a trajectory, and the simulator's LiDAR scan. Run: build/bin/bench_io
+// Throughput of the reading stages: PointCloud2 decoding (an Ouster 32 x 1024 scan), a
+// panoptic mask's PNG (semesh's decoding and OpenCV's), and the simulator's LiDAR scan.
+// Run: build/bin/bench_io
 #include <cstring>
 
 #include <benchmark/benchmark.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
+#include "semesh/util/image_codec.hpp"
 #include "semesh/util/point_fields.hpp"
 #include "semesh/report.hpp"
 #include "semesh/util/trajectory.hpp"
@@ -52,6 +56,37 @@ void BM_DecodeOusterPointCloud2(benchmark::State& state) {
   setMemory(state);
 }
 BENCHMARK(BM_DecodeOusterPointCloud2)->Arg(32)->Arg(64)->Unit(benchmark::kMillisecond);
+
+/// A 752 x 480 COCO-panoptic mask as models write them: a few hundred flat segments (id
+/// colours) with straight and curved borders, PNG with libpng's default filters.
+std::vector<std::uint8_t> panopticMaskPng() {
+  cv::Mat mask(480, 752, CV_8UC3, cv::Scalar(0, 0, 0));
+  cv::RNG rng(3);
+  for (int s = 0; s < 300; ++s) {
+    const cv::Scalar id(rng.uniform(0, 4), rng.uniform(0, 256), rng.uniform(1, 256));
+    const cv::Point c(rng.uniform(0, 752), rng.uniform(0, 480));
+    if (s % 2) cv::rectangle(mask, c, c + cv::Point(rng.uniform(4, 120), rng.uniform(4, 90)), id, cv::FILLED);
+    else cv::circle(mask, c, rng.uniform(3, 60), id, cv::FILLED);
+  }
+  std::vector<std::uint8_t> png;
+  cv::imencode(".png", mask, png);
+  return png;
+}
+
+void BM_DecodeMaskPng(benchmark::State& state) {
+  const std::vector<std::uint8_t> png = panopticMaskPng();
+  const bool semesh_decoder = state.range(0) == 0;
+  state.SetLabel(semesh_decoder ? "semesh decodeImage" : "OpenCV imdecode (libpng)");
+  for (auto _ : state) {
+    const cv::Mat m = semesh_decoder ? decodeImage(png.data(), png.size(), ImageChannels::Color, "mask")
+                                     : cv::imdecode(png, cv::IMREAD_COLOR);
+    benchmark::DoNotOptimize(m.data);
+  }
+  state.SetBytesProcessed(state.iterations() * 752 * 480 * 3);  // decoded bytes
+  state.counters["png_KiB"] = static_cast<double>(png.size()) / 1024.0;
+  setMemory(state);
+}
+BENCHMARK(BM_DecodeMaskPng)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 void BM_SimulateLidarScan(benchmark::State& state) {
   const sim::Scene scene = sim::buildScene(sim::SceneOptions{"hall", 1});

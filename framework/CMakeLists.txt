@@ -21,6 +21,7 @@ add_library(semesh SHARED
   src/host/pipeline_run.cpp
   src/host/run_summary.cpp
   src/util/ply.cpp
+  src/util/png_direct.cpp
   src/util/mesh_export.cpp
   src/util/number_text.cpp
   src/util/point_fields.cpp
@@ -45,7 +46,7 @@ target_include_directories(semesh SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_link_libraries(semesh
   PUBLIC Eigen3::Eigen yaml-cpp Boost::filesystem opencv_core nlohmann_json::nlohmann_json
          ${PCL_COMMON_LIBRARIES} Threads::Threads
-  PRIVATE ${CMAKE_DL_LIBS} PNG::PNG JPEG::JPEG)
+  PRIVATE ${CMAKE_DL_LIBS} PNG::PNG JPEG::JPEG PkgConfig::LIBDEFLATE)
 target_compile_definitions(semesh PRIVATE
   SEMESH_INSTALL_PLUGIN_DIR="${CMAKE_INSTALL_PREFIX}/${SEMESH_PLUGIN_SUBDIR}"
   SEMESH_LIBRARY_VERSION="${PROJECT_VERSION}")

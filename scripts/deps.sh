@@ -16,7 +16,7 @@ packages=(
   g++ cmake make pkg-config
   libeigen3-dev libboost-dev libboost-filesystem-dev libyaml-cpp-dev nlohmann-json3-dev
   libcli11-dev libtbb-dev libopencv-dev libpcl-dev libvtk9-dev libembree-dev
-  libpng-dev libjpeg62-turbo-dev zlib1g-dev
+  libpng-dev libjpeg62-turbo-dev zlib1g-dev libdeflate-dev
   librosbag-storage-dev libsensor-msgs-dev libstd-msgs-dev
   libmeshoptimizer-dev libopen3d-dev
   xvfb libgl1-mesa-dri

@@ -63,6 +63,32 @@ std::vector<std::uint8_t> pngByHand(int color_type, bool transparency, bool inte
   return out;
 }
 
+/// An 8-bit PNG written by libpng with one row filter forced (PNG_FILTER_NONE ... PAETH,
+/// or PNG_ALL_FILTERS for libpng's per-row choice): flat runs, as in masks, then noise.
+std::vector<std::uint8_t> pngWithFilter(int color_type, int filter) {
+  std::vector<std::uint8_t> out;
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png_create_info_struct(png);
+  const int w = 41, h = 23;
+  const int channels = color_type == PNG_COLOR_TYPE_RGB ? 3 : (color_type == PNG_COLOR_TYPE_RGB_ALPHA ? 4 : 1);
+  png_set_write_fn(png, &out, appendBytes, nullptr);
+  png_set_IHDR(png, info, w, h, 8, color_type, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, filter);
+  png_write_info(png, info);
+  std::vector<png_byte> pixels(static_cast<std::size_t>(w * h * channels));
+  cv::RNG rng(static_cast<std::uint64_t>(filter) * 31 + static_cast<std::uint64_t>(color_type));
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w * channels; ++x)
+      pixels[static_cast<std::size_t>(y * w * channels + x)] =
+          static_cast<png_byte>(y < h / 2 ? (x / (5 * channels)) * 40 + x % channels : rng.uniform(0, 256));
+  std::vector<png_bytep> rows(h);
+  for (int y = 0; y < h; ++y) rows[y] = pixels.data() + y * w * channels;
+  png_write_image(png, rows.data());
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+  return out;
+}
+
 void expectSameAsOpenCv(const std::vector<std::uint8_t>& bytes, const std::string& name) {
   const struct { ImageChannels ours; int flags; const char* what; } modes[] = {
       {ImageChannels::AsStored, cv::IMREAD_UNCHANGED, "as stored"},
@@ -89,6 +115,15 @@ TEST(ImageCodec, PngPixelsAreOpenCvsForEveryKindOfPng) {
   expectSameAsOpenCv(pngByHand(PNG_COLOR_TYPE_PALETTE, true, false), "palette png with transparency");
   expectSameAsOpenCv(pngByHand(PNG_COLOR_TYPE_GRAY_ALPHA, false, false), "gray + alpha png");
   expectSameAsOpenCv(pngByHand(PNG_COLOR_TYPE_GRAY, false, true), "interlaced png");
+}
+
+// Masks and label images take a direct path (libdeflate, png_direct.hpp): every row filter
+// must come out as OpenCV's libpng decoding gives it.
+TEST(ImageCodec, EveryPngRowFilterGivesOpenCvsPixels) {
+  const struct { int filter; const char* name; } filters[] = {{PNG_FILTER_NONE, "none"}, {PNG_FILTER_SUB, "sub"},
+      {PNG_FILTER_UP, "up"}, {PNG_FILTER_AVG, "average"}, {PNG_FILTER_PAETH, "paeth"}, {PNG_ALL_FILTERS, "adaptive"}};
+  for (int colour : {PNG_COLOR_TYPE_GRAY, PNG_COLOR_TYPE_RGB, PNG_COLOR_TYPE_RGB_ALPHA})
+    for (const auto& f : filters) expectSameAsOpenCv(pngWithFilter(colour, f.filter), std::string("filter ") + f.name + ", colour type " + std::to_string(colour));
 }
 
 TEST(ImageCodec, JpegPixelsAreOpenCvsForColourAndGray) {
@@ -124,6 +159,18 @@ TEST(ImageCodec, DamagedImagesAreErrorsNamingTheSource) {
   png = encode(".png", pattern(CV_8UC3));
   png[40] ^= 0xFF;  // inside the image data: its checksum no longer matches
   EXPECT_NE(message(png).find("cannot decode the PNG"), std::string::npos) << message(png);
+  // The same damage where the direct path would take the image: a flipped byte in the
+  // image data, an image data chunk cut short, the file cut after the image data.
+  const std::vector<std::uint8_t> mask_like = pngWithFilter(PNG_COLOR_TYPE_RGB, PNG_ALL_FILTERS);
+  for (std::size_t at : {std::size_t{60}, mask_like.size() - 20}) {
+    std::vector<std::uint8_t> damaged = mask_like;
+    damaged[at] ^= 0x5A;
+    EXPECT_NE(message(damaged).find("cannot decode the PNG"), std::string::npos) << "byte " << at << ": " << message(damaged);
+  }
+  for (std::size_t keep : {mask_like.size() / 2, mask_like.size() - 12}) {
+    std::vector<std::uint8_t> cut(mask_like.begin(), mask_like.begin() + static_cast<std::ptrdiff_t>(keep));
+    EXPECT_NE(message(cut).find("cannot decode the PNG"), std::string::npos) << "cut at " << keep << ": " << message(cut);
+  }
 }
 
 TEST(ImageCodec, ReadsFilesAndNamesAMissingOne) {

@@ -11,6 +11,7 @@
 #include <jerror.h>  // the warning codes
 #include <png.h>
 
+#include "png_direct.hpp"
 #include "semesh/errors.hpp"
 
 namespace semesh {
@@ -59,6 +60,8 @@ int pngTargetType(int color_type, int bit_depth, bool has_trns, ImageChannels wa
 }
 
 cv::Mat decodePng(const std::uint8_t* data, std::size_t size, ImageChannels want, const std::string& what) {
+  cv::Mat direct;  // the common kinds, several times faster (png_direct.hpp); libpng for the rest
+  if (detail::decodePngDirect(data, size, want, direct)) return direct;
   PngInput in{data, size, 0, {}};
   png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &in, pngError, pngWarning);
   png_infop info = png ? png_create_info_struct(png) : nullptr;

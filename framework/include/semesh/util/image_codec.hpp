@@ -4,6 +4,8 @@
 // libraries, but Debian's build of them also links GDAL, GDCM, OpenEXR, HEIF and a hundred
 // more libraries, whose loading cost every run about a tenth of a second before its first
 // scan. The pixels are those cv::imdecode gives for the same flags (tests compare them).
+// The kinds of PNG masks come in (8-bit gray, RGB, RGBA) are inflated by libdeflate instead
+// of libpng's zlib, several times faster (src/util/png_direct.hpp).
 #include <cstddef>
 #include <cstdint>
 #include <string>
