@@ -105,6 +105,25 @@ int paeth(int a, int b, int c) {
   return pa <= pb && pa <= pc ? a : (pb <= pc ? b : c);
 }
 
+/// Undoes the Sub filter of one row: each byte plus the byte one pixel before it. The
+/// running pixel is kept in registers, so that no byte waits for the store of the one
+/// before (OpenCV writes its PNGs, the masks among them, with Sub on every row).
+template <std::size_t kBpp>
+void undoSub(std::uint8_t* cur, std::size_t row_bytes) {
+  std::uint8_t pixel[kBpp];
+  for (std::size_t k = 0; k < kBpp; ++k) pixel[k] = cur[k];
+  for (std::size_t i = kBpp; i < row_bytes; i += kBpp)
+    for (std::size_t k = 0; k < kBpp; ++k) cur[i + k] = pixel[k] = static_cast<std::uint8_t>(pixel[k] + cur[i + k]);
+}
+
+void undoSub(std::uint8_t* cur, std::size_t row_bytes, std::size_t bpp) {
+  switch (bpp) {  // row_bytes is a multiple of bpp
+    case 1: undoSub<1>(cur, row_bytes); break;
+    case 3: undoSub<3>(cur, row_bytes); break;
+    default: undoSub<4>(cur, row_bytes); break;
+  }
+}
+
 /// Undoes the five PNG row filters in place: each row is a filter byte then row_bytes
 /// bytes; the row above the first is zeros. False for an unknown filter type.
 bool unfilter(std::uint8_t* rows, std::size_t height, std::size_t row_bytes, std::size_t bpp) {
@@ -115,9 +134,7 @@ bool unfilter(std::uint8_t* rows, std::size_t height, std::size_t row_bytes, std
     const std::uint8_t* up = y == 0 ? zeros.data() : cur - (row_bytes + 1);
     switch (row[0]) {
       case 0: break;
-      case 1:
-        for (std::size_t i = bpp; i < row_bytes; ++i) cur[i] = static_cast<std::uint8_t>(cur[i] + cur[i - bpp]);
-        break;
+      case 1: undoSub(cur, row_bytes, bpp); break;
       case 2:
         for (std::size_t i = 0; i < row_bytes; ++i) cur[i] = static_cast<std::uint8_t>(cur[i] + up[i]);
         break;
