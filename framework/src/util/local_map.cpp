@@ -16,10 +16,10 @@ bool LocalMap::insert(const Eigen::Vector3d& p) {
   return added;
 }
 
-int LocalMap::nearest(const Eigen::Vector3d& q, int k, Eigen::Vector3d* out, double* sq) const {
+int LocalMap::gatherCandidates(const Eigen::Vector3d& q, Eigen::Vector3f* out) const {
   const std::int64_t cx = cellOf(q.x()), cy = cellOf(q.y()), cz = cellOf(q.z());
   // The 27 lookups are cache misses into a large table: all are requested first, so that
-  // they overlap, then searched in the same order as always.
+  // they overlap, then read in the same order as always.
   std::uint64_t keys[27];
   int m = 0;
   for (std::int64_t dx = -1; dx <= 1; ++dx)
@@ -29,10 +29,16 @@ int LocalMap::nearest(const Eigen::Vector3d& q, int k, Eigen::Vector3d* out, dou
         cells_.prefetch(keys[m++]);
       }
   int n = 0;
-  for (const std::uint64_t key : keys) {
-    const Eigen::Vector3f* cell = cells_.find(key);
-    if (!cell) continue;
-    const Eigen::Vector3d p = cell->cast<double>();
+  for (const std::uint64_t key : keys)
+    if (const Eigen::Vector3f* cell = cells_.find(key)) out[n++] = *cell;
+  return n;
+}
+
+int LocalMap::nearestAmong(const Eigen::Vector3f* candidates, int count, const Eigen::Vector3d& q, int k, Eigen::Vector3d* out,
+                           double* sq) {
+  int n = 0;
+  for (int c = 0; c < count; ++c) {
+    const Eigen::Vector3d p = candidates[c].cast<double>();
     const double d = (p - q).squaredNorm();
     // Insertion into the sorted top-k.
     int i;
@@ -53,10 +59,21 @@ int LocalMap::nearest(const Eigen::Vector3d& q, int k, Eigen::Vector3d* out, dou
   return n;
 }
 
+int LocalMap::nearest(const Eigen::Vector3d& q, int k, Eigen::Vector3d* out, double* sq) const {
+  Eigen::Vector3f candidates[27];
+  return nearestAmong(candidates, gatherCandidates(q, candidates), q, k, out, sq);
+}
+
 bool LocalMap::fitPlane(const Eigen::Vector3d& q, double max_sq_dist, double flatness, LocalPlane& pl) const {
+  Eigen::Vector3f candidates[27];
+  return fitPlaneAmong(candidates, gatherCandidates(q, candidates), q, max_sq_dist, flatness, pl);
+}
+
+bool LocalMap::fitPlaneAmong(const Eigen::Vector3f* candidates, int count, const Eigen::Vector3d& q, double max_sq_dist,
+                             double flatness, LocalPlane& pl) {
   Eigen::Vector3d nb[5];
   double d2[5];
-  if (nearest(q, 5, nb, d2) < 5 || d2[4] > max_sq_dist) return false;
+  if (nearestAmong(candidates, count, q, 5, nb, d2) < 5 || d2[4] > max_sq_dist) return false;
   // n . x + d = 0 through the points: least squares on n / d with the normal equations
   // (the plane does not pass through the origin of the world frame at these distances).
   Eigen::Matrix3d AtA = Eigen::Matrix3d::Zero();

@@ -259,6 +259,7 @@ class LioOdometry : public Odometry {
     bool ok = false;
     const double w = 1.0 / (sigma_ * sigma_);
     planes_.resize(pts_I.size());
+    candidates_.reset(pts_I.size());
     for (int it = 0; it < max_iterations_; ++it) {
       Linearization lin;
       const bool search = it < 2;
@@ -266,7 +267,7 @@ class LioOdometry : public Odometry {
         const Eigen::Vector3d& pI = pts_I[i];
         const Eigen::Vector3d pw = x.R * pI + x.p;
         LocalPlane& pl = planes_[i];
-        if (search) pl.valid = map_.fitPlane(pw, 1.0, plane_threshold_, pl);
+        if (search) pl.valid = candidates_.fitPlane(map_, i, pw, 1.0, plane_threshold_, pl);
         if (!pl.valid) continue;
         const double z = pl.n.dot(pw) + pl.d;
         if (std::abs(z) > 0.5) continue;
@@ -343,6 +344,7 @@ class LioOdometry : public Odometry {
 
   Eigen::Isometry3d T_I_L_;
   LocalMap map_;
+  CandidateCache candidates_;  ///< the second search of update() reuses the first's lookups
   Ieskf filter_;
   ImuNoise noise_;
   std::deque<ImuSample> imu_;
