@@ -49,6 +49,7 @@ semesh_add_test(test_framework
   framework/test_memory.cpp
   framework/test_voxel_block_map.cpp
   framework/test_local_map.cpp
+  framework/test_mesh_parts.cpp
   framework/test_spatial_key.cpp
   framework/test_plugins.cpp
   framework/test_pipeline.cpp

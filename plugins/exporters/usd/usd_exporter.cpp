@@ -7,6 +7,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <unordered_map>
 
 #include <boost/filesystem.hpp>
 
@@ -16,6 +17,7 @@
 #include "semesh/util/atomic_file.hpp"
 #include "semesh/util/number_text.hpp"
 #include "semesh/plugin.hpp"
+#include "layer_text.hpp"
 #include "usdz_package.hpp"
 
 namespace {
@@ -101,11 +103,12 @@ class UsdExporter : public Exporter {
     }
     if (in.mesh->empty() && report_)
       report_->warnOnce("usd.empty", "the mesh is empty (no surface was observed): " + path_ + " has no meshes");
-    const std::string text = layer(*in.mesh);
+    const std::vector<MeshPart> parts = objectParts(*in.mesh);
+    const usd::LayerText text = layer(*in.mesh, parts);
     AtomicFile f(path_);
-    f.stream().write(text.data(), static_cast<std::streamsize>(text.size()));
+    text.writeTo(f.stream());
     f.commit();
-    if (usdz_) usd::writeUsdz(usdz_path_, {{boost::filesystem::path(path_).filename().string(), text}});
+    if (usdz_) usd::writeUsdz(usdz_path_, {{boost::filesystem::path(path_).filename().string(), text.joined()}});
     if (report_) report_->set("exported.usd", path_);
   }
 
@@ -118,17 +121,20 @@ class UsdExporter : public Exporter {
   std::vector<MeshPart> objectParts(const SemanticMesh& m) const {
     std::vector<std::uint32_t> instances = m.face_instance;
     instances.resize(m.faces.size(), 0);
-    std::map<std::pair<std::uint16_t, std::uint32_t>, std::size_t> faces_of;
+    // Faces per (label, instance); a hash table, as a million faces pass through it.
+    std::unordered_map<std::uint64_t, std::size_t> faces_of;
+    auto key = [&](std::size_t f) {
+      const std::uint16_t label = f < m.face_label.size() ? m.face_label[f] : kNoLabel;
+      return std::uint64_t{label} << 32 | instances[f];
+    };
     for (std::size_t f = 0; f < m.faces.size(); ++f) {
       const std::uint16_t label = f < m.face_label.size() ? m.face_label[f] : kNoLabel;
       const ClassInfo* info = label == kNoLabel ? nullptr : classes_.find(label);
       if (!info || !info->is_thing) instances[f] = 0;  // stuff, unlabelled, or outside the table
-      ++faces_of[{label, instances[f]}];
+      ++faces_of[key(f)];
     }
-    for (std::size_t f = 0; f < m.faces.size(); ++f) {
-      const std::uint16_t label = f < m.face_label.size() ? m.face_label[f] : kNoLabel;
-      if (instances[f] && faces_of.at({label, instances[f]}) < min_object_faces_) instances[f] = 0;
-    }
+    for (std::size_t f = 0; f < m.faces.size(); ++f)
+      if (instances[f] && faces_of.at(key(f)) < min_object_faces_) instances[f] = 0;
     SemanticMesh by_object;
     by_object.faces = m.faces;
     by_object.face_label = m.face_label;
@@ -136,15 +142,13 @@ class UsdExporter : public Exporter {
     return splitMeshParts(by_object, true);
   }
 
-  /// The whole layer as one string, appended to in place: the arrays are most of it, and
-  /// a string stream would hold them twice more (its buffer's growth, then str()).
-  std::string layer(const SemanticMesh& m) const {
-    const std::vector<MeshPart> parts = objectParts(m);
+  /// The whole layer, its arrays formatted side by side. `parts` holds what the text's
+  /// arrays refer to until it is written.
+  usd::LayerText layer(const SemanticMesh& m, const std::vector<MeshPart>& parts) const {
     std::vector<std::string> class_names;
     for (const MeshPart& p : parts) class_names.push_back(className(p.label));
     const auto class_ids = uniqueIdentifiers(class_names);
-    std::string o;
-    o.reserve(4096 + m.faces.size() * 40 + m.vertices.size() * 130);  // about what the arrays take
+    usd::LayerText o;
     o += "#usda 1.0\n(\n    defaultPrim = \"World\"\n    metersPerUnit = 1\n    upAxis = \"Z\"\n"
          "    doc = \"semesh semantic mesh: one Mesh per object under /World/Semantics/<class>\"\n)\n\n";
     o += "def Xform \"World\"\n{\n    def Scope \"Semantics\"\n    {\n";
@@ -167,10 +171,11 @@ class UsdExporter : public Exporter {
       o += "        }\n";
     }
     o += "    }\n}\n";
+    o.format();
     return o;
   }
 
-  void writeMesh(std::string& t, const SemanticMesh& m, const MeshPart& p, const std::string& cls, const std::string& name) const {
+  void writeMesh(usd::LayerText& t, const SemanticMesh& m, const MeshPart& p, const std::string& cls, const std::string& name) const {
     const int class_id = p.label == kNoLabel ? -1 : static_cast<int>(p.label);
     char buf[128];
     Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::max()), hi = -lo;
@@ -186,48 +191,49 @@ class UsdExporter : public Exporter {
                   hi.z());
     t += in + "    " + buf;
     // The arrays are most of the file: written as printf's %.Ng would (appendGeneral, the
-    // same text without its format parsing, locale and exact-rounding cost).
+    // same text without its format parsing, locale and exact-rounding cost), in chunks
+    // formatted side by side (layer_text.hpp).
     t += in + "    int[] faceVertexCounts = [";
-    for (std::size_t f = 0; f < p.faces.size(); ++f) t += f ? ", 3" : "3";
+    t.array(p.faces.size(), [](std::string& o, std::size_t f) { o += f ? ", 3" : "3"; });
     t += "]\n" + in + "    int[] faceVertexIndices = [";
-    for (std::size_t f = 0; f < p.faces.size(); ++f) {
-      if (f) t += ", ";
-      appendInt(t, p.faces[f][0]);
-      t += ", ";
-      appendInt(t, p.faces[f][1]);
-      t += ", ";
-      appendInt(t, p.faces[f][2]);
-    }
+    t.array(p.faces.size(), [&p](std::string& o, std::size_t f) {
+      if (f) o += ", ";
+      appendInt(o, p.faces[f][0]);
+      o += ", ";
+      appendInt(o, p.faces[f][1]);
+      o += ", ";
+      appendInt(o, p.faces[f][2]);
+    });
     t += "]\n" + in + "    normal3f[] normals = [";
-    for (std::size_t k = 0; k < p.vertices.size(); ++k) {
+    t.array(p.vertices.size(), [&m, &p](std::string& o, std::size_t k) {
       const MeshVertex& v = m.vertices[p.vertices[k]];
-      appendTuple(t, k, v.normal_x, v.normal_y, v.normal_z, 5);
-    }
+      appendTuple(o, k, v.normal_x, v.normal_y, v.normal_z, 5);
+    });
     t += "] (\n" + in + "        interpolation = \"vertex\"\n" + in + "    )\n";
     t += in + "    point3f[] points = [";
-    for (std::size_t k = 0; k < p.vertices.size(); ++k) {
+    t.array(p.vertices.size(), [&m, &p](std::string& o, std::size_t k) {
       const MeshVertex& v = m.vertices[p.vertices[k]];
-      appendTuple(t, k, v.x, v.y, v.z, 7);
-    }
+      appendTuple(o, k, v.x, v.y, v.z, 7);
+    });
     t += "]\n" + in + "    color3f[] primvars:displayColor = [";
     const auto instance_rgb = p.instance ? distinctColour(p.instance) : std::array<std::uint8_t, 3>{{180, 180, 180}};
-    for (std::size_t k = 0; k < p.vertices.size(); ++k) {
+    const bool by_instance = colour_ == "instance";
+    t.array(p.vertices.size(), [&m, &p, instance_rgb, by_instance](std::string& o, std::size_t k) {
       const MeshVertex& v = m.vertices[p.vertices[k]];
-      const std::array<std::uint8_t, 3> c = colour_ == "instance" ? instance_rgb : std::array<std::uint8_t, 3>{{v.r, v.g, v.b}};
-      appendColour(t, k, c);
-    }
+      appendColour(o, k, by_instance ? instance_rgb : std::array<std::uint8_t, 3>{{v.r, v.g, v.b}});
+    });
     t += "] (\n" + in + "        interpolation = \"vertex\"\n" + in + "    )\n";
     t += in + "    float[] primvars:s_sem = [";
-    for (std::size_t k = 0; k < p.vertices.size(); ++k) {
-      if (k) t += ", ";
-      appendG(t, m.vertices[p.vertices[k]].s_sem, 6);  // what ostream << float writes
-    }
+    t.array(p.vertices.size(), [&m, &p](std::string& o, std::size_t k) {
+      if (k) o += ", ";
+      appendG(o, m.vertices[p.vertices[k]].s_sem, 6);  // what ostream << float writes
+    });
     t += "] (\n" + in + "        interpolation = \"vertex\"\n" + in + "    )\n";
     t += in + "    float[] primvars:s_geom = [";
-    for (std::size_t k = 0; k < p.vertices.size(); ++k) {
-      if (k) t += ", ";
-      appendG(t, m.vertices[p.vertices[k]].s_geom, 6);
-    }
+    t.array(p.vertices.size(), [&m, &p](std::string& o, std::size_t k) {
+      if (k) o += ", ";
+      appendG(o, m.vertices[p.vertices[k]].s_geom, 6);
+    });
     t += "] (\n" + in + "        interpolation = \"vertex\"\n" + in + "    )\n";
     t += in + "    int primvars:semantics:classId = " + std::to_string(class_id) + " (\n" + in + "        interpolation = \"constant\"\n" + in + "    )\n";
     t += in + "    string semantics:class = " + quoted(cls) + "\n";
