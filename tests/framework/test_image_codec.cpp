@@ -34,6 +34,15 @@ void appendBytes(png_structp png, png_bytep data, png_size_t n) {
   out->insert(out->end(), data, data + n);
 }
 
+/// Writes the pixels (rows of row_bytes) and ends the PNG.
+void writePixelsAndEnd(png_structp png, png_infop info, std::vector<png_byte>& pixels, int h, int row_bytes) {
+  std::vector<png_bytep> rows(static_cast<std::size_t>(h));
+  for (int y = 0; y < h; ++y) rows[static_cast<std::size_t>(y)] = pixels.data() + y * row_bytes;
+  png_write_image(png, rows.data());
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+}
+
 /// PNG kinds OpenCV does not write: palette (with and without transparency), gray + alpha, interlaced.
 std::vector<std::uint8_t> pngByHand(int color_type, bool transparency, bool interlaced) {
   std::vector<std::uint8_t> out;
@@ -55,11 +64,7 @@ std::vector<std::uint8_t> pngByHand(int color_type, bool transparency, bool inte
   const int channels = color_type == PNG_COLOR_TYPE_GRAY_ALPHA ? 2 : 1;
   std::vector<png_byte> pixels(static_cast<std::size_t>(w * h * channels));
   for (std::size_t i = 0; i < pixels.size(); ++i) pixels[i] = static_cast<png_byte>(color_type == PNG_COLOR_TYPE_PALETTE ? (i * 7) % 16 : (i * 37) % 256);
-  std::vector<png_bytep> rows(h);
-  for (int y = 0; y < h; ++y) rows[y] = pixels.data() + y * w * channels;
-  png_write_image(png, rows.data());
-  png_write_end(png, nullptr);
-  png_destroy_write_struct(&png, &info);
+  writePixelsAndEnd(png, info, pixels, h, w * channels);
   return out;
 }
 
@@ -81,11 +86,7 @@ std::vector<std::uint8_t> pngWithFilter(int color_type, int filter) {
     for (int x = 0; x < w * channels; ++x)
       pixels[static_cast<std::size_t>(y * w * channels + x)] =
           static_cast<png_byte>(y < h / 2 ? (x / (5 * channels)) * 40 + x % channels : rng.uniform(0, 256));
-  std::vector<png_bytep> rows(h);
-  for (int y = 0; y < h; ++y) rows[y] = pixels.data() + y * w * channels;
-  png_write_image(png, rows.data());
-  png_write_end(png, nullptr);
-  png_destroy_write_struct(&png, &info);
+  writePixelsAndEnd(png, info, pixels, h, w * channels);
   return out;
 }
 
