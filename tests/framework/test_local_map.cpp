@@ -93,3 +93,22 @@ TEST(LocalMap, CandidateCacheFitsThePlanesOfAFreshSearch) {
   EXPECT_GT(same_cell, 1000);  // both branches of the cache taken
   EXPECT_GT(moved_cell, 200);
 }
+
+TEST(LocalMap, InsertingAScanAtOnceGivesTheMapOfInsertingPointByPoint) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-4.0, 4.0);
+  std::vector<Eigen::Vector3d> scan;
+  for (int i = 0; i < 5000; ++i) scan.emplace_back(u(rng), u(rng), u(rng) * 0.2);  // many points share cells
+  for (std::size_t count : {std::size_t{0}, std::size_t{5}, scan.size()}) {
+    LocalMap one_by_one(kResolution), at_once(kResolution);
+    for (std::size_t i = 0; i < count; ++i) one_by_one.insert(scan[i]);
+    at_once.insertEach(count, [&](std::size_t i) { return scan[i]; });
+    std::vector<Eigen::Vector3f> a, b;
+    one_by_one.forEachPoint([&](const Eigen::Vector3f& p) { a.push_back(p); });
+    at_once.forEachPoint([&](const Eigen::Vector3f& p) { b.push_back(p); });
+    EXPECT_EQ(a, b) << count << " points";
+    if (count == scan.size()) {
+      EXPECT_LT(a.size(), count);  // the first point of a cell stays
+    }
+  }
+}

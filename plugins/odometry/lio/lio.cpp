@@ -307,7 +307,7 @@ class LioOdometry : public Odometry {
 
   void insert(const LidarCloud& cloud_L) {
     const Eigen::Isometry3d T_W_L = pose(filter_.x) * T_I_L_;
-    for (const auto& q : cloud_L.points) map_.insert(T_W_L * q.getVector3fMap().cast<double>());
+    map_.insertEach(cloud_L.points.size(), [&](std::size_t i) -> Eigen::Vector3d { return T_W_L * cloud_L.points[i].getVector3fMap().cast<double>(); });
   }
 
   /// Pose history for pose(t): the sweep's poses, corrected towards the posterior in

@@ -27,6 +27,27 @@ class SEMESH_API LocalMap {
   explicit LocalMap(double resolution);
   /// Adds a world point unless its cell already holds one. Returns true when added.
   bool insert(const Eigen::Vector3d& p);
+  /// insert() of point(0), ..., point(count - 1) in that order (the same map), each cell's
+  /// slot asked for a few points ahead: a whole scan goes in, and every slot is a cache miss.
+  template <class PointAt>
+  void insertEach(std::size_t count, PointAt&& point) {
+    constexpr std::size_t kAhead = 8;
+    Eigen::Vector3d ahead[kAhead];
+    std::uint64_t keys[kAhead];
+    auto fetch = [&](std::size_t i) {
+      ahead[i % kAhead] = point(i);
+      const Eigen::Vector3d& p = ahead[i % kAhead];
+      keys[i % kAhead] = cellKey(p);
+      cells_.prefetch(keys[i % kAhead]);
+    };
+    for (std::size_t i = 0; i < count && i < kAhead; ++i) fetch(i);
+    for (std::size_t i = 0; i < count; ++i) {
+      const Eigen::Vector3f p = ahead[i % kAhead].cast<float>();
+      const std::uint64_t key = keys[i % kAhead];
+      if (i + kAhead < count) fetch(i + kAhead);
+      cells_.findOrInsert(key, [&] { return p; });
+    }
+  }
   /// Up to k nearest points within the 3x3x3 cells around q, nearest first.
   int nearest(const Eigen::Vector3d& q, int k, Eigen::Vector3d* out, double* sq_dist) const;
   /// The plane through the 5 map points nearest to q, when all lie within
