@@ -4,7 +4,6 @@
 // downsampled local map, and pose(t) from the IMU-propagated (and corrected) history.
 #include <algorithm>
 #include <deque>
-#include <unordered_set>
 
 #include "ieskf.hpp"
 #include "semesh/util/local_map.hpp"
@@ -239,13 +238,18 @@ class LioOdometry : public Odometry {
 
   /// One point per `scan_voxel` cell, in frame I (at the scan end).
   std::vector<Eigen::Vector3d> downsample(const LidarCloud& cloud) const {
-    std::unordered_set<std::uint64_t> seen;
+    // A flat table sized for the scan, not a node per point (32 768 of them a scan).
+    std::size_t slots = 1024;
+    while (slots < 2 * cloud.points.size()) slots *= 2;
+    FlatKeyTable<std::uint8_t> seen(slots, 50);
     std::vector<Eigen::Vector3d> out;
     const double inv = 1.0 / scan_voxel_;
     for (const auto& q : cloud.points) {
       const auto cell = [inv](float v) { return static_cast<std::int64_t>(std::floor(v * inv)); };
       const std::uint64_t key = spatialKey(cell(q.x), cell(q.y), cell(q.z));
-      if (seen.insert(key).second) out.push_back(T_I_L_ * q.getVector3fMap().cast<double>());
+      bool fresh = false;
+      seen.findOrInsert(key, [] { return std::uint8_t{1}; }, &fresh);
+      if (fresh) out.push_back(T_I_L_ * q.getVector3fMap().cast<double>());
     }
     return out;
   }
