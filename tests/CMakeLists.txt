@@ -138,7 +138,7 @@ semesh_add_test(test_integration plugins/integrators/semantic_tsdf/test_semantic
 add_dependencies(test_integration semesh_plugin_semantic_tsdf)
 
 semesh_add_test(test_mesh plugins/meshers/marching_cubes/test_marching_cubes.cpp
-  plugins/meshers/marching_cubes/test_level_mesher.cpp plugins/exporters/test_exporters.cpp LIBS VTK::CommonDataModel)
+  plugins/meshers/marching_cubes/test_level_mesher.cpp plugins/exporters/test_exporters.cpp LIBS VTK::CommonDataModel TBB::tbb)
 add_dependencies(test_mesh semesh_plugin_marching_cubes semesh_plugin_ply semesh_plugin_obj semesh_plugin_usd)
 
 # Mesh evaluation (semesh eval mesh), against Open3D.

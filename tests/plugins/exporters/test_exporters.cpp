@@ -1,5 +1,6 @@
 // The exporters, each read back by a reader semesh does not contain: Open3D (Debian's
 // python3-open3d) for PLY and OBJ, three.js's USDLoader (npm `three`, in Node) for USD.
+#include <algorithm>
 #include <fstream>
 #include <map>
 
@@ -8,6 +9,7 @@
 #include <boost/crc.hpp>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <tbb/task_arena.h>
 
 #include "analytic_map.hpp"
 #include "semesh/util/mesh_export.hpp"
@@ -30,8 +32,8 @@ ClassTable awkwardClasses() {
 }
 
 /// A sphere meshed by marching_cubes: class 1 / instance 11 for x < 0, class 2 / 12 else.
-SemanticMesh twoClassSphere() {
-  SemanticMap map(0.1);
+SemanticMesh twoClassSphere(double voxel = 0.1) {
+  SemanticMap map(voxel);
   const BlockIndexSet changed =
       test::fill(map, [](const Eigen::Vector3d& p) { return test::sphere(p, Eigen::Vector3d(0.01, 0.02, 0.03), 0.7); },
                  Eigen::Vector3d::Constant(-1.0), Eigen::Vector3d::Constant(1.0), 0.3);
@@ -120,6 +122,29 @@ TEST(ObjExporter, Open3DReadsItWithOneGroupAndMaterialPerClass) {
   EXPECT_NE(mtl.find("newmtl chest_of_drawers\n"), std::string::npos);
   exportWith("obj", "{group_by: instance, file: by_instance.obj}", mesh, dir.str());
   EXPECT_NE(test::readFile(dir.file("by_instance.obj")).find("g chest_of_drawers_11\n"), std::string::npos);
+}
+
+// The layer's arrays are formatted in chunks on the threads there are: one thread and two
+// must give the same bytes, for a mesh whose parts span several chunks.
+TEST(UsdExporter, OneThreadAndTwoWriteTheSameBytes) {
+  const SemanticMesh mesh = twoClassSphere(0.01);
+  ASSERT_GT(mesh.vertices.size(), 70000u);  // each half more than two chunks of 16384
+  TempDir one, two;
+  tbb::task_arena(1).execute([&] { exportWith("usd", "{usdz: true}", mesh, one.str()); });
+  tbb::task_arena(2).execute([&] { exportWith("usd", "{usdz: true}", mesh, two.str()); });
+  const std::string layer = test::readFile(one.file("mesh.usda"));
+  EXPECT_GT(layer.size(), 4u << 20);
+  EXPECT_TRUE(layer == test::readFile(two.file("mesh.usda")));
+  EXPECT_TRUE(test::readFile(one.file("mesh.usdz")) == test::readFile(two.file("mesh.usdz")));
+  // The arrays' chunks meet without a lost or doubled separator: one "(" per point tuple.
+  const std::string opening = "point3f[] points = [";
+  const std::size_t points_at = layer.find(opening);
+  ASSERT_NE(points_at, std::string::npos);
+  const std::size_t begin = points_at + opening.size();
+  const std::string points = layer.substr(begin, layer.find(']', begin) - begin);
+  EXPECT_GT(std::count(points.begin(), points.end(), '('), 2 * 16384);  // the first object spans chunks
+  EXPECT_EQ(points.find(", , "), std::string::npos);
+  EXPECT_EQ(points.find(")("), std::string::npos);
 }
 
 TEST(UsdExporter, ThreeJsLoadsOneMeshPerObjectUnderItsClass) {
