@@ -1,7 +1,7 @@
 #pragma once
 // A text file assembled from pieces in file order, whose long arrays are formatted on
 // several threads. The USD layer is mostly number arrays (points, normals, indices,
-// scores); formatted on one thread they were the last second of a run, alone on one core.
+// scores); formatted on one thread they were the last 0.3-0.4 s of a demo run, one core busy.
 // Each array is cut into chunks of consecutive items and every chunk is formatted by
 // itself, so the text is the same bytes whatever the thread count.
 #include <algorithm>
