@@ -10,6 +10,7 @@ add_library(semesh SHARED
   src/util/image_codec.cpp
   src/util/kitti_sequence.cpp
   src/util/local_map.cpp
+  src/util/malloc_tuning.cpp
   src/util/memory.cpp
   src/errors.cpp
   src/host/event_reader.cpp

@@ -59,7 +59,8 @@ add_dependencies(test_framework semesh_plugin_test_source semesh_plugin_test_odo
 
 semesh_add_test(test_calibration framework/test_calibration.cpp framework/test_image_codec.cpp LIBS opencv_core opencv_imgcodecs PNG::PNG)
 
-semesh_add_test(test_cli apps/semesh/test_cli.cpp apps/semesh/test_bench_commands.cpp apps/semesh/test_batch.cpp)
+semesh_add_test(test_cli apps/semesh/test_cli.cpp apps/semesh/test_bench_commands.cpp apps/semesh/test_batch.cpp
+  apps/semesh/test_malloc_tuning.cpp)
 add_dependencies(test_cli semesh_cli semesh_plugin_semantic_tsdf semesh_plugin_marching_cubes semesh_plugin_ply semesh_plugin_usd
   semesh_plugin_rosbag semesh_plugin_trajectory_file)
 

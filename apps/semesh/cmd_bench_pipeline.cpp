@@ -123,7 +123,8 @@ int benchPipeline(const PipelineBenchArgs& a) {
     for (std::size_t i : order) std::printf(" %.2f", runs[i].wall_s);
     std::printf(" s)\n");
     std::printf("  CPU                %.2f s: %.2f of %u cores busy on average\n", process_cpu, process_cpu / wall, cores);
-    std::printf("  peak RSS           %.0f MiB\n", rep["peak_rss_bytes"].get<double>() / (1024.0 * 1024.0));
+    std::printf("  peak RSS           %.0f MiB; %lld page faults; malloc: %s\n", rep["peak_rss_bytes"].get<double>() / (1024.0 * 1024.0),
+                static_cast<long long>(rep.value("page_faults", std::int64_t{0})), rep.value("malloc", std::string("?")).c_str());
     std::printf("  threads            busy s / idle s\n");
     std::string busiest;
     double busiest_cpu = -1;
@@ -163,7 +164,9 @@ int benchPipeline(const PipelineBenchArgs& a) {
     for (const auto& f : runs) walls.push_back(f.wall_s);
     results.push_back({{"beams", beams}, {"recording_s", recording}, {"scans", rep["scans"]}, {"real_time_factor", recording / wall},
                        {"wall_s", wall}, {"wall_s_runs", walls}, {"process_cpu_s", process_cpu}, {"cores", cores},
-                       {"peak_rss_mib", rep["peak_rss_bytes"].get<double>() / (1024.0 * 1024.0)}, {"threads", th},
+                       {"peak_rss_mib", rep["peak_rss_bytes"].get<double>() / (1024.0 * 1024.0)},
+                       {"page_faults", rep.value("page_faults", std::int64_t{0})}, {"malloc", rep.value("malloc", std::string())},
+                       {"threads", th},
                        {"critical_thread", busiest}, {"cores_busy_share", process_cpu / (wall * cores)},
                        {"stage_seconds", rep["stage_seconds"]},
                        {"stage_ms_per_scan", rep["stage_ms_per_scan"]}});

@@ -3,8 +3,6 @@
 // module beside libsemesh, loaded only when one of them is asked for. The tools pull in
 // VTK, PCL's I/O, Embree and OpenCV's image codecs: linked into the executable they cost
 // every command, `semesh run` included, a fifth of a second of dynamic linking at start-up.
-#include <malloc.h>
-
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -15,6 +13,7 @@
 
 #include "commands.hpp"
 #include "semesh/errors.hpp"
+#include "semesh/util/malloc_tuning.hpp"
 
 #ifndef SEMESH_TOOLS_MODULE_FROM_BIN
 #define SEMESH_TOOLS_MODULE_FROM_BIN "../lib/semesh/libsemesh_tools.so"
@@ -47,24 +46,11 @@ int runToolCommand(int argc, char** argv) {
   }
 }
 
-/// A run allocates and frees the same large buffers scan after scan (clouds, masks, the
-/// integrator's per-scan lists). glibc's defaults give blocks above 128 kB back to the
-/// kernel on free and trim the heap top past 128 kB, so each scan faults the same pages in
-/// again; on a virtual machine those page faults were a tenth of a run's CPU time. Freed
-/// memory is kept for reuse instead (peak memory is the same: it is what the run holds at
-/// once). A user's own MALLOC_* or GLIBC_TUNABLES settings are left alone.
-void keepFreedMemoryForReuse() {
-  for (const char* own : {"MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_", "MALLOC_TOP_PAD_", "GLIBC_TUNABLES"})
-    if (std::getenv(own)) return;
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest: blocks below it come from the heap
-  mallopt(M_TRIM_THRESHOLD, 512 << 20);
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace semesh::cli;
-  keepFreedMemoryForReuse();
+  semesh::tuneMallocForRuns(argv);  // first: it may start this program again
   if (argc < 2) {
     std::fputs(usageText(), stderr);
     return kUsage;

@@ -99,6 +99,12 @@ std::int64_t peakRssBytes() {
   return static_cast<std::int64_t>(usage.ru_maxrss) * 1024;  // Linux reports KiB
 }
 
+std::int64_t minorPageFaults() {
+  rusage usage{};
+  if (getrusage(RUSAGE_SELF, &usage) != 0) return 0;
+  return static_cast<std::int64_t>(usage.ru_minflt);
+}
+
 std::int64_t currentRssBytes() {
   std::ifstream statm("/proc/self/statm");
   long long pages_total = 0, pages_resident = 0;

@@ -68,5 +68,7 @@ class StageTimer {
 SEMESH_API std::int64_t peakRssBytes();
 /// Current resident set size, bytes (0 where it cannot be read).
 SEMESH_API std::int64_t currentRssBytes();
+/// Page faults this process has taken so far that needed no disk (first touches of memory).
+SEMESH_API std::int64_t minorPageFaults();
 
 }  // namespace semesh

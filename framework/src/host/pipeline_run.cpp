@@ -23,6 +23,7 @@
 #include "semesh/host/pipeline.hpp"
 #include "semesh/util/trajectory.hpp"
 #include "semesh/util/atomic_file.hpp"
+#include "semesh/util/malloc_tuning.hpp"
 
 namespace semesh {
 
@@ -398,6 +399,8 @@ void runPipeline(Pipeline& p, const RunOptions& options, RunResult& result) {
   report.set("recording_seconds", result.recording_seconds);
   report.set("real_time_factor", result.wall_seconds > 0 ? result.recording_seconds / result.wall_seconds : 0.0);
   report.set("peak_rss_bytes", peakRssBytes());
+  report.set("page_faults", minorPageFaults());
+  report.set("malloc", mallocSettings());  // semesh/util/malloc_tuning.hpp
   {
     // Busy and idle time per thread: the busiest one bounds the wall time.
     const double main_cpu = detail::threadCpuSeconds() - main_cpu_start, process_cpu = detail::processCpuSeconds() - process_cpu_start;
