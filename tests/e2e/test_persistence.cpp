@@ -1,6 +1,7 @@
 // Map persistence and determinism through the semesh command: the same recording and
 // configuration give byte-identical files, with the stages overlapped or not; a saved map meshes again to the same mesh,
 // continues integrating, and is saved when the memory budget stops a run.
+#include <boost/filesystem.hpp>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -9,6 +10,7 @@
 
 using namespace semesh;
 using namespace semesh::test;
+namespace fs = boost::filesystem;
 
 namespace {
 
@@ -47,6 +49,15 @@ TEST(Determinism, TheSameRunTwiceGivesByteIdenticalMeshesAndMaps) {
   EXPECT_TRUE(readFile(d.file("serial/map.smap")) == readFile(d.file("a/map.smap")));
   EXPECT_TRUE(readFile(d.file("serial/trajectory.tum")) == readFile(d.file("a/trajectory.tum")));
   EXPECT_TRUE(readFile(d.file("a/trajectory.tum")) == readFile(d.file("b/trajectory.tum")));
+  // And the labelled scans, every one (those of the scans after lio's initialisation).
+  std::size_t scans = 0, serial_scans = 0;
+  for (fs::directory_iterator it(d.file("a/labelled")), end; it != end; ++it, ++scans) {
+    const std::string name = it->path().filename().string();
+    EXPECT_TRUE(readFile(it->path().string()) == readFile(d.file("serial/labelled/" + name))) << name;
+  }
+  for (fs::directory_iterator it(d.file("serial/labelled")), end; it != end; ++it) ++serial_scans;
+  EXPECT_GT(scans, 5u);
+  EXPECT_EQ(scans, serial_scans);
 }
 
 TEST(MapPersistence, TheMeshCarriesTheFinalScoresWhenScoringAndMeshingKeepDifferentPeriods) {
