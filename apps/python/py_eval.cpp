@@ -63,7 +63,8 @@ pyb::object evalTraj(const std::string& est, const std::string& gt, const std::s
   if (align == "se3") o.align = eval::Alignment::SE3;
   else if (align == "sim3") o.align = eval::Alignment::Sim3;
   else if (align == "none") o.align = eval::Alignment::None;
-  else throw pyb::value_error("align must be 'se3', 'sim3' or 'none'");
+  else if (align == "poses") o.align = eval::Alignment::Poses;
+  else throw pyb::value_error("align must be 'se3', 'sim3', 'none' or 'poses'");
   o.max_time_diff_s = max_diff;
   const TrajectoryFormat f = format == "tum" ? TrajectoryFormat::Tum : format == "kitti" ? TrajectoryFormat::Kitti : TrajectoryFormat::Auto;
   return toPython(eval::evaluateTrajectory(readTrajectory(est, f, est_times, "est_times"), readTrajectory(gt, f, gt_times, "gt_times"), o).toJson());

@@ -87,14 +87,17 @@ nlohmann::json runOne(const Grid& g, const Named& rec, const Named& var, const s
     return r;
   }
   // With a ground-truth trajectory the run's frame (its odometry's) is brought into the
-  // ground truth's by the trajectory alignment before the mesh is compared, as
-  // scripts/demo.sh does with `eval mesh --align`.
+  // ground truth's before the mesh is compared, as scripts/demo.sh does with `eval mesh
+  // --align`: by the alignment that uses the poses' orientations too (the ATE's, evo's by
+  // positions alone, leaves the roll about a nearly straight path free).
   eval::MeshEvalOptions mesh_options = g.eval;
   if (!gt.observed.empty()) mesh_options.observed_gt = &gt.observed;
   if (!rec.gt_trajectory.empty()) {
-    const auto t = eval::evaluateTrajectory(readTumTrajectory(out_dir + "/trajectory.tum"), readTumTrajectory(rec.gt_trajectory), {});
-    r["ate_rmse_m"] = t.ate_rmse;
-    mesh_options.initial = t.alignment.matrix();
+    const auto estimate = readTumTrajectory(out_dir + "/trajectory.tum"), truth = readTumTrajectory(rec.gt_trajectory);
+    r["ate_rmse_m"] = eval::evaluateTrajectory(estimate, truth, {}).ate_rmse;
+    eval::TrajectoryEvalOptions by_poses;
+    by_poses.align = eval::Alignment::Poses;
+    mesh_options.initial = eval::evaluateTrajectory(estimate, truth, by_poses).alignment.matrix();
   }
   const SemanticMesh reconstruction = readSemanticMeshPly(mesh);
   const eval::MeshEvalResult m = evaluateMesh(reconstruction, gt.points, mesh_options, gt.mesh ? &*gt.mesh : nullptr);

@@ -34,6 +34,7 @@ int evalTraj(TrajArgs t) {
   eval::TrajectoryEvalOptions o = t.options;
   if (t.align == "se3") o.align = eval::Alignment::SE3;
   else if (t.align == "sim3") o.align = eval::Alignment::Sim3;
+  else if (t.align == "poses") o.align = eval::Alignment::Poses;
   else o.align = eval::Alignment::None;
   const std::string& est = t.est;
   const std::string& gt = t.gt;
@@ -78,7 +79,11 @@ void addEvalCommands(CLI::App& app, Action& action) {
       ->check(CLI::IsMember({"auto", "tum", "kitti"}))->capture_default_str();
   traj->add_option("--est-times", t->est_times, "stamps of a KITTI --est (KITTI's times.txt)");
   traj->add_option("--gt-times", t->gt_times, "stamps of a KITTI --gt (KITTI's times.txt)");
-  traj->add_option("--align", t->align, "alignment before the ATE")->check(CLI::IsMember({"se3", "sim3", "none"}))->capture_default_str();
+  traj->add_option("--align", t->align,
+                   "alignment before the ATE; poses: rigid, by positions and orientations together, the one to carry a map into the ground "
+                   "truth's frame with (positions alone leave the roll about a straight path free)")
+      ->check(CLI::IsMember({"se3", "sim3", "none", "poses"}))
+      ->capture_default_str();
   traj->add_option("--max-diff", t->options.max_time_diff_s, "association: nearest pose within this many seconds (as evo)")
       ->check(finiteIn(0, 1e6))->capture_default_str();
   traj->add_option("--json", t->json, "also write the metrics as JSON");

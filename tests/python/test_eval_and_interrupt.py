@@ -50,6 +50,35 @@ def test_eval_traj_and_mesh_and_panoptic_are_the_command_lines(demo_run, recordi
         semesh.eval.traj(tmp_path / "nowhere.tum", gt_traj)
 
 
+def rotation_of(q):
+    """The rotation matrix of a unit quaternion (x, y, z, w), as TUM files store it."""
+    x, y, z, w = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def test_poses_alignment_is_the_least_squares_fit_of_positions_and_orientations(demo_run, recording):
+    # Computed here with numpy from the two TUM files: each estimated pose with the nearest
+    # ground-truth pose in time, then the rigid transform that best fits the centred
+    # positions and the orientations (weight 1 m^2 each), by one SVD.
+    _, out = demo_run
+    est = np.loadtxt(out / "trajectory.tum", ndmin=2)
+    gt = np.loadtxt(recording / "gt_trajectory.tum", ndmin=2)
+    nearest = [int(np.argmin(np.abs(gt[:, 0] - stamp))) for stamp in est[:, 0]]
+    assert max(abs(gt[j, 0] - e[0]) for j, e in zip(nearest, est)) < 0.01
+    p, q = est[:, 1:4], gt[nearest, 1:4]
+    M = (q - q.mean(0)).T @ (p - p.mean(0))
+    for e, j in zip(est, nearest):
+        M += rotation_of(gt[j, 4:8]) @ rotation_of(e[4:8]).T
+    U, _, Vt = np.linalg.svd(M)
+    R = U @ np.diag([1, 1, np.sign(np.linalg.det(U @ Vt))]) @ Vt
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, q.mean(0) - R @ p.mean(0)
+    got = np.array(semesh.eval.traj(out / "trajectory.tum", recording / "gt_trajectory.tum", align="poses")["T_gt_est"]).reshape(4, 4)
+    assert np.allclose(got, T, atol=1e-9), (got, T)
+
+
 def test_ctrl_c_finishes_the_scan_writes_what_was_built_and_raises(tmp_path):
     # A slow test source (200 scans, 50 ms each) in a child Python, stopped after 1.5 s.
     script = textwrap.dedent(f"""

@@ -5,6 +5,8 @@
 #include <iomanip>
 #include <sstream>
 
+#include <Eigen/SVD>
+
 #include "semesh/errors.hpp"
 
 namespace semesh::eval {
@@ -25,6 +27,32 @@ Eigen::Isometry3d umeyama(const std::vector<Eigen::Vector3d>& from, const std::v
   T.translation() = M.topRightCorner<3, 1>();
   if (scale) *scale = s;
   return T;
+}
+
+Eigen::Isometry3d alignPoses(const std::vector<Eigen::Isometry3d>& from, const std::vector<Eigen::Isometry3d>& to,
+                             double orientation_weight_m2) {
+  const std::size_t n = from.size();
+  Eigen::Vector3d mean_from = Eigen::Vector3d::Zero(), mean_to = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    mean_from += from[i].translation();
+    mean_to += to[i].translation();
+  }
+  mean_from /= static_cast<double>(n);
+  mean_to /= static_cast<double>(n);
+  // max tr(R^T M): M gathers the centred positions' cross-covariance and the orientation
+  // pairs (|R Ra - Rb|_F^2 = 6 - 2 tr(R^T Rb Ra^T)).
+  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    M += (to[i].translation() - mean_to) * (from[i].translation() - mean_from).transpose();
+    M += orientation_weight_m2 * to[i].linear() * from[i].linear().transpose();
+  }
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+  D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;  // a rotation, not a reflection
+  Eigen::Isometry3d A = Eigen::Isometry3d::Identity();
+  A.linear() = svd.matrixU() * D * svd.matrixV().transpose();
+  A.translation() = mean_to - A.linear() * mean_from;
+  return A;
 }
 
 TrajectoryMetrics evaluateTrajectory(const std::vector<StampedPose>& est_in, const std::vector<StampedPose>& gt_in,
@@ -59,7 +87,10 @@ TrajectoryMetrics evaluateTrajectory(const std::vector<StampedPose>& est_in, con
     pe.push_back(E[i].translation());
     pg.push_back(G[i].translation());
   }
-  if (o.align != Alignment::None) m.alignment = umeyama(pe, pg, o.align == Alignment::Sim3, &m.scale);
+  if (o.align == Alignment::Poses)
+    m.alignment = alignPoses(E, G);
+  else if (o.align != Alignment::None)
+    m.alignment = umeyama(pe, pg, o.align == Alignment::Sim3, &m.scale);
   std::vector<double> err;
   for (std::size_t i = 0; i < E.size(); ++i) {
     const Eigen::Vector3d a = m.scale * (m.alignment.linear() * pe[i]) + m.alignment.translation();

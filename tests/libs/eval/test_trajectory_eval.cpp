@@ -1,4 +1,6 @@
 // `semesh eval traj` metrics on cases with hand-computable answers.
+#include <cmath>
+#include <cstdint>
 #include <functional>
 
 #include <gtest/gtest.h>
@@ -59,6 +61,88 @@ TEST(TrajectoryEval, Sim3RecoversScale) {
   EXPECT_LT(m.ate_rmse, 1e-9);
   o.align = Alignment::SE3;
   EXPECT_GT(evaluateTrajectory(est, gt, o).ate_rmse, 1.0);
+}
+
+namespace {
+
+double degreesBetween(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return Eigen::AngleAxisd(a.transpose() * b).angle() * 180.0 / M_PI;
+}
+
+/// `truth` seen from a world frame `T_gt_est` away, each pose a few mm and a few hundredths
+/// of a degree off (a fixed pseudo-random sequence), as an odometry's estimate would be.
+std::vector<StampedPose> estimateOf(const std::vector<StampedPose>& truth, const Eigen::Isometry3d& T_gt_est) {
+  std::vector<StampedPose> est = truth;
+  std::uint32_t x = 7;
+  const auto noise = [&] { return (x = x * 1664525u + 1013904223u) / 4294967296.0 - 0.5; };  // [-0.5, 0.5)
+  for (auto& p : est) {
+    Eigen::Isometry3d wobble = Eigen::Isometry3d::Identity();
+    wobble.translation() = 0.01 * Eigen::Vector3d(noise(), noise(), noise());
+    wobble.linear() = Eigen::AngleAxisd(0.04 * M_PI / 180 * noise(), Eigen::Vector3d(noise(), noise(), noise()).normalized()).toRotationMatrix();
+    p.T_W_I = T_gt_est.inverse() * p.T_W_I * wobble;
+  }
+  return est;
+}
+
+}  // namespace
+
+TEST(TrajectoryEval, PosesAlignmentFixesTheRollThatAStraightPathLeavesFree) {
+  // 20 m down a hall, 2 mm of sideways sway: the positions cannot tell the rotation about
+  // the line, the orientations can.
+  std::vector<StampedPose> hall;
+  for (int i = 0; i <= 200; ++i) {
+    StampedPose p;
+    p.stamp = kNsPerSecond + i * 100000000LL;
+    p.T_W_I.translation() = Eigen::Vector3d(0.1 * i, 0.002 * std::sin(0.3 * i), 1.2);
+    p.T_W_I.linear() = Eigen::AngleAxisd(0.05 * std::sin(0.05 * i), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    hall.push_back(p);
+  }
+  Eigen::Isometry3d T_gt_est = Eigen::Isometry3d::Identity();
+  T_gt_est.linear() = (Eigen::AngleAxisd(1.3, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitX())).toRotationMatrix();
+  T_gt_est.translation() = Eigen::Vector3d(4, -7, -1.5);
+  const auto est = estimateOf(hall, T_gt_est);
+
+  TrajectoryEvalOptions o;
+  const auto by_positions = evaluateTrajectory(est, hall, o);
+  o.align = Alignment::Poses;
+  const auto by_poses = evaluateTrajectory(est, hall, o);
+  // Both fit the positions (the ATE hardly differs); only the poses' alignment has the
+  // estimate's world the right way up.
+  EXPECT_LT(by_positions.ate_rmse, 0.01);
+  EXPECT_LT(by_poses.ate_rmse, by_positions.ate_rmse + 0.001);
+  EXPECT_GT(degreesBetween(by_positions.alignment.linear(), T_gt_est.linear()), 0.1);
+  EXPECT_LT(degreesBetween(by_poses.alignment.linear(), T_gt_est.linear()), 0.01);
+  EXPECT_LT((by_poses.alignment.translation() - T_gt_est.translation()).norm(), 0.01);
+  // The same through alignPoses directly, and the JSON a mesh evaluation reads.
+  std::vector<Eigen::Isometry3d> from, to;
+  for (std::size_t i = 0; i < est.size(); ++i) from.push_back(est[i].T_W_I), to.push_back(hall[i].T_W_I);
+  EXPECT_LT(degreesBetween(alignPoses(from, to).linear(), T_gt_est.linear()), 0.01);
+  EXPECT_NEAR(by_poses.toJson()["T_gt_est"][3].get<double>(), by_poses.alignment.translation().x(), 1e-12);
+}
+
+TEST(TrajectoryEval, PosesAndPositionsAgreeWhereThePathSpansTheRotation) {
+  // A loop that climbs: the positions fix every axis, and both alignments find the frame.
+  std::vector<StampedPose> loop;
+  for (int i = 0; i <= 300; ++i) {
+    StampedPose p;
+    const double a = 2 * M_PI * i / 300.0;
+    p.stamp = kNsPerSecond + i * 100000000LL;
+    p.T_W_I.translation() = Eigen::Vector3d(6 * std::cos(a), 4 * std::sin(a), 0.5 * a);
+    p.T_W_I.linear() = Eigen::AngleAxisd(a + M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    loop.push_back(p);
+  }
+  Eigen::Isometry3d T_gt_est = Eigen::Isometry3d::Identity();
+  T_gt_est.linear() = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, -2, 3).normalized()).toRotationMatrix();
+  T_gt_est.translation() = Eigen::Vector3d(-2, 1, 0.3);
+  const auto est = estimateOf(loop, T_gt_est);
+  TrajectoryEvalOptions o;
+  const auto by_positions = evaluateTrajectory(est, loop, o);
+  o.align = Alignment::Poses;
+  const auto by_poses = evaluateTrajectory(est, loop, o);
+  EXPECT_LT(degreesBetween(by_positions.alignment.linear(), T_gt_est.linear()), 0.02);
+  EXPECT_LT(degreesBetween(by_poses.alignment.linear(), T_gt_est.linear()), 0.02);
+  EXPECT_LT(degreesBetween(by_poses.alignment.linear(), by_positions.alignment.linear()), 0.02);
+  EXPECT_NEAR(by_poses.ate_rmse, by_positions.ate_rmse, 0.0005);
 }
 
 TEST(TrajectoryEval, KnownDriftGivesKnownRelativeError) {

@@ -1,7 +1,9 @@
 #pragma once
 // Trajectory accuracy as evo computes it: association by timestamp, Umeyama alignment
 // (SE(3), Sim(3) or none), absolute trajectory error of the positions, and relative pose
-// error over path-length segments.
+// error over path-length segments. One alignment evo does not have: `Poses`, by the
+// positions and the orientations together, for carrying a map into the ground truth's
+// frame (alignPoses says why).
 #include <string>
 #include <vector>
 
@@ -11,7 +13,7 @@
 
 namespace semesh::eval {
 
-enum class Alignment { None, SE3, Sim3 };
+enum class Alignment { None, SE3, Sim3, Poses };
 
 struct RpeSegment {
   double length_m = 0;
@@ -49,5 +51,22 @@ TrajectoryMetrics evaluateTrajectory(const std::vector<StampedPose>& estimate, c
 /// Umeyama's least-squares similarity (or rigid) transform mapping `from` onto `to`.
 Eigen::Isometry3d umeyama(const std::vector<Eigen::Vector3d>& from, const std::vector<Eigen::Vector3d>& to, bool with_scale,
                           double* scale);
+
+/// Each pose's orientation counts in alignPoses as a position spread of this many square
+/// metres would.
+constexpr double kOrientationWeightM2 = 1.0;
+
+/// The rigid transform A minimising sum |A p_i - q_i|^2 + w sum |R_A R_from_i - R_to_i|_F^2
+/// (p, q the poses' positions, w = `orientation_weight_m2`): Umeyama's problem with every
+/// pose's orientation as a further term, solved the same way (one SVD). Positions alone
+/// leave the rotation about a line free when the path is nearly one (a walk down a
+/// corridor or a nave): on a 19 m simulated hall whose positions spread 0.2 m across the
+/// line, Umeyama's rotation was 0.58 degrees off about the line, which moves walls 5-10 m
+/// away by 5-10 cm, while the estimate's orientations agreed with the truth's to 0.02
+/// degrees. Where the positions span the rotation they outweigh the orientations by far
+/// (thousands of square metres against one per pose). Needs the estimate and the ground
+/// truth to name the same body frame, as comparing their positions already does.
+Eigen::Isometry3d alignPoses(const std::vector<Eigen::Isometry3d>& from, const std::vector<Eigen::Isometry3d>& to,
+                             double orientation_weight_m2 = kOrientationWeightM2);
 
 }  // namespace semesh::eval
