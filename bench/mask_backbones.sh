@@ -23,7 +23,8 @@ for v in gt sim model; do
   # shellcheck disable=SC2086
   $semesh run "${configs[$v]}" --quiet --no-progress --out "$run" ${extra[$v]} > "$run.log" 2>&1
   end=$(date +%s.%N)
-  $semesh eval traj --est "$run/trajectory.tum" --gt "$rec/gt_trajectory.tum" --json "$run/traj.json" > /dev/null
+  # The mesh goes into the ground truth's frame by the alignment that uses the orientations too.
+  $semesh eval traj --est "$run/trajectory.tum" --gt "$rec/gt_trajectory.tum" --align poses --json "$run/traj.json" > /dev/null
   $semesh eval labels --labelled "$run/labelled" --gt "$rec/gt_labels" --json "$run/labels.json" > /dev/null
   $semesh eval mesh --mesh "$run/mesh.ply" --gt "$rec/gt_points.ply" --align "$run/traj.json" --samples 200000 \
     --json "$run/mesh_eval.json" > /dev/null
