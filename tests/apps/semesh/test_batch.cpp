@@ -13,29 +13,17 @@
 #include <boost/filesystem.hpp>
 #include <gtest/gtest.h>
 
+#include "cli_support.hpp"
 #include "test_support.hpp"
 
+using semesh::test::cli;
+using semesh::test::kLidarOnlyPipeline;
 using semesh::test::readFile;
 using semesh::test::runCommand;
 using semesh::test::TempDir;
 using semesh::test::writeFile;
 
 namespace {
-
-std::string cli(const std::string& args) {
-  return std::string("SEMESH_PLUGIN_PATH='") + SEMESH_TEST_PLUGIN_DIR + "' '" + SEMESH_CLI + "' " + args;
-}
-
-/// Ground-truth poses, LiDAR only, a coarse map: a run of a 2 s recording takes a second.
-const char* kRecordingPipeline =
-    "vars: {recording: nowhere}\n"
-    "calibration: {lidar_imu: ${recording}/lidar_imu.yaml}\n"
-    "source: {plugin: rosbag, path: ${recording}/recording.bag, topics: {lidar: /os_cloud_node/points}, lidar_only: true}\n"
-    "odometry: {plugin: trajectory_file, path: ${recording}/gt_trajectory.tum}\n"
-    "map: {voxel_size: 0.2}\n"
-    "integrator: {plugin: semantic_tsdf}\n"
-    "mesher: {plugin: marching_cubes}\n"
-    "exporters: [{plugin: ply}]\n";
 
 /// Two short recordings, a/rec and b/rec, under `d`.
 void simulateTwo(const TempDir& d) {
@@ -53,7 +41,7 @@ std::size_t lines(const std::string& text) { return static_cast<std::size_t>(std
 TEST(Batch, EachRunIsTheRunOfItsRecordingAndFinishedRunsAreReused) {
   TempDir d;
   simulateTwo(d);
-  writeFile(d.file("p.yaml"), kRecordingPipeline);
+  writeFile(d.file("p.yaml"), kLidarOnlyPipeline);
   // A text list, paths relative to it: the runs are named a_rec and b_rec (rec alone is not unique).
   writeFile(d.file("season.txt"), "# two recordings\na/rec\nb/rec   # the second\n\n");
   const std::string batch = cli("batch " + d.file("season.txt") + " --pipeline " + d.file("p.yaml") + " --out " + d.file("out"));
@@ -89,7 +77,7 @@ TEST(Batch, EachRunIsTheRunOfItsRecordingAndFinishedRunsAreReused) {
 TEST(Batch, AFailedRunIsReportedAndTheOthersStillRun) {
   TempDir d;
   simulateTwo(d);
-  writeFile(d.file("p.yaml"), kRecordingPipeline);
+  writeFile(d.file("p.yaml"), kLidarOnlyPipeline);
   boost::filesystem::create_directories(d.file("empty"));
   writeFile(d.file("list.yaml"),
             "pipeline: p.yaml\n"
@@ -110,7 +98,7 @@ TEST(Batch, AFailedRunIsReportedAndTheOthersStillRun) {
 
 TEST(Batch, BadListsAreNamedWithFileAndLine) {
   TempDir d;
-  writeFile(d.file("p.yaml"), kRecordingPipeline);
+  writeFile(d.file("p.yaml"), kLidarOnlyPipeline);
   boost::filesystem::create_directories(d.file("r1"));
   writeFile(d.file("no_pipeline.txt"), "r1\n");
   auto fails = [&](const std::string& args, const std::string& message) {

@@ -9,17 +9,15 @@
 
 #include <gtest/gtest.h>
 
+#include "cli_support.hpp"
 #include "test_support.hpp"
 
+using semesh::test::cli;
 using semesh::test::runCommand;
 using semesh::test::TempDir;
 using semesh::test::writeFile;
 
 namespace {
-
-std::string cli(const std::string& args) {
-  return std::string("SEMESH_PLUGIN_PATH='") + SEMESH_TEST_PLUGIN_DIR + "' '" + SEMESH_CLI + "' " + args;
-}
 
 const char* kPipeline =
     "name: cli-test\n"

@@ -9,18 +9,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_support.hpp"
 #include "test_support.hpp"
 
-using semesh::test::readFile;
-using semesh::test::runCommand;
-using semesh::test::TempDir;
-using semesh::test::writeFile;
+using namespace semesh::test;  // cli, kLidarOnlyPipeline, runCommand, TempDir, readFile, writeFile
 
 namespace {
-
-std::string cli(const std::string& args) {
-  return std::string("SEMESH_PLUGIN_PATH='") + SEMESH_TEST_PLUGIN_DIR + "' '" + SEMESH_CLI + "' " + args;
-}
 
 /// What a run on this machine should report, read independently of semesh.
 std::string expectedSettings() {
@@ -33,16 +27,6 @@ std::string expectedSettings() {
   return huge ? "huge pages" : "freed memory kept";
 }
 
-const char* kPipeline =
-    "vars: {recording: nowhere}\n"
-    "calibration: {lidar_imu: ${recording}/lidar_imu.yaml}\n"
-    "source: {plugin: rosbag, path: ${recording}/recording.bag, topics: {lidar: /os_cloud_node/points}, lidar_only: true}\n"
-    "odometry: {plugin: trajectory_file, path: ${recording}/gt_trajectory.tum}\n"
-    "map: {voxel_size: 0.2}\n"
-    "integrator: {plugin: semantic_tsdf}\n"
-    "mesher: {plugin: marching_cubes}\n"
-    "exporters: [{plugin: ply}]\n";
-
 nlohmann::json reportOf(const std::string& out) { return nlohmann::json::parse(readFile(out + "/report.json")); }
 
 }  // namespace
@@ -51,7 +35,7 @@ TEST(MallocTuning, TheRunSaysWhatItGotUserSettingsStayAndChildrenGetTheUsersEnvi
   TempDir d;
   const auto sim = runCommand(cli("sim --duration 1 --beams 16 --columns 256 --cameras 0 --seed 5 --out " + d.file("rec")));
   ASSERT_EQ(sim.exit_code, 0) << sim.output;
-  writeFile(d.file("p.yaml"), kPipeline);
+  writeFile(d.file("p.yaml"), kLidarOnlyPipeline);
   const std::string run = "run " + d.file("p.yaml") + " --quiet --set vars.recording=" + d.file("rec") + " --out ";
 
   const auto tuned = runCommand(cli(run + d.file("tuned")));
