@@ -60,11 +60,9 @@ pyb::object evalMesh(const std::string& mesh_path, const std::string& gt_path, s
 pyb::object evalTraj(const std::string& est, const std::string& gt, const std::string& align, double max_diff, const std::string& format,
                      const std::string& est_times, const std::string& gt_times) {
   eval::TrajectoryEvalOptions o;
-  if (align == "se3") o.align = eval::Alignment::SE3;
-  else if (align == "sim3") o.align = eval::Alignment::Sim3;
-  else if (align == "none") o.align = eval::Alignment::None;
-  else if (align == "poses") o.align = eval::Alignment::Poses;
-  else throw pyb::value_error("align must be 'se3', 'sim3', 'none' or 'poses'");
+  const auto named = eval::alignmentNamed(align);
+  if (!named) throw pyb::value_error("align must be 'se3', 'sim3', 'none' or 'poses'");
+  o.align = *named;
   o.max_time_diff_s = max_diff;
   const TrajectoryFormat f = format == "tum" ? TrajectoryFormat::Tum : format == "kitti" ? TrajectoryFormat::Kitti : TrajectoryFormat::Auto;
   return toPython(eval::evaluateTrajectory(readTrajectory(est, f, est_times, "est_times"), readTrajectory(gt, f, gt_times, "gt_times"), o).toJson());

@@ -32,10 +32,7 @@ struct LabelArgs {
 
 int evalTraj(TrajArgs t) {
   eval::TrajectoryEvalOptions o = t.options;
-  if (t.align == "se3") o.align = eval::Alignment::SE3;
-  else if (t.align == "sim3") o.align = eval::Alignment::Sim3;
-  else if (t.align == "poses") o.align = eval::Alignment::Poses;
-  else o.align = eval::Alignment::None;
+  o.align = eval::alignmentNamed(t.align).value_or(eval::Alignment::None);  // CLI11 checked the name
   const std::string& est = t.est;
   const std::string& gt = t.gt;
   const std::string& json = t.json;

@@ -4,6 +4,7 @@
 // error over path-length segments. One alignment evo does not have: `Poses`, by the
 // positions and the orientations together, for carrying a map into the ground truth's
 // frame (alignPoses says why).
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,16 @@
 namespace semesh::eval {
 
 enum class Alignment { None, SE3, Sim3, Poses };
+
+/// The alignment a command line or the Python API names ("none", "se3", "sim3", "poses");
+/// nullopt for any other name.
+inline std::optional<Alignment> alignmentNamed(const std::string& name) {
+  if (name == "none") return Alignment::None;
+  if (name == "se3") return Alignment::SE3;
+  if (name == "sim3") return Alignment::Sim3;
+  if (name == "poses") return Alignment::Poses;
+  return std::nullopt;
+}
 
 struct RpeSegment {
   double length_m = 0;
