@@ -132,9 +132,9 @@ semesh_add_test(test_integration plugins/integrators/semantic_tsdf/test_semantic
   plugins/integrators/semantic_tsdf/test_semantic_tsdf_parallel.cpp
   plugins/integrators/semantic_tsdf/test_reference_integration.cpp plugins/integrators/semantic_tsdf/test_instances.cpp
   plugins/integrators/semantic_tsdf/test_label_consistency.cpp plugins/integrators/semantic_tsdf/test_facing_check.cpp
-  plugins/integrators/semantic_tsdf/test_fine_level.cpp plugins/integrators/semantic_tsdf/test_fine_free_space.cpp
+  plugins/integrators/semantic_tsdf/test_fine_level.cpp plugins/integrators/semantic_tsdf/test_fine_rays.cpp
   # The one plugin source compiled in: the parallel carving is held against its own serial use.
-  ${PROJECT_SOURCE_DIR}/plugins/integrators/semantic_tsdf/fine_free_space.cpp
+  ${PROJECT_SOURCE_DIR}/plugins/integrators/semantic_tsdf/fine_rays.cpp
   LIBS semesh_plugin_semantic_tsdf_testing semesh_bench_support TBB::tbb)
 add_dependencies(test_integration semesh_plugin_semantic_tsdf)
 

@@ -1,5 +1,6 @@
 #include "fine_level.hpp"
 
+#include "label_histogram.hpp"
 #include "phase_clock.hpp"
 
 #include <algorithm>
@@ -37,21 +38,24 @@ void FineLevel::integrate(const LabelledCloud& points_L, const Eigen::Isometry3d
     return true;
   };
 
-  // 1. Each ray's free segment carves the refined blocks it crosses; the points whose bands
-  //    reach one are fused into the finer level as the coarse level fused them.
+  // 1. Where a ray crosses a refined block, the part in front of its band carves free space
+  //    and its band is fused there as the coarse level fused it (fine_rays.hpp).
   PhaseClock clock(report);
   if (fine.blockCount() > 0) {
     std::vector<BlockIndex> refined = fine.blockIndices();
     std::sort(refined.begin(), refined.end(), blockLess);
     by_direction_.index(fine, refined, t);
+    std::vector<const SemanticMap::Block*> refined_blocks(refined.size());
+    for (std::size_t b = 0; b < refined.size(); ++b) refined_blocks[b] = fine.find(refined[b]);
+    clock.lap("integrator.fine_level.index");
     const std::size_t n = points_L.size(), chunks = (n + kRaysPerChunk - 1) / kRaysPerChunk;
     std::vector<WorldRay> rays(n);
     std::vector<std::uint8_t> reaches(n, 0);
-    std::vector<std::vector<FreeSegment>> found(chunks);
+    std::vector<std::vector<BlockCrossing>> found(chunks);
     const double reach = std::max(settings_.mu0, settings_.mu_max);  // no band is longer
     // The map is only read here (the truncation looks at the hit's fine voxel).
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1), [&](const auto& range) {
-      std::vector<std::pair<std::uint32_t, std::pair<double, double>>> crossings;
+      std::vector<BlockCrossing> crossings;
       for (std::size_t c = range.begin(); c != range.end(); ++c) {
         for (std::size_t i = c * kRaysPerChunk; i < std::min(n, (c + 1) * kRaysPerChunk); ++i) {
           const LabelledPoint& q = points_L.points[i];
@@ -60,37 +64,37 @@ void FineLevel::integrate(const LabelledCloud& points_L, const Eigen::Isometry3d
           // Most rays cross no refined block: the truncation (a map lookup) only for those that do.
           crossings.clear();
           by_direction_.forEachCrossing(ray.dir, 0.0, ray.range + reach, [&](std::uint32_t block, double t_in, double t_out) {
-            crossings.push_back({block, {t_in, t_out}});
+            crossings.push_back({block, static_cast<std::uint32_t>(i), t_in, t_out});
           });
           if (crossings.empty()) continue;
-          const double r = ray.range;
-          const float mu = truncation(fine, q.label, ray.p, r), weight = weightOf(q, r);
-          for (const auto& [block, span] : crossings) {
-            const auto [t_in, t_out] = span;
-            if (t_out > r - mu && t_in < r + mu) reaches[i] = 1;  // its band enters the block
-            const double free_end = std::min(t_out, r - mu);
-            if (free_end > t_in) found[c].push_back({block, static_cast<std::uint32_t>(i), t_in, free_end, mu, weight});
+          // The hit's fine voxel, if it has one, is in a block the ray crosses: no map lookup.
+          const VoxelIndex hv = fine.voxelIndexOf(ray.p);
+          const BlockIndex hb = SemanticMap::blockOf(hv);
+          const SemanticVoxel* hit = nullptr;
+          for (const BlockCrossing& x : crossings)
+            if (refined[x.block] == hb) {
+              const Eigen::Vector3i l = SemanticMap::localOf(hv);
+              hit = &refined_blocks[x.block]->at(l.x(), l.y(), l.z());
+            }
+          prepare(q, hit, fine.voxelSize(), t, ray);
+          const double r = ray.range, mu = ray.mu;
+          for (const BlockCrossing& x : crossings) {
+            const bool band = x.t_out > r - mu && x.t_in < r + mu;  // the band enters the block
+            if (band) reaches[i] = 1;
+            if (band || std::min(x.t_out, r - mu) > x.t_in) found[c].push_back(x);
           }
         }
       }
     });
-    const std::int64_t carved = carveFreeSegments(fine, refined, found, rays, t, settings_.rules, changed);
-    LabelledCloud near;
-    for (std::size_t i = 0; i < n; ++i)
-      if (reaches[i]) near.points.push_back(points_L.points[i]);
-    clock.lap("integrator.fine_level.free_space");
-    if (!near.points.empty()) {
-      BlockIndexSet fine_changed;
-      auto admit = [&fine](const VoxelIndex& u) { return fine.find(SemanticMap::blockOf(u)) != nullptr; };
-      ReferenceIntegration bands(settings_, admit);
-      bands.limitBehind(&p_.fine_by_label, static_cast<float>(p_.behind_voxels * fine.voxelSize()));
-      bands.integrate(near, T_W_L, fine, fine_changed, nullptr);
-      for (const BlockIndex& f : fine_changed) changed.insert(coarseOfFineBlock(f));
-    }
-    clock.lap("integrator.fine_level.bands");
+    clock.lap("integrator.fine_level.gather");
+    const FineUpdates updates = fuseCrossings(fine, refined, found, rays, t, settings_.rules, settings_.rules_without_drop_off, changed);
+    clock.lap("integrator.fine_level.fuse");
+    const std::int64_t voting = voteHits(points_L, rays, reaches, t, fine, changed);
+    clock.lap("integrator.fine_level.votes");
     if (report) {
-      report->count("integrator.fine_level_points", static_cast<std::int64_t>(near.points.size()));
-      report->count("integrator.fine_level_free_space_updates", carved);
+      report->count("integrator.fine_level_points", voting);
+      report->count("integrator.fine_level_free_space_updates", updates.free_space);
+      report->count("integrator.fine_level_band_updates", updates.bands);
     }
   }
 
@@ -150,20 +154,71 @@ void FineLevel::integrate(const LabelledCloud& points_L, const Eigen::Isometry3d
   }
 }
 
-float FineLevel::truncation(const SemanticMap& fine, std::uint16_t label, const Eigen::Vector3d& p, double range) const {
-  // Eq. 3 as the band's: the class the finer level has at the hit, else the point's own.
-  if (!settings_.dynamic_truncation) return static_cast<float>(settings_.mu0);
-  const SemanticVoxel* hit = fine.voxel(fine.voxelIndexOf(p));
-  const std::uint16_t l = hit && hit->label != kNoLabel ? hit->label : label;
+void FineLevel::prepare(const LabelledPoint& q, const SemanticVoxel* hit, double fine_voxel, const Eigen::Vector3d& origin,
+                        WorldRay& ray) const {
+  // As the coarse level prepares a point (reference_integration.cpp): eq. 3 with the class
+  // the finer level has at the hit, else the point's own; a fine class's band stops
+  // behind_voxels behind its hit.
+  const double r = ray.range, z = q.z;
+  ray.weight = static_cast<float>(settings_.weighting == 1 ? 1.0 / std::max(z * z, 1e-2)
+                                                           : (settings_.weighting == 2 ? 1.0 / std::max(r * r, 1e-2) : 1.0));
+  const std::uint16_t own = pointLabel(q, ray.p, origin);
+  const std::uint16_t l = hit && hit->label != kNoLabel ? hit->label : own;
   const double f_label = l == kNoLabel ? 1.0 : settings_.f_label[l];
-  return static_cast<float>(dynamicTruncation(settings_.mu0, f_label, rangeMultiplier(range, settings_.range_edges, settings_.range_multipliers),
-                                              settings_.mu_min, settings_.mu_max));
+  ray.mu = static_cast<float>(settings_.dynamic_truncation ? dynamicTruncation(settings_.mu0, f_label, rangeMultiplier(r, settings_.range_edges,
+                                                                                                                          settings_.range_multipliers),
+                                                                               settings_.mu_min, settings_.mu_max)
+                                                           : settings_.mu0);
+  ray.drop_off = l == kNoLabel || settings_.drop_off_by_label[l];
+  ray.behind = ray.mu;
+  if (l != kNoLabel && l < p_.fine_by_label.size() && p_.fine_by_label[l])
+    ray.behind = std::min(ray.mu, static_cast<float>(p_.behind_voxels * fine_voxel));
 }
 
-float FineLevel::weightOf(const LabelledPoint& q, double range) const {
-  const double z = q.z;
-  return static_cast<float>(settings_.weighting == 1 ? 1.0 / std::max(z * z, 1e-2)
-                                                     : (settings_.weighting == 2 ? 1.0 / std::max(range * range, 1e-2) : 1.0));
+std::uint16_t FineLevel::pointLabel(const LabelledPoint& q, const Eigen::Vector3d& p, const Eigen::Vector3d& origin) const {
+  const std::uint16_t label = settings_.semantics ? q.label : kNoLabel;
+  return settings_.facing.contradicts(label, p, origin) ? kNoLabel : label;
+}
+
+std::int64_t FineLevel::voteHits(const LabelledCloud& points_L, const std::vector<WorldRay>& rays, const std::vector<std::uint8_t>& reaches,
+                                 const Eigen::Vector3d& origin, SemanticMap& fine, BlockIndexSet& changed) const {
+  // The coarse level's step 4 (reference_integration.hpp) for the points whose bands reached
+  // a refined block: one vote per hit voxel, among its labelled points of this scan.
+  struct Hit {
+    VoxelIndex v;
+    std::uint32_t ray;
+    std::uint16_t label;
+  };
+  std::vector<Hit> hits;
+  std::int64_t reaching = 0;
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    if (!reaches[i]) continue;
+    ++reaching;
+    const std::uint16_t label = pointLabel(points_L.points[i], rays[i].p, origin);
+    if (label != kNoLabel) hits.push_back({fine.voxelIndexOf(rays[i].p), static_cast<std::uint32_t>(i), label});
+  }
+  // By voxel, each voxel's points in scan order.
+  std::stable_sort(hits.begin(), hits.end(), [](const Hit& a, const Hit& b) { return blockLess(a.v, b.v); });
+  for (std::size_t g = 0; g < hits.size();) {
+    std::size_t e = g;
+    VoxelVote vote;
+    for (; e < hits.size() && hits[e].v == hits[g].v; ++e) {
+      const float c = points_L.points[hits[e].ray].confidence;  // a probability; anything else is clamped into [0, 1]
+      vote.add(hits[e].label, static_cast<float>(rays[hits[e].ray].range), c >= 0.0f && c <= 1.0f ? c : (c > 1.0f ? 1.0f : 0.0f), 0);
+    }
+    const VoxelIndex v = hits[g].v;
+    g = e;
+    SemanticMap::Block* block = fine.find(SemanticMap::blockOf(v));
+    if (!block) continue;  // only refined blocks are fused into
+    const VoxelVote::Result win = vote.winner();
+    double increment = settings_.confidence(win.mean_range);  // eq. 2
+    if (settings_.use_scores) increment *= win.mean_score;
+    if (!(increment > 0)) continue;
+    const Eigen::Vector3i l = SemanticMap::localOf(v);
+    addToHistogram(block->at(l.x(), l.y(), l.z()), win.label, static_cast<float>(increment), settings_.label_rule);
+    changed.insert(coarseOfFineBlock(SemanticMap::blockOf(v)));
+  }
+  return reaching;
 }
 
 namespace {

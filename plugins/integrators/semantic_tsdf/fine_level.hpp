@@ -3,13 +3,13 @@
 // fine()), where the fused labels say a surface is of a class finer than the voxel.
 //
 // Per scan, after the coarse level has fused it:
-//   1. every ray's free segment (sensor to its band) fuses +mu into the refined blocks it
-//      crosses, as space carving does (refined_blocks_by_direction.hpp finds them): the
-//      rays that pass beside a post say the space there is empty, which the coarse start
-//      of a refined block does not. The points whose bands reach refined blocks are fused
-//      into the finer level too (the same equations; the truncation in metres as on the
-//      coarse level, because it follows the sensor's noise, not the voxel), only into
-//      refined blocks;
+//   1. where a ray crosses a refined block (refined_blocks_by_direction.hpp finds them),
+//      the part in front of its band fuses +mu into the fine voxels near it, as space
+//      carving does: the rays that pass beside a post say the space there is empty, which
+//      the coarse start of a refined block does not. The part within its band is fused
+//      with the same equations as on the coarse level (the truncation in metres, because it
+//      follows the sensor's noise, not the voxel), and the hit's label votes there. Only
+//      refined blocks are written, each by one thread (fine_rays.hpp);
 //   2. a point whose class asks for the fine resolution (the class table's
 //      `resolution: fine`) and whose coarse hit voxel the map already gives such a class,
 //      with enough weight and near its surface, refines the fine blocks (a coarse block
@@ -25,7 +25,7 @@
 
 #include <Eigen/Geometry>
 
-#include "fine_free_space.hpp"
+#include "fine_rays.hpp"
 #include "refined_blocks_by_direction.hpp"
 #include "reference_integration.hpp"
 #include "semesh/point_types.hpp"
@@ -55,16 +55,22 @@ class FineLevel {
 
   /// Steps 1 and 2 for one scan (points in frame L, T_W_L its pose); coarse blocks whose
   /// fine voxels changed go into `changed`. Step 1's carving uses the calling task arena's
-  /// threads (fine_free_space.hpp); the result does not depend on their number.
+  /// threads (fine_rays.hpp); the result does not depend on their number.
   void integrate(const LabelledCloud& points_L, const Eigen::Isometry3d& T_W_L, SemanticMap& map, BlockIndexSet& changed,
                  RunReport* report);
 
  private:
   /// Makes fine block fb from the coarse level; false when over budget.
   bool refine(SemanticMap& map, const BlockIndex& fb);
-  /// The band's truncation (eq. 3) for a point of class `label` hitting p at `range`.
-  float truncation(const SemanticMap& fine, std::uint16_t label, const Eigen::Vector3d& p, double range) const;
-  float weightOf(const LabelledPoint& q, double range) const;
+  /// The ray's truncation, reach behind the hit, weight and drop-off, as the coarse level's;
+  /// `hit` is the finer level's voxel at the hit, if it has one there.
+  void prepare(const LabelledPoint& q, const SemanticVoxel* hit, double fine_voxel, const Eigen::Vector3d& origin, WorldRay& ray) const;
+  /// The point's label as it votes: none without semantics or where the facing check rules it out.
+  std::uint16_t pointLabel(const LabelledPoint& q, const Eigen::Vector3d& p, const Eigen::Vector3d& origin) const;
+  /// The label votes of the points whose bands reached a refined block, into their hit
+  /// voxels there; returns how many points reached one.
+  std::int64_t voteHits(const LabelledCloud& points_L, const std::vector<WorldRay>& rays, const std::vector<std::uint8_t>& reaches,
+                        const Eigen::Vector3d& origin, SemanticMap& fine, BlockIndexSet& changed) const;
 
   FineLevelParams p_;
   TsdfSettings settings_;

@@ -96,8 +96,16 @@ void RefinedBlocksByDirection::index(const SemanticMap& map, const std::vector<B
   }
   for (std::size_t k = 0; k < bins; ++k) bin_start_[k + 1] += bin_start_[k];
   entries_.resize(bin_start_[bins]);
+  // Each bin nearest first, so that a ray stops at the first block beyond its end: the
+  // blocks are entered in that order.
+  near_.resize(blocks_.size());
+  const double radius = std::sqrt(0.75) * block_size_;
+  for (std::size_t i = 0; i < blocks_.size(); ++i) near_[i] = centre_[i].norm() - radius;
+  std::vector<std::uint32_t> order(blocks_.size());
+  for (std::uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return near_[a] != near_[b] ? near_[a] < near_[b] : a < b; });
   std::vector<std::uint32_t> fill(bin_start_.begin(), bin_start_.end() - 1);
-  for (std::uint32_t i = 0; i < blocks_.size(); ++i) forEachBin(ranges[i], [&](std::size_t k) { entries_[fill[k]++] = i; });
+  for (const std::uint32_t i : order) forEachBin(ranges[i], [&](std::size_t k) { entries_[fill[k]++] = i; });
 }
 
 }  // namespace semesh::tsdf

@@ -3,7 +3,7 @@
 // that each of the scan's rays finds the refined blocks it crosses without a map lookup:
 // most rays cross none. Bins of one degree of azimuth and elevation; a block is entered in
 // every bin its box may cover (widened by a bin, so the fast arctangent's error of a
-// fifth of a degree cannot hide one).
+// fifth of a degree cannot hide one), each bin's blocks nearest first.
 #include <cstdint>
 #include <vector>
 
@@ -31,6 +31,7 @@ class RefinedBlocksByDirection {
     const double r2 = 0.75 * block_size_ * block_size_;  // the block's circumscribed sphere
     for (std::uint32_t e = bin_start_[bin]; e < bin_start_[bin + 1]; ++e) {
       const std::uint32_t i = entries_[e];
+      if (near_[i] > t1) break;  // this block and the rest of the bin lie beyond the segment
       // Most of a bin's blocks are off the ray: its sphere rules them out cheaply.
       const Eigen::Vector3d& to_centre = centre_[i];
       const double along = to_centre.dot(dir);
@@ -62,6 +63,7 @@ class RefinedBlocksByDirection {
   double block_size_ = 0, lattice_offset_ = 0;
   std::vector<BlockIndex> blocks_;
   std::vector<Eigen::Vector3d> centre_;   ///< per block, its centre relative to the origin
+  std::vector<double> near_;              ///< per block, a lower bound of its distance from the origin
   std::vector<std::uint32_t> bin_start_;  ///< bin k holds entries_[bin_start_[k] .. bin_start_[k + 1])
   std::vector<std::uint32_t> entries_;    ///< indices into blocks_
 };
