@@ -61,7 +61,7 @@ void FineLevel::integrate(const LabelledCloud& points_L, const Eigen::Isometry3d
           const LabelledPoint& q = points_L.points[i];
           WorldRay& ray = rays[i];
           if (!world(q, ray)) continue;
-          // Most rays cross no refined block: the truncation (a map lookup) only for those that do.
+          // Most rays cross no refined block: the rest of the ray's preparation only for those that do.
           crossings.clear();
           by_direction_.forEachCrossing(ray.dir, 0.0, ray.range + reach, [&](std::uint32_t block, double t_in, double t_out) {
             crossings.push_back({block, static_cast<std::uint32_t>(i), t_in, t_out});
@@ -89,10 +89,10 @@ void FineLevel::integrate(const LabelledCloud& points_L, const Eigen::Isometry3d
     clock.lap("integrator.fine_level.gather");
     const FineUpdates updates = fuseCrossings(fine, refined, found, rays, t, settings_.rules, settings_.rules_without_drop_off, changed);
     clock.lap("integrator.fine_level.fuse");
-    const std::int64_t voting = voteHits(points_L, rays, reaches, t, fine, changed);
+    const std::int64_t reaching = voteHits(points_L, rays, reaches, t, fine, changed);
     clock.lap("integrator.fine_level.votes");
     if (report) {
-      report->count("integrator.fine_level_points", voting);
+      report->count("integrator.fine_level_points", reaching);
       report->count("integrator.fine_level_free_space_updates", updates.free_space);
       report->count("integrator.fine_level_band_updates", updates.bands);
     }
