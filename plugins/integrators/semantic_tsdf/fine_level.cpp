@@ -89,7 +89,7 @@ void FineLevel::integrate(const LabelledCloud& points_L, const Eigen::Isometry3d
     clock.lap("integrator.fine_level.gather");
     const FineUpdates updates = fuseCrossings(fine, refined, found, rays, t, settings_.rules, settings_.rules_without_drop_off, changed);
     clock.lap("integrator.fine_level.fuse");
-    const std::int64_t reaching = voteHits(points_L, rays, reaches, t, fine, changed);
+    const std::int64_t reaching = voteHits(points_L, rays, reaches, fine, changed);
     clock.lap("integrator.fine_level.votes");
     if (report) {
       report->count("integrator.fine_level_points", reaching);
@@ -159,11 +159,10 @@ void FineLevel::prepare(const LabelledPoint& q, const SemanticVoxel* hit, double
   // As the coarse level prepares a point (reference_integration.cpp): eq. 3 with the class
   // the finer level has at the hit, else the point's own; a fine class's band stops
   // behind_voxels behind its hit.
-  const double r = ray.range, z = q.z;
-  ray.weight = static_cast<float>(settings_.weighting == 1 ? 1.0 / std::max(z * z, 1e-2)
-                                                           : (settings_.weighting == 2 ? 1.0 / std::max(r * r, 1e-2) : 1.0));
-  const std::uint16_t own = pointLabel(q, ray.p, origin);
-  const std::uint16_t l = hit && hit->label != kNoLabel ? hit->label : own;
+  const double r = ray.range;
+  ray.weight = static_cast<float>(observationWeight(settings_.weighting, q.z, ray.range));
+  ray.label = pointLabel(q, ray.p, origin);
+  const std::uint16_t l = hit && hit->label != kNoLabel ? hit->label : ray.label;
   const double f_label = l == kNoLabel ? 1.0 : settings_.f_label[l];
   ray.mu = static_cast<float>(settings_.dynamic_truncation ? dynamicTruncation(settings_.mu0, f_label, rangeMultiplier(r, settings_.range_edges,
                                                                                                                           settings_.range_multipliers),
@@ -181,7 +180,7 @@ std::uint16_t FineLevel::pointLabel(const LabelledPoint& q, const Eigen::Vector3
 }
 
 std::int64_t FineLevel::voteHits(const LabelledCloud& points_L, const std::vector<WorldRay>& rays, const std::vector<std::uint8_t>& reaches,
-                                 const Eigen::Vector3d& origin, SemanticMap& fine, BlockIndexSet& changed) const {
+                                 SemanticMap& fine, BlockIndexSet& changed) const {
   // The coarse level's step 4 (reference_integration.hpp) for the points whose bands reached
   // a refined block: one vote per hit voxel, among its labelled points of this scan.
   struct Hit {
@@ -194,7 +193,7 @@ std::int64_t FineLevel::voteHits(const LabelledCloud& points_L, const std::vecto
   for (std::size_t i = 0; i < rays.size(); ++i) {
     if (!reaches[i]) continue;
     ++reaching;
-    const std::uint16_t label = pointLabel(points_L.points[i], rays[i].p, origin);
+    const std::uint16_t label = rays[i].label;  // prepared in the gather: the facing check applied
     if (label != kNoLabel) hits.push_back({fine.voxelIndexOf(rays[i].p), static_cast<std::uint32_t>(i), label});
   }
   // By voxel, each voxel's points in scan order.
@@ -203,8 +202,7 @@ std::int64_t FineLevel::voteHits(const LabelledCloud& points_L, const std::vecto
     std::size_t e = g;
     VoxelVote vote;
     for (; e < hits.size() && hits[e].v == hits[g].v; ++e) {
-      const float c = points_L.points[hits[e].ray].confidence;  // a probability; anything else is clamped into [0, 1]
-      vote.add(hits[e].label, static_cast<float>(rays[hits[e].ray].range), c >= 0.0f && c <= 1.0f ? c : (c > 1.0f ? 1.0f : 0.0f), 0);
+      vote.add(hits[e].label, static_cast<float>(rays[hits[e].ray].range), clampedScore(points_L.points[hits[e].ray].confidence), 0);
     }
     const VoxelIndex v = hits[g].v;
     g = e;

@@ -70,7 +70,7 @@ class FineLevel {
   /// The label votes of the points whose bands reached a refined block, into their hit
   /// voxels there; returns how many points reached one.
   std::int64_t voteHits(const LabelledCloud& points_L, const std::vector<WorldRay>& rays, const std::vector<std::uint8_t>& reaches,
-                        const Eigen::Vector3d& origin, SemanticMap& fine, BlockIndexSet& changed) const;
+                        SemanticMap& fine, BlockIndexSet& changed) const;
 
   FineLevelParams p_;
   TsdfSettings settings_;

@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 
 #include "fusion_rules.hpp"
+#include "semesh/point_types.hpp"
 #include "semesh/voxel_block_map.hpp"
 
 namespace semesh::tsdf {
@@ -30,6 +31,7 @@ struct WorldRay {
   float behind = 0;   ///< the band's extent behind the hit: mu, or less for a fine class
   float weight = 0;   ///< the observation's base weight
   bool drop_off = true;  ///< eq. 4a applies (the class table's drop_off)
+  std::uint16_t label = kNoLabel;  ///< the point's label as it votes (the facing check applied)
 };
 
 /// The part of one ray inside one refined block's box: origin + t dir, t in [t_in, t_out].

@@ -57,6 +57,15 @@ inline double dynamicTruncation(double mu0, double f_label, double f_range, doub
   return std::clamp(mu0 * f_label * f_range, mu_min, mu_max);
 }
 
+/// An observation's base weight: `weighting` 0 constant, 1 1 / z^2 (z the sensor-frame
+/// depth), 2 1 / r^2 (r its range), the square floored at 1e-2 m^2.
+inline double observationWeight(int weighting, double z, double r) {
+  return weighting == 1 ? 1.0 / std::max(z * z, 1e-2) : (weighting == 2 ? 1.0 / std::max(r * r, 1e-2) : 1.0);
+}
+
+/// A mask score read as a probability: inside [0, 1] as it is, above it 1, below it or NaN 0.
+inline float clampedScore(float c) { return c >= 0.0f && c <= 1.0f ? c : (c > 1.0f ? 1.0f : 0.0f); }
+
 enum class Normalization { Paper, Standard };
 
 struct FusionParams {

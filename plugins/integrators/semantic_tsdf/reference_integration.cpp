@@ -58,12 +58,11 @@ bool ReferenceIntegration::prepare(const LabelledPoint& q, const Eigen::Isometry
   ray.p = R * pL + T_W_L.translation();
   ray.dir = R * (pL / r);
   ray.range = static_cast<float>(r);
-  ray.weight = static_cast<float>(s_.weighting == 1 ? 1.0 / std::max(pL.z() * pL.z(), 1e-2)
-                                                    : (s_.weighting == 2 ? 1.0 / std::max(r * r, 1e-2) : 1.0));
+  ray.weight = static_cast<float>(observationWeight(s_.weighting, pL.z(), r));
   ray.label = s_.semantics ? q.label : kNoLabel;
   if (s_.facing.contradicts(ray.label, ray.p, T_W_L.translation())) ray.label = kNoLabel;
   const float c = q.confidence;  // a probability; anything else is clamped into [0, 1]
-  ray.score = c >= 0.0f && c <= 1.0f ? c : (c > 1.0f ? 1.0f : 0.0f);
+  ray.score = clampedScore(c);
   if (!s_.semantics) {
     ray.mu = ray.behind = static_cast<float>(s_.mu0);
     ray.drop_off = true;

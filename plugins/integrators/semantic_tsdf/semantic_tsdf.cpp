@@ -230,8 +230,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
         P.dir = R * (pL / r);
         P.p = R * pL + t;
         P.range = static_cast<float>(r);
-        P.weight = static_cast<float>(weighting_ == 1 ? 1.0 / std::max(pL.z() * pL.z(), 1e-2)
-                                                      : (weighting_ == 2 ? 1.0 / std::max(r * r, 1e-2) : 1.0));
+        P.weight = static_cast<float>(observationWeight(weighting_, pL.z(), r));
         P.label = semantics_ ? q.label : kNoLabel;
         if (lookups_.facing.contradicts(P.label, P.p, t)) {
           P.label = kNoLabel;
@@ -241,7 +240,7 @@ class SemanticTsdf : public Integrator, public GroupedPointsSource {
         // into [0, 1] (NaN to 0) and counted, rather than trusted as a vote's weight.
         const float c = q.confidence;
         const bool score_ok = c >= 0.0f && c <= 1.0f;
-        P.score = score_ok ? c : (c > 1.0f ? 1.0f : 0.0f);
+        P.score = clampedScore(c);
         if (!score_ok && P.label != kNoLabel) ++bad_scores_here;
         if (P.label != kNoLabel && !lookups_.known[P.label]) ++unknown_here;  // open class table: fused, counted
         // A segment is a thing class and a mask instance (none without either).
